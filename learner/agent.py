@@ -1,0 +1,110 @@
+"""The learning agent of Fig. 2: the task posterior, its interpretation of the steps, and the
+choice of the next action. This is what the server and the simulations talk to."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from learner.frames import Frame, get_frame
+from learner.planning import optimal_actions
+from learner.posterior import TaskPosterior
+from learner.reuse import ReusedModel
+from learner.selection import get_strategy
+from learner.world import default_world
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    frame: str = "feedback"            # "feedback" | "guidance"
+    classifier: str = "gaussian"       # "gaussian" | "svm" | "logreg"
+    em: str = "full"                   # "full" | "none" (the paper's one step)
+    score: str = "batch"               # "batch" (the paper's) | "prequential"
+    alpha: float = 0.1                 # assumed teacher error rate in the frames
+    button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
+    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy"
+    epsilon: float = 0.1
+    use_words: bool = True             # False: the learner ignores words (buttons only)
+    use_buttons: bool = True           # False: the learner ignores buttons (words only)
+    adapt_reused: bool = False         # keep adapting a reused model on the new task
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class Learner:
+    """Learns a task and the meaning of the teacher's signals at once (Algorithm 2)."""
+
+    def __init__(self, config: LearnerConfig = LearnerConfig(), reused: ReusedModel | None = None):
+        self.config = config
+        self.frame: Frame = get_frame(config.frame)
+        self.world = default_world()
+        self.optimal = optimal_actions(self.world)
+        self._strategy = get_strategy(config.action_selection)
+        if reused is not None and reused.frame != config.frame:
+            raise ValueError(f"a model learnt in the {reused.frame} frame cannot be reused in the {config.frame} frame")
+        self.reused = reused
+        known = fixed = None
+        if reused is not None:
+            if config.adapt_reused:
+                fixed = (reused.signals, reused.weights)
+            else:
+                known = reused
+        self.posterior_ = TaskPosterior(
+            self.optimal, self.frame, classifier=config.classifier, em=config.em,
+            score=config.score, alpha=config.alpha, button_error=config.button_error,
+            known=known, fixed=fixed)
+
+    @property
+    def n_steps(self) -> int:
+        return self.posterior_.n_steps
+
+    def observe(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
+                button: str | None = None) -> None:
+        """One answered step. The arguments are checked before anything changes."""
+        n = self.world.n_states
+        if not (0 <= state < n and 0 <= next_state < n and 0 <= action < self.world.n_actions):
+            raise ValueError("state or action out of range")
+        if int(self.world.next_state[state, action]) != next_state:
+            raise ValueError("that action does not lead from that state to that next state")
+        if signal is None and button is None:
+            raise ValueError("a step needs a signal, a button, or both")
+        b = self.frame.meaning_index(button) if button is not None else None
+        if signal is not None:
+            signal = np.asarray(signal, dtype=float)
+            if signal.ndim != 1 or not np.all(np.isfinite(signal)):
+                raise ValueError("a signal must be a vector of finite numbers")
+        self.posterior_.add_step(
+            state, action, next_state,
+            signal if self.config.use_words else None,
+            b if self.config.use_buttons else None)
+
+    def posterior(self) -> np.ndarray:
+        return self.posterior_.posterior()
+
+    def best_goal(self) -> int:
+        return int(np.argmax(self.posterior()))
+
+    def choose_action(self, state: int, rng: np.random.Generator) -> int:
+        return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon)
+
+    def step_meanings(self, goal: int | None = None) -> np.ndarray:
+        """p(meaning | step) under one hypothesis (default: the most likely), (steps, meanings)."""
+        if self.n_steps == 0:
+            return np.zeros((0, len(self.frame.meanings)))
+        return self.posterior_.hypothesis_fit(self.best_goal() if goal is None else goal)[1]
+
+    def reusable_model(self, goal: int | None = None) -> ReusedModel:
+        """Freeze the instruction model of one hypothesis (default: the most likely)."""
+        tp = self.posterior_
+        if not tp.observed:
+            raise ValueError("the teacher spoke no word in this session, so there is nothing to reuse")
+        steps = [i for i, _ in tp.observed]
+        X = np.stack([x for _, x in tp.observed])
+        W = self.step_meanings(goal)[steps]
+        earlier = tp.fixed if tp.fixed is not None else (
+            (tp.known.signals, tp.known.weights) if tp.known is not None else None)
+        if earlier is not None:  # a chain of reuses keeps every session's words
+            X, W = np.vstack([earlier[0], X]), np.vstack([earlier[1], W])
+        return ReusedModel(self.config.frame, self.config.classifier, X, W)

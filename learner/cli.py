@@ -1,0 +1,5 @@
+"""Subcommands of `parlance` for this package (placeholder until implemented)."""
+
+
+def register(sub, bench) -> None:
+    pass

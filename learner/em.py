@@ -1,0 +1,57 @@
+"""EM for one task hypothesis (Algorithm 1, Eq. 2-4), the plain single-model version.
+
+The vectorised engine in :mod:`learner.posterior` runs the same iterations for all
+hypotheses at once; this module is its specification and its reference in the tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import logsumexp
+
+
+def log_evidence(ll: np.ndarray, log_z: np.ndarray) -> float:
+    """Eq. 2 in log space: sum_i log sum_j p(n_i | j, theta) z_ij."""
+    return float(logsumexp(ll + log_z, axis=1).sum())
+
+
+def e_step(ll: np.ndarray, log_z: np.ndarray) -> np.ndarray:
+    """w_ij proportional to p(n_i | j, theta^t) z_ij."""
+    a = ll + log_z
+    return np.exp(a - logsumexp(a, axis=1, keepdims=True))
+
+
+def normalise(z: np.ndarray) -> np.ndarray:
+    return z / z.sum(axis=1, keepdims=True)
+
+
+def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-4,
+           max_iter: int = 20, n_fixed: int = 0):
+    """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M).
+
+    ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` then
+    alternates E and M steps until the log evidence changes by less than ``tol`` (at most
+    ``max_iter`` iterations). The first ``n_fixed`` rows are labelled data (a reused session's):
+    the model is fitted on them too, but their weights stay as given and they are not scored.
+    Returns the fitted model, the weights of the other rows and their log evidence.
+    """
+    fixed_w, X_new = z[:n_fixed], X[n_fixed:]
+    with np.errstate(divide="ignore"):
+        log_z = np.log(z[n_fixed:])
+    w = normalise(z[n_fixed:])
+    model.fit(X, np.vstack([fixed_w, w]))
+    ll = model.log_likelihood(X_new)
+    score = log_evidence(ll, log_z)
+    if em == "full":
+        for _ in range(max_iter):
+            w = e_step(ll, log_z)
+            model.fit(X, np.vstack([fixed_w, w]))
+            ll = model.log_likelihood(X_new)
+            new = log_evidence(ll, log_z)
+            converged = abs(new - score) < tol
+            score = new
+            if converged:
+                break
+    elif em != "none":
+        raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
+    return model, e_step(ll, log_z), score

@@ -1,0 +1,125 @@
+"""Make a speech database for simulated teachers: DIR/<word>/<word>-NN.flac, one speaker.
+
+    python scripts/make_speech_database.py                      # the shipped one (en-us+m3)
+    python scripts/make_speech_database.py --voice en+f2 --out /tmp/speaker-f2 --seed 2
+
+Needs espeak-ng and sox on PATH (only this script does). Deterministic: every random choice
+comes from a generator seeded by (--seed, voice, word, take), and sox runs without dither.
+
+Why the perturbations: espeak-ng says a word identically every time (the DTW distance between
+two takes was ~0.2 of the distance between two words), far easier than a person. Each take
+therefore draws, independently:
+  * espeak-ng: speed 125-195 wpm, pitch 25-75, and the word said plainly, as a statement (.),
+    an exclamation (!) or a question (?), which changes its intonation;
+  * sox: tempo x0.88-1.15, pitch shift -150..+150 cents, a microphone band (high-pass
+    60-250 Hz, low-pass 3.5-7.5 kHz), and on one take in three a small room reverb;
+  * numpy: leading and trailing silence of 0.05-0.30 s, a level of -26..-6 dBFS peak, and
+    pink-ish background noise at 15-35 dB SNR (relative to the word's RMS).
+Files are 16 kHz mono 16-bit FLAC. Words are short teaching words, none of them a base word.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import pathlib
+import shutil
+import subprocess
+import sys
+import zlib
+
+import numpy as np
+import soundfile as sf
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+from speech.params import BASE_WORDS, SAMPLE_RATE  # noqa: E402
+
+WORDS = (
+    "yes", "no", "good", "bad", "left", "right", "grasp", "release",
+    "correct", "wrong", "great", "stop", "okay", "nope", "west", "east",
+    "take", "drop", "up", "down", "north", "south", "forward", "wait",
+)
+"""24 words: enough for 4 guidance meanings x 6 words; yes/no and left/right/grasp/release are
+the pairs the checks report on."""
+VOICE = "en-us+m3"
+"""The shipped simulated teacher. Other voices (en+f2, en-gb+m1, en-us+f4, ...) via --voice."""
+TAKES = 12
+SEED = 2013
+
+assert not set(WORDS) & set(BASE_WORDS)
+
+
+def take(word: str, voice: str, rng: np.random.Generator) -> np.ndarray:
+    """One perturbed take of `word`: float32 samples at 16 kHz."""
+    text = word + str(rng.choice(["", ".", "!", "?"]))
+    wav = subprocess.run(
+        ["espeak-ng", "-v", voice, "-s", str(int(rng.integers(125, 196))),
+         "-p", str(int(rng.integers(25, 76))), "-a", "100", "--stdout", text],
+        check=True, capture_output=True,
+    ).stdout
+    effects = [
+        "tempo", "-s", f"{rng.uniform(0.88, 1.15):.3f}",
+        "pitch", f"{rng.uniform(-150, 150):.0f}",
+        "highpass", f"{rng.uniform(60, 250):.0f}",
+        "lowpass", f"{rng.uniform(3500, 7500):.0f}",
+    ]
+    if rng.random() < 1 / 3:
+        effects += ["reverb", f"{rng.uniform(10, 40):.0f}", "50", f"{rng.uniform(10, 40):.0f}"]
+    raw = subprocess.run(
+        ["sox", "-D", "-t", "wav", "-", "-t", "f32", "-c", "1", "-", *effects,
+         "rate", "-v", str(SAMPLE_RATE)],
+        input=wav, check=True, capture_output=True,
+    ).stdout
+    word_samples = np.frombuffer(raw, dtype=np.float32).astype(np.float64)
+    # espeak-ng pads its output with silence of its own; cut it so the padding is ours.
+    loud = np.flatnonzero(np.abs(word_samples) > 1e-3 * np.abs(word_samples).max())
+    word_samples = word_samples[loud[0] : loud[-1] + 1]
+    active = word_samples[np.abs(word_samples) > 0.01 * np.abs(word_samples).max()]
+    word_rms = np.sqrt(np.mean(active**2))
+    lead, tail = (int(rng.uniform(0.05, 0.30) * SAMPLE_RATE) for _ in range(2))
+    x = np.concatenate([np.zeros(lead), word_samples, np.zeros(tail)])
+    snr_db = rng.uniform(15, 35)
+    x = x + pink_noise(len(x), rng) * word_rms * 10 ** (-snr_db / 20)
+    peak_dbfs = rng.uniform(-26, -6)
+    x = x * (10 ** (peak_dbfs / 20) / np.abs(x).max())
+    return x.astype(np.float32)
+
+
+def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Unit-RMS noise with a 1/f power spectrum (closer to room noise than white noise)."""
+    spectrum = np.fft.rfft(rng.standard_normal(n))
+    f = np.fft.rfftfreq(n, 1 / SAMPLE_RATE)
+    spectrum /= np.sqrt(np.maximum(f, 20.0))
+    noise = np.fft.irfft(spectrum, n)
+    return noise / np.sqrt(np.mean(noise**2))
+
+
+def make(out: pathlib.Path, voice: str, takes: int, seed: int, words=WORDS) -> None:
+    for word in words:
+        folder = out / word
+        folder.mkdir(parents=True, exist_ok=True)
+        for k in range(takes):
+            rng = np.random.default_rng([seed, zlib.crc32(voice.encode()), zlib.crc32(word.encode()), k])
+            buffer = io.BytesIO()
+            sf.write(buffer, take(word, voice, rng), SAMPLE_RATE, format="FLAC", subtype="PCM_16")
+            (folder / f"{word}-{k:02d}.flac").write_bytes(buffer.getvalue())
+
+
+def main() -> int:
+    root = pathlib.Path(__file__).resolve().parents[1]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=pathlib.Path, default=root / "speech/data/database")
+    parser.add_argument("--voice", default=VOICE, help=f"espeak-ng voice (default {VOICE})")
+    parser.add_argument("--takes", type=int, default=TAKES, help=f"takes per word (default {TAKES})")
+    parser.add_argument("--seed", type=int, default=SEED)
+    args = parser.parse_args()
+    for tool in ("espeak-ng", "sox"):
+        if shutil.which(tool) is None:
+            sys.exit(f"{tool} is not on PATH; install it (apt-get install espeak-ng sox).")
+    make(args.out, args.voice, args.takes, args.seed)
+    print(f"wrote {len(WORDS)} words x {args.takes} takes ({args.voice}) to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""The `parlance` command. Each package registers its own subcommands; imports stay lazy so
+that `parlance --help` is instant and librosa is only loaded by commands that need it."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+# Small matrices on 2 cores: threaded BLAS fights itself. Set before numpy is imported.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from learner import cli as learner_cli
+    from speech import cli as speech_cli
+    from server import commands as server_commands
+
+    parser = argparse.ArgumentParser(
+        prog="parlance",
+        description="Teach a robot arm a pick-and-place task with your own words.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    bench = sub.add_parser("bench", help="benchmarks that print figures").add_subparsers(
+        dest="bench", required=True, metavar="WHAT"
+    )
+    server_commands.register(sub, bench)
+    learner_cli.register(sub, bench)
+    speech_cli.register(sub, bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

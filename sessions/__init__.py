@@ -1,0 +1,22 @@
+"""Sessions: durable storage of teaching sessions (SQLite), the only package that does SQL.
+
+`SessionStore` keeps, in one SQLite file in the data directory, every session, every answered
+step (states, action, the recording as uploaded, its signal, the button, the time) and the
+instruction models saved for reuse. `archive` turns one session into a zip and back. The
+exceptions in `errors` are the interface's failure cases; the server maps them to 4xx.
+
+Nothing here knows about learning: states and actions are integers, signals float arrays.
+"""
+
+from sessions.errors import (
+    ArchiveError, ModelNotFound, NoRecording, SessionError, SessionNotFound, StepConflict,
+    StepNotFound,
+)
+from sessions.records import NewStep, Pending, SessionRecord, StepRecord
+from sessions.store import SCHEMA_VERSION, SessionStore
+
+__all__ = [
+    "ArchiveError", "ModelNotFound", "NoRecording", "SessionError", "SessionNotFound",
+    "StepConflict", "StepNotFound", "NewStep", "Pending", "SessionRecord", "StepRecord",
+    "SCHEMA_VERSION", "SessionStore",
+]

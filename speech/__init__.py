@@ -1,0 +1,20 @@
+"""Speech: from a recorded word to the paper's 20-dimensional signal (III-A.3), and speech
+databases that let simulated teachers speak real recordings.
+
+Pipeline (all parameters, with their reasons, in `speech.params`):
+    decode.py     bytes/path -> checked mono float32 at 16 kHz, or AudioError (errors.py)
+    endpoint.py   trim silence from the clip's own noise floor; remove DC, fixed RMS
+    features.py   12 MFCC (c0 dropped, 25 ms / 10 ms); DTW (dtw.py) to the 20 base words;
+                  the signal is log(1 + distance)            -> SignalExtractor, signal_of
+    database.py   DIR/<word>/<name>.{wav,flac,ogg}, one speaker, via the feature cache (cache.py)
+    source.py     DatabaseSource: the learner's "draw a recording of word w"
+    check.py      cross-validated separability of a database's words
+    cli.py        `parlance speech features|check`, `parlance bench speech` (bench.py)
+
+Shipped data (speech/data/, made by scripts/make_base_words.py and
+scripts/make_speech_database.py with espeak-ng and sox; neither is needed at run time):
+    base/         the paper's 20 base words, espeak-ng en-gb
+    database/     24 teaching words x 12 takes, one simulated speaker (espeak-ng en-us+m3,
+                  each take perturbed in tempo, pitch, intonation, band, reverb, padding,
+                  level and background noise)
+"""

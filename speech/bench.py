@@ -1,0 +1,78 @@
+"""`parlance bench speech`: time from a 1.5 s recording to its signal, and the import cost.
+
+cold: the first `signal()` in a fresh process, without `warm_up()` (what a teacher would wait
+for if the server skipped warm-up); warm: later calls; import: `import speech.features`.
+Fresh processes run with OMP_NUM_THREADS=1 (as does the CLI). Figures are medians.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+_CHILD_COLD = """
+import sys, time
+clip = sys.stdin.buffer.read()
+t = time.perf_counter()
+from speech.features import signal_of
+t_import = time.perf_counter() - t
+t = time.perf_counter()
+signal_of(clip)
+print(t_import, time.perf_counter() - t)
+"""
+
+
+def bench_clip() -> bytes:
+    """A 1.5 s FLAC: a shipped take of "release" centred in pink-ish noise 30 dB down."""
+    import soundfile as sf
+
+    from speech.database import shipped_database_dir
+    from speech.params import SAMPLE_RATE
+
+    word, _ = sf.read(shipped_database_dir() / "release" / "release-00.flac", dtype="float64")
+    n = int(1.5 * SAMPLE_RATE)
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(n) * np.sqrt(np.mean(word**2)) * 10 ** (-30 / 20)
+    start = (n - len(word)) // 2
+    x[start : start + len(word)] += word[: n - start]
+    buffer = io.BytesIO()
+    sf.write(buffer, x, SAMPLE_RATE, format="FLAC", subtype="PCM_16")
+    return buffer.getvalue()
+
+
+def run(runs: int = 5, warm_runs: int = 50) -> dict:
+    clip = bench_clip()
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+           "MKL_NUM_THREADS": "1"}
+    imports, colds = [], []
+    for _ in range(runs):
+        out = subprocess.run([sys.executable, "-c", _CHILD_COLD], input=clip, env=env,
+                             check=True, capture_output=True).stdout.split()
+        imports.append(float(out[0]))
+        colds.append(float(out[1]))
+
+    from speech.features import SignalExtractor
+
+    start = time.perf_counter()
+    extractor = SignalExtractor.default()
+    extractor.warm_up()
+    warm_up_s = time.perf_counter() - start
+    warms = []
+    for _ in range(warm_runs):
+        t = time.perf_counter()
+        extractor.signal(clip)
+        warms.append(time.perf_counter() - t)
+    return {
+        "warm_ms": 1000 * statistics.median(warms),
+        "cold_ms": 1000 * statistics.median(colds),
+        "import_s": statistics.median(imports),
+        "warm_up_s": warm_up_s,
+        "runs": runs,
+        "warm_runs": warm_runs,
+    }

@@ -1,0 +1,89 @@
+"""How separable the words of a speech database are, as the learner would see them.
+
+A per-word Gaussian classifier (the paper's Gaussian Bayesian classifier, III-A.4: one mean and
+one covariance per word, equal priors), evaluated by stratified k-fold cross-validation. Each
+covariance is a Ledoit-Wolf shrinkage estimate, because a word has ~10 takes in 20 dimensions
+and a raw sample covariance would be singular.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SUBSETS = {
+    "yes/no": ("yes", "no"),
+    "left/right/grasp/release": ("left", "right", "grasp", "release"),
+}
+FOLDS = 5
+
+
+class GaussianWords:
+    """Per-word Gaussian: fit(X, y) -> self; predict(X) -> most likely word."""
+
+    def fit(self, X: np.ndarray, y: np.ndarray) -> "GaussianWords":
+        from sklearn.covariance import LedoitWolf
+
+        self.classes_ = np.unique(y)
+        self.means_, self.precisions_, self.log_dets_ = [], [], []
+        for c in self.classes_:
+            est = LedoitWolf().fit(X[y == c])
+            self.means_.append(est.location_)
+            self.precisions_.append(est.precision_)
+            self.log_dets_.append(np.linalg.slogdet(est.covariance_)[1])
+        return self
+
+    def score_samples(self, X: np.ndarray) -> np.ndarray:
+        """(samples, words) log-likelihoods, up to a shared constant."""
+        cols = []
+        for mean, prec, log_det in zip(self.means_, self.precisions_, self.log_dets_):
+            d = X - mean
+            cols.append(-0.5 * (np.einsum("ij,jk,ik->i", d, prec, d) + log_det))
+        return np.stack(cols, axis=1)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return self.classes_[np.argmax(self.score_samples(X), axis=1)]
+
+
+def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0):
+    """(true labels, predicted labels) over all takes, each predicted by a classifier trained
+    on the other folds."""
+    from sklearn.model_selection import StratifiedKFold
+
+    words = sorted(signals)
+    X = np.concatenate([signals[w] for w in words])
+    y = np.concatenate([[w] * len(signals[w]) for w in words])
+    folds = min(FOLDS, min(len(signals[w]) for w in words))
+    if folds < 2:
+        raise ValueError("every word needs at least 2 takes to cross-validate")
+    predicted = np.empty_like(y)
+    for train, test in StratifiedKFold(folds, shuffle=True, random_state=seed).split(X, y):
+        predicted[test] = GaussianWords().fit(X[train], y[train]).predict(X[test])
+    return y, predicted
+
+def separability(signals: dict[str, np.ndarray], seed: int = 0) -> dict:
+    """{"accuracy": over all words, "per_word": {word: accuracy},
+    "subsets": {"yes/no": ..., "left/right/grasp/release": ...} (classifiers trained on the
+    subset's words only; present when all its words are)}."""
+    y, predicted = cross_validated_predictions(signals, seed)
+    report = {
+        "accuracy": float(np.mean(y == predicted)),
+        "per_word": {w: float(np.mean(predicted[y == w] == w)) for w in sorted(signals)},
+        "subsets": {},
+    }
+    for name, words in SUBSETS.items():
+        if all(w in signals for w in words):
+            ys, ps = cross_validated_predictions({w: signals[w] for w in words}, seed)
+            report["subsets"][name] = float(np.mean(ys == ps))
+    return report
+
+
+def within_between(signals: dict[str, np.ndarray]) -> tuple[float, float]:
+    """Mean Euclidean distance between signals of two takes of the same word, and of two
+    different words: the raw margin the classifier works with."""
+    words = sorted(signals)
+    X = np.concatenate([signals[w] for w in words])
+    y = np.concatenate([[i] * len(signals[w]) for i, w in enumerate(words)])
+    d = np.linalg.norm(X[:, None] - X[None], axis=-1)
+    same = y[:, None] == y[None]
+    off = ~np.eye(len(X), dtype=bool)
+    return float(d[same & off].mean()), float(d[~same].mean())

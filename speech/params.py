@@ -1,0 +1,102 @@
+"""Every parameter of the speech pipeline, in one place, each with the reason for its value.
+
+Changing any value here changes the signals, so `FINGERPRINT` (part of the feature-cache key)
+covers them all: a cached signal is only reused if it was computed with exactly these values.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+# --- Decoding and checks (speech/decode.py) ----------------------------------------------
+SAMPLE_RATE = 16000
+"""Everything is resampled to 16 kHz: speech lives below 8 kHz, and the MFCC windows below are
+defined in samples at this rate."""
+MAX_SECONDS = 10.0
+"""A teaching word is a word, not a speech; longer clips are rejected before any processing."""
+MIN_SPEECH_SECONDS = 0.1
+"""After trimming silence, less than this is a click or a breath, not a word."""
+SILENCE_DBFS = -60.0
+"""A clip whose RMS (after removing DC) is below -60 dBFS holds no usable speech."""
+RESAMPLE_TYPE = "soxr_hq"
+"""librosa's default resampler (soxr, high quality); fast and band-limited."""
+
+# --- Endpointing (speech/endpoint.py) ------------------------------------------------------
+FRAME_LENGTH = 400
+"""25 ms energy frames, the same window as the MFCC."""
+HOP_LENGTH = 160
+"""10 ms hop, the same as the MFCC."""
+NOISE_PERCENTILE = 10.0
+"""The clip's own noise floor is the 10th percentile of its frame energies: words are short and
+recordings are padded, so at least a tenth of the frames is background."""
+FLOOR_MARGIN_DB = 9.0
+"""High threshold: the word's core is every frame whose (smoothed) energy is 9 dB above the
+noise floor; stationary noise frames of 25 ms fluctuate by a dB or two, so 9 dB is clear of
+it."""
+LOW_MARGIN_DB = 4.0
+"""Low threshold: the core is extended outwards while the energy stays 4 dB above the floor,
+to keep weak onsets and final fricatives ("kinds") that sit close to the noise at 20 dB SNR."""
+MAX_RANGE_DB = 45.0
+"""On a clean (near-digital-silence) clip the noise floor is meaningless; the threshold is then
+held at no more than 45 dB below the loudest frame."""
+MIN_DROP_DB = 12.0
+"""If the clip is nearly all speech (no floor to speak of), the threshold is at least 12 dB
+below the loudest frame, so the word is never cut into."""
+SMOOTH_FRAMES = 3
+"""Frame energies are averaged over 3 frames (30 ms) so a single noise spike does not count as
+speech onset."""
+PAD_SECONDS = 0.03
+"""30 ms of context kept on each side of the detected word (soft onsets and releases)."""
+TARGET_RMS = 0.1
+"""Level normalisation: the trimmed word is scaled to RMS 0.1 (-20 dBFS) after removing DC."""
+
+# --- Features (speech/features.py) -----------------------------------------------------
+N_MFCC = 12
+"""12 MFCC per frame, as in the paper; c0 (overall level) is dropped."""
+N_FFT = 400
+"""FFT size = window length (25 ms): no zero padding, 201 frequency bins."""
+WIN_LENGTH = 400
+"""25 ms analysis window at 16 kHz."""
+MFCC_HOP = 160
+"""10 ms hop: librosa's default (512 samples = 32 ms) leaves a short word with ~10 frames."""
+N_MELS = 40
+"""40 mel bands, the usual choice for 16 kHz speech."""
+FMIN = 20.0
+FMAX = 8000.0
+"""Mel bands span 20 Hz to the Nyquist frequency."""
+CEPSTRAL_MEAN_NORMALISATION = False
+"""Per-utterance cepstral mean subtraction: off. Measured with `parlance speech check` on the
+shipped database: accuracy over 24 words 0.941 without, 0.944 with, yes/no 1.00 without, 0.96
+with: no gain. A word is only ~50 frames, so its cepstral mean carries word identity as well as
+channel; and the base words and the teacher share the pipeline's level normalisation anyway.
+Worth revisiting for a user base set recorded on a different microphone."""
+LOG_SIGNAL = True
+"""The signal is log(1 + DTW distance). DTW distances are positive and their spread grows with
+their size (a far word varies more in absolute terms than a near one); the log evens that out
+and makes each dimension closer to Gaussian, which the paper's Gaussian classifier assumes.
+The 1 keeps the signal finite for a recording identical to a base word (distance 0); distances
+between different words are ~50-100, so it barely matters otherwise. Measured on the shipped
+database the check's accuracy is the same either way (0.941 log vs 0.944 raw)."""
+
+# --- Base words (paper III-A.3) ----------------------------------------------------------
+BASE_WORDS = (
+    "error", "acquisition", "difficulties", "semantic", "track", "computer", "explored",
+    "distribution", "century", "reinforcement", "almost", "language", "alone", "kinds",
+    "humans", "axons", "primitives", "vision", "nature", "building",
+)
+"""The paper's 20 base words, in the paper's order (= the order of the signal's dimensions)."""
+N_BASE = len(BASE_WORDS)
+
+AUDIO_SUFFIXES = (".wav", ".flac", ".ogg")
+
+_VERSION = 1
+"""Bump when the algorithm changes in a way the values above do not capture."""
+
+FINGERPRINT = hashlib.sha256(
+    repr((
+        _VERSION, SAMPLE_RATE, MAX_SECONDS, MIN_SPEECH_SECONDS, SILENCE_DBFS, RESAMPLE_TYPE,
+        FRAME_LENGTH, HOP_LENGTH, NOISE_PERCENTILE, FLOOR_MARGIN_DB, LOW_MARGIN_DB, MAX_RANGE_DB, MIN_DROP_DB,
+        SMOOTH_FRAMES, PAD_SECONDS, TARGET_RMS, N_MFCC, N_FFT, WIN_LENGTH, MFCC_HOP, N_MELS,
+        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL,
+    )).encode()
+).hexdigest()[:16]
