@@ -22,36 +22,40 @@ def e_step(ll: np.ndarray, log_z: np.ndarray) -> np.ndarray:
 
 
 def normalise(z: np.ndarray) -> np.ndarray:
-    return z / z.sum(axis=1, keepdims=True)
+    return z / z.sum(axis=-1, keepdims=True)
 
 
-def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-4,
-           max_iter: int = 20, n_fixed: int = 0):
+def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-2,
+           max_iter: int = 10, n_fixed: int = 0, init: np.ndarray | None = None):
     """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M).
 
-    ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` then
-    alternates E and M steps until the log evidence changes by less than ``tol`` (at most
-    ``max_iter`` iterations). The first ``n_fixed`` rows are labelled data (a reused session's):
-    the model is fitted on them too, but their weights stay as given and they are not scored.
-    Returns the fitted model, the weights of the other rows and their log evidence.
+    ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` starts from
+    the weights ``init`` (default: z normalised), then alternates E and M steps until the log
+    evidence changes by less than ``tol``, at most ``max_iter`` times.
+
+    The first ``n_fixed`` rows are labelled data (a reused session's): the model is fitted on
+    them too, but their weights stay as given and they are not scored.
+
+    Returns the fitted model, the weights it was last fitted on (for the other rows) and
+    their penalised log evidence.
     """
+    if em not in ("full", "none"):
+        raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
     fixed_w, X_new = z[:n_fixed], X[n_fixed:]
     with np.errstate(divide="ignore"):
         log_z = np.log(z[n_fixed:])
-    w = normalise(z[n_fixed:])
+    w = normalise(z[n_fixed:]) if init is None or em == "none" else np.asarray(init, float)
     model.fit(X, np.vstack([fixed_w, w]))
     ll = model.log_likelihood(X_new)
-    score = log_evidence(ll, log_z)
+    score = log_evidence(ll, log_z) + model.log_prior()
     if em == "full":
         for _ in range(max_iter):
             w = e_step(ll, log_z)
             model.fit(X, np.vstack([fixed_w, w]))
             ll = model.log_likelihood(X_new)
-            new = log_evidence(ll, log_z)
+            new = log_evidence(ll, log_z) + model.log_prior()
             converged = abs(new - score) < tol
             score = new
             if converged:
                 break
-    elif em != "none":
-        raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
-    return model, e_step(ll, log_z), score
+    return model, w, score

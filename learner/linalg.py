@@ -48,3 +48,18 @@ def log_density_coefficients(mu: np.ndarray, precision: np.ndarray, logdet: np.n
     const = (mu * pmu).sum(axis=-1) + logdet + d * np.log(2 * np.pi)
     quad = precision[..., iu, ju] * np.where(iu == ju, 1.0, 2.0)
     return -0.5 * np.concatenate([const[..., None], -2.0 * pmu, quad], axis=-1)
+
+
+def log_density_at(x: np.ndarray, mu: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """log N(x | mu, cov) of one point under a stack of Gaussians (..., D): Cholesky and one
+    forward substitution, no inverse (the prequential score's whole cost)."""
+    shape = mu.shape[:-1]
+    d = mu.shape[-1]
+    L = np.linalg.cholesky(cov.reshape(-1, d, d))
+    r = (x - mu).reshape(-1, d)
+    y = np.empty_like(r)
+    for k in range(d):
+        y[:, k] = (r[:, k] - np.einsum("bi,bi->b", L[:, k, :k], y[:, :k])) / L[:, k, k]
+    logdet = 2.0 * np.log(np.diagonal(L, axis1=1, axis2=2)).sum(axis=1)
+    out = -0.5 * ((y * y).sum(axis=1) + logdet + d * np.log(2 * np.pi))
+    return out.reshape(shape)

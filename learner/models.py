@@ -25,6 +25,10 @@ class InstructionModel(Protocol):
 
     def log_likelihood(self, X: np.ndarray) -> np.ndarray: ...
 
+    def log_prior(self) -> float:
+        """log p(theta) of the fitted parameters (0 for models fitted by plain likelihood)."""
+        ...
+
 
 # --- Gaussian --------------------------------------------------------------------------------
 
@@ -50,15 +54,38 @@ def gaussian_params(N, S, SS, prior_mean, prior_var, kappa, nu, tied):
     the first signal on. With ``tied`` all meanings share one covariance.
     """
     mu = (S + kappa * prior_mean) / (N + kappa)[..., None]
-    scatter = (SS + kappa * np.outer(prior_mean, prior_mean)
-               - (N + kappa)[..., None, None] * (mu[..., :, None] * mu[..., None, :]))
-    psi = np.diag(prior_var)
+    # scatter = SS + kappa m0 m0^T - (N + kappa) mu mu^T, built in place (this is the hot path).
+    scatter = mu[..., :, None] * mu[..., None, :]
+    scatter *= -(N + kappa)[..., None, None]
+    scatter += SS
+    scatter += kappa * np.outer(prior_mean, prior_mean)
+    psi = np.diag(nu * prior_var)
     if tied:
-        cov = (nu * psi + scatter.sum(axis=-3)) / (nu + N.sum(axis=-1))[..., None, None]
+        cov = (psi + scatter.sum(axis=-3)) / (nu + N.sum(axis=-1))[..., None, None]
         cov = np.broadcast_to(cov[..., None, :, :], scatter.shape)
     else:
-        cov = (nu * psi + scatter) / (nu + N)[..., None, None]
+        scatter += psi
+        scatter /= (nu + N)[..., None, None]
+        cov = scatter
     return mu, cov
+
+
+def gaussian_log_prior(mu, precision, logdet, prior_mean, prior_var, kappa, nu, tied):
+    """The log prior density (up to a constant) whose maximiser, with the data, is
+    :func:`gaussian_params`: -nu/2 log|S| - nu/2 tr(Psi S^-1) - kappa/2 (mu - m0)^T S^-1 (mu - m0)
+    per meaning (the covariance terms once when tied). Stacks (..., M, D[, D]) -> (...).
+
+    It makes EM exactly monotone in the penalised evidence, which is what the learner
+    maximises and scores, so that a hypothesis cannot win by shrinking a covariance onto a
+    few signals.
+    """
+    r = mu - prior_mean
+    mean_term = -0.5 * kappa * np.einsum("...d,...de,...e->...", r, precision, r)
+    trace = np.einsum("...dd,d->...", precision, prior_var)
+    cov_term = -0.5 * nu * (logdet + trace)
+    if tied:
+        return mean_term.sum(axis=-1) + cov_term[..., 0]
+    return (mean_term + cov_term).sum(axis=-1)
 
 
 def gaussian_log_density(X: np.ndarray, mu: np.ndarray, cov: np.ndarray) -> np.ndarray:
@@ -94,6 +121,12 @@ class GaussianModel:
     def log_likelihood(self, X: np.ndarray) -> np.ndarray:
         return gaussian_log_density(np.asarray(X, float), self.means_, self.covariances_)
 
+    def log_prior(self) -> float:
+        precision = np.linalg.inv(self.covariances_)
+        logdet = np.linalg.slogdet(self.covariances_)[1]
+        return float(gaussian_log_prior(self.means_, precision, logdet, self.prior_mean_,
+                                        self.prior_var_, self.kappa, self.nu, self.tied))
+
 
 # --- Discriminative models -------------------------------------------------------------------
 
@@ -126,6 +159,9 @@ class _Discriminative:
                 except ValueError:  # too few signals for the probability calibration
                     self.estimator_ = None
         return self
+
+    def log_prior(self) -> float:
+        return 0.0
 
     def log_likelihood(self, X: np.ndarray) -> np.ndarray:
         X = np.asarray(X, float)

@@ -4,44 +4,72 @@ For every hypothesis xi_k the learner labels the past steps with the meanings xi
 (z, :mod:`learner.frames`), fits an instruction model to the signals under those labels
 (Algorithm 1, by EM) and scores how well it explains them:
 
-    L_k = prod_i sum_j p(n_i | j, theta_k) p(d_i | j) z_ij^k        (Eq. 2, 5, 6)
+    L_k = prod_i sum_j p(n_i | j, theta_k) p(d_i | j) z_ij^k        (Eq. 2, 5 and 6)
 
 q is L normalised over hypotheses. Two scores are offered:
 
 * ``"batch"`` (the paper's, the default): theta_k is fitted on all steps, which then score it.
-* ``"prequential"``: each step is scored by the model fitted on the steps *before* it, so a
-  hypothesis gains only by predicting signals it has not seen. It cannot reward overfitting,
-  and, because it needs only each model's running sufficient statistics, a step costs the
-  same however long the history. It uses one-step (non-EM) Gaussian models.
+* ``"prequential"``: each signal is scored by the model fitted on the signals *before* it, so
+  a hypothesis gains only by predicting what it has not seen yet. It cannot reward
+  overfitting and, as it needs only each model's running sufficient statistics, a step costs
+  the same however long the history. It uses one-step (non-EM) Gaussian models.
 
-Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns they
-imply) agree on every step so far share one model. Classes only ever split. Gaussians of
-all classes are fitted and evaluated at once through the quadratic features of
-:mod:`learner.linalg`, so one EM iteration is two matrix products.
+EM is warm-started: at each new step, a hypothesis's EM starts from the weights it converged
+to at the previous step (the new signal starting from its z), which is why a step usually
+needs one or two iterations. θ is always refitted from all the data.
 
-:mod:`learner.reference` is the plain loop over hypotheses that this must agree with.
+Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns
+they imply) agree on every step so far share one model; classes only ever split. The
+Gaussians of all classes are fitted and evaluated at once through the quadratic features
+of :mod:`learner.linalg`, so one EM iteration is two matrix products. Arrays are laid out
+(classes, meanings, signals).
+
+:class:`learner.reference.ReferencePosterior` is the plain loop over hypotheses that this
+must agree with.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import logsumexp
 
 from learner import linalg
-from learner.em import fit_em, normalise
+from learner.em import e_step, fit_em, normalise
 from learner.frames import Frame, known_signal_likelihood
-from learner.models import GaussianModel, gaussian_params, gaussian_prior, make_model
+from learner.models import GaussianModel, gaussian_log_prior, gaussian_params, gaussian_prior, make_model
 
 SCORES = ("batch", "prequential")
+EM_OPTIONS = ("full", "none")
 
 
-def _logsumexp_last(a: np.ndarray) -> np.ndarray:
-    """logsumexp over the last (short) axis; -inf where every term is -inf."""
-    m = a.max(axis=-1)
+def logsumexp_meanings(a: np.ndarray) -> np.ndarray:
+    """logsumexp over axis 1 (meanings) of a (classes, meanings, signals) array."""
+    m = a.max(axis=1)
     safe = np.where(np.isfinite(m), m, 0.0)
     with np.errstate(divide="ignore"):
-        return np.log(np.exp(a - safe[..., None]).sum(axis=-1)) + safe
-EM_OPTIONS = ("full", "none")
+        return np.log(np.exp(a - safe[:, None, :]).sum(axis=1)) + safe
+
+
+class _Columns:
+    """A (rows, meanings, columns) array that grows by columns and is reindexed by rows."""
+
+    def __init__(self, m: int):
+        self.data = np.zeros((1, m, 16))
+        self.n = 0
+
+    def append(self, column: np.ndarray) -> None:
+        if self.n == self.data.shape[2]:
+            grown = np.zeros(self.data.shape[:2] + (2 * self.n,))
+            grown[:, :, : self.n] = self.data
+            self.data = grown
+        self.data[:, :, self.n] = column
+        self.n += 1
+
+    def take(self, rows: np.ndarray) -> None:
+        self.data = self.data[rows]
+
+    @property
+    def view(self) -> np.ndarray:
+        return self.data[:, :, : self.n]
 
 
 class TaskPosterior:
@@ -56,51 +84,47 @@ class TaskPosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
-                 fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-4,
-                 max_iter: int = 20):
+                 fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-2,
+                 max_iter: int = 10):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
             raise ValueError(f"unknown score '{score}': use 'batch' or 'prequential'")
         if not 0.0 <= alpha < 0.5:
             raise ValueError(f"alpha must be in [0, 0.5), got {alpha}")
+        if not 0.0 <= button_error < 0.5:
+            raise ValueError(f"button_error must be in [0, 0.5), got {button_error}")
         if score == "prequential" and (classifier != "gaussian" or em != "none"):
             raise ValueError("the prequential score is defined for the Gaussian model with em='none'")
         if known is not None and fixed is not None:
             raise ValueError("a reused model is either frozen (known) or adapted (fixed), not both")
-        self.optimal = optimal
-        self.frame = frame
-        self.classifier = classifier
-        self.em = em
-        self.score = score
-        self.alpha = alpha
-        self.button_error = button_error
+        make_model(classifier)  # fail early on an unknown name
+        self.optimal, self.frame, self.classifier = optimal, frame, classifier
+        self.em, self.score, self.alpha, self.button_error = em, score, alpha, button_error
         self.model_params = dict(model_params or {})
-        self.known = known
-        self.fixed = fixed
-        self.tol = tol
-        self.max_iter = max_iter
+        self.known, self.fixed, self.tol, self.max_iter = known, fixed, tol, max_iter
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
         self._code_table = frame.code_table(alpha)
-        self._gaussian = classifier == "gaussian"
-        self._tied = bool(self.model_params.get("tied", False))
-        self._kappa = float(self.model_params.get("kappa", GaussianModel().kappa))
-        self._nu = float(self.model_params.get("nu", GaussianModel().nu))
+        defaults = GaussianModel()
+        self._tied = bool(self.model_params.get("tied", defaults.tied))
+        self._kappa = float(self.model_params.get("kappa", defaults.kappa))
+        self._nu = float(self.model_params.get("nu", defaults.nu))
 
-        # Equivalence classes: class of each hypothesis, and per step each class's code.
         self.class_of = np.zeros(self.n_hypotheses, dtype=np.int64)
         self._class_codes = np.zeros((0, 1), dtype=np.int64)  # (steps, classes)
-        self._tables: list[np.ndarray] = []       # per step, z for every code times p(d | z)
-        self._word_steps: list[int] = []          # steps whose signal the model learns from
-        self._signals: list[np.ndarray] = []
-        self.observed: list[tuple[int, np.ndarray]] = []  # (step, signal) of every signal, learnt or not
-        self._log_other = np.zeros(1)             # per class: log-evidence of steps without a learnt signal
+        self._tables: list[np.ndarray] = []      # per step: z of every code, times p(d | z)
+        self.observed: list[tuple[int, np.ndarray]] = []  # (step, signal) of every signal
+        self._learnt_steps: list[int] = []        # steps whose signal the model learns from
+        self._X = np.zeros((16, 0))
+        self._log_z = _Columns(self.n_meanings)   # (classes, M, learnt signals)
+        self._weights = _Columns(self.n_meanings) # warm-start EM weights, same layout
+        self._log_other = np.zeros(1)             # per class: evidence of steps without a learnt signal
         self._prequential = np.zeros(1)
-        self._dim: int | None = None
-        self._stats = None                        # one-step sufficient statistics (N, S, SS) per class
-        self._log_likelihood: np.ndarray | None = np.zeros(self.n_hypotheses)
-        self._class_log_likelihood = np.zeros(1)
+        self._stats = None                        # per class one-step (N, S, SS), from the origin
+        self._origin = None
+        self._cached: np.ndarray | None = np.zeros(self.n_hypotheses)
+        self.em_iterations_: list[int] = []       # active classes per EM iteration, last update
 
     # -- public ---------------------------------------------------------------------------------
 
@@ -112,67 +136,85 @@ class TaskPosterior:
     def n_classes(self) -> int:
         return self._class_codes.shape[1]
 
+    @property
+    def n_learnt(self) -> int:
+        return self._log_z.n
+
     def add_step(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
                  button: int | None = None) -> None:
         """One answered step: ``signal`` a feature vector or None, ``button`` a meaning index or None."""
         table = self._code_table.copy()
         if button is not None:
             table = table * known_signal_likelihood(self.frame, int(button), self.button_error)
-        learn = False
         if signal is not None:
             signal = np.asarray(signal, dtype=float).ravel()
-            if self._dim is None:
-                self._dim = signal.size
-            if signal.size != self._dim or not np.all(np.isfinite(signal)):
-                raise ValueError(f"a signal must be {self._dim} finite numbers")
-            self.observed.append((self.n_steps, signal))
+            if self.observed and signal.size != self.observed[0][1].size:
+                raise ValueError(f"a signal must have {self.observed[0][1].size} values, got {signal.size}")
+            if not np.all(np.isfinite(signal)):
+                raise ValueError("a signal must be finite")
             if self.known is not None:
                 ll = self.known.log_likelihood(signal[None, :])[0]
                 table = table * np.exp(ll - ll.max())
-            else:
-                learn = True
+        learn = signal is not None and self.known is None
 
         self._split_classes(self.frame.codes(self.optimal, state, action, next_state))
-        self._tables.append(table)
         z = table[self._class_codes[-1]]  # (classes, M)
+        if signal is not None:
+            self.observed.append((self.n_steps, signal))
+        self._tables.append(table)
         if learn:
             if self.score == "prequential":
-                self._prequential += self._predictive_log_evidence(signal, z)
-            self._word_steps.append(self.n_steps - 1)
-            self._signals.append(signal)
-            if self._gaussian:
+                self._prequential = self._prequential + self._predictive_log_evidence(signal, z)
+            self._learnt_steps.append(self.n_steps - 1)
+            if self._X.shape[1] == 0:
+                self._X = np.zeros((16, signal.size))
+            if self.n_learnt == len(self._X):
+                self._X = np.vstack([self._X, np.zeros_like(self._X)])
+            self._X[self.n_learnt] = signal
+            with np.errstate(divide="ignore"):
+                self._log_z.append(np.log(z))
+            self._weights.append(normalise(z))
+            if self.classifier == "gaussian" and self.em == "none":  # full EM refits from its weights
                 self._add_statistics(signal, normalise(z))
         else:
-            self._log_other += np.log(z.sum(axis=1))
-        self._log_likelihood = None
+            self._log_other = self._log_other + np.log(z.sum(axis=1))
+        self._cached = None
 
     def log_likelihood(self) -> np.ndarray:
         """log L_k for every hypothesis (up to a constant shared by all)."""
-        if self._log_likelihood is None:
-            self._class_log_likelihood = self._compute()
-            self._log_likelihood = self._class_log_likelihood[self.class_of]
-        return self._log_likelihood
+        if self._cached is None:
+            self._cached = self._compute()[self.class_of]
+        return self._cached
 
     def posterior(self) -> np.ndarray:
         ll = self.log_likelihood()
-        return np.exp(ll - logsumexp(ll))
+        q = np.exp(ll - ll.max())
+        return q / q.sum()
 
     def hypothesis_fit(self, hypothesis: int):
-        """(model, W, log-evidence) of one hypothesis, fitted by the plain Algorithm 1.
+        """(model, W) of one hypothesis by the plain Algorithm 1, from its warm-start weights.
 
-        ``W`` (steps, meanings) is the meaning each step gets under that hypothesis: the EM weights
-        for learnt signals, z times the known likelihoods for the other steps.
+        ``W`` (steps, meanings) is the meaning each step gets under that hypothesis: the EM
+        weights for learnt signals, z times the known likelihoods for the other steps.
         """
+        self.log_likelihood()
         c = self.class_of[hypothesis]
-        Z = np.stack([t[codes] for t, codes in zip(self._tables, self._class_codes[:, c])])
-        W = normalise(Z.copy())
+        Z = np.stack([t[code] for t, code in zip(self._tables, self._class_codes[:, c])])
+        W = normalise(Z)
         model = None
-        if self._word_steps:
-            X, Zw = np.stack(self._signals), Z[self._word_steps]
-            model, Ww, _ = fit_em(self._new_model(), *self._with_fixed(X, Zw), em=self.em,
-                                  tol=self.tol, max_iter=self.max_iter, n_fixed=self._n_fixed)
-            W[self._word_steps] = Ww
+        if self.n_learnt:
+            Zl = Z[self._learnt_steps]
+            model, _, _ = fit_em(self._new_model(), *self._with_fixed(self.signals, Zl),
+                                 em=self.em, tol=self.tol, max_iter=self.max_iter,
+                                 n_fixed=self._n_fixed, init=self._weights.view[c].T)
+            with np.errstate(divide="ignore"):
+                W[self._learnt_steps] = e_step(model.log_likelihood(self.signals), np.log(Zl))
         return model, W
+
+    @property
+    def signals(self) -> np.ndarray:
+        """The learnt signals, (n, D)."""
+        return self._X[: self.n_learnt]
 
     # -- equivalence classes --------------------------------------------------------------------
 
@@ -185,6 +227,8 @@ class TaskPosterior:
             self._class_codes = self._class_codes[:, parent]
             self._log_other = self._log_other[parent]
             self._prequential = self._prequential[parent]
+            self._log_z.take(parent)
+            self._weights.take(parent)
             if self._stats is not None:
                 self._stats = tuple(s[parent] for s in self._stats)
         self._class_codes = np.vstack([self._class_codes, code[None, :]])
@@ -203,113 +247,114 @@ class TaskPosterior:
     def _new_model(self):
         return make_model(self.classifier, **self.model_params)
 
-    def _ensure_statistics(self, d: int) -> None:
+    def _all_signals(self) -> np.ndarray:
+        return self._with_fixed(self.signals, np.zeros((self.n_learnt, 1)))[0] if self.fixed is not None else self.signals
+
+    # All Gaussian statistics are kept relative to an origin (the first signal seen), which keeps
+    # the sums of x x^T well conditioned; log densities do not depend on the origin.
+
+    def _ensure_statistics(self, x: np.ndarray) -> None:
         if self._stats is not None:
             return
-        m = self.n_meanings
+        self._origin = (self.fixed[0][0] if self.fixed is not None else x).copy()
+        m, d = self.n_meanings, x.size
         N, S, SS = np.zeros((1, m)), np.zeros((1, m, d)), np.zeros((1, m, d, d))
         if self.fixed is not None:
-            Xf, Wf = self.fixed
+            Xf, Wf = self.fixed[0] - self._origin, self.fixed[1]
             N, S, SS = N + Wf.sum(0), S + Wf.T @ Xf, SS + np.einsum("ij,id,ie->jde", Wf, Xf, Xf)
         self._stats = tuple(np.repeat(a, self.n_classes, 0) for a in (N, S, SS))
 
     def _add_statistics(self, x: np.ndarray, w: np.ndarray) -> None:
-        self._ensure_statistics(x.size)
+        self._ensure_statistics(x)
         N, S, SS = self._stats
-        self._stats = (N + w, S + w[:, :, None] * x, SS + w[:, :, None, None] * np.outer(x, x))
+        r = x - self._origin
+        N += w
+        S += w[:, :, None] * r
+        SS += w[:, :, None, None] * np.outer(r, r)
 
-    def _all_signals(self) -> np.ndarray:
-        X = np.stack(self._signals)
-        return X if self.fixed is None else np.vstack([self.fixed[0], X])
-
-    def _centred_params(self, N, S, SS, centre, prior_var):
-        """Means (relative to ``centre``) and covariances from raw statistics."""
-        Sc = S - N[..., None] * centre
-        SSc = (SS - np.einsum("...d,e->...de", S, centre) - np.einsum("d,...e->...de", centre, S)
-               + N[..., None, None] * np.outer(centre, centre))
-        return gaussian_params(N, Sc, SSc, np.zeros_like(centre), prior_var, self._kappa, self._nu, self._tied)
+    def _one_step_params(self, prior_mean, prior_var):
+        """One-step means and covariances (relative to the origin) from the running statistics."""
+        return gaussian_params(*self._stats, prior_mean - self._origin, prior_var,
+                               self._kappa, self._nu, self._tied)
 
     def _predictive_log_evidence(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         """log sum_j p(x | j, theta_before) z_j for every class (the prequential term)."""
-        if not self._signals and self.fixed is None:
-            return 0.0  # no model yet: p(x | j) is the same for every j and every hypothesis
-        self._ensure_statistics(x.size)
-        prior_mean, prior_var = gaussian_prior(self._all_signals())
-        mu, cov = self._centred_params(*self._stats, prior_mean, prior_var)
-        precision, logdet = linalg.precision_logdet(cov)
-        theta = linalg.log_density_coefficients(mu, precision, logdet)
-        ll = theta @ linalg.quadratic_features((x - prior_mean)[None, :])[0]
+        if not self.n_learnt and self.fixed is None:
+            return np.zeros(len(z))  # no model yet: p(x | j) is the same for every j and hypothesis
+        self._ensure_statistics(x)
+        prior_mean, prior_var = gaussian_prior(self._all_signals() if self.n_learnt else self.fixed[0])
+        mu, cov = self._one_step_params(prior_mean, prior_var)
+        ll = linalg.log_density_at(x - self._origin, mu, cov)  # (C, M)
         with np.errstate(divide="ignore"):
-            return logsumexp(ll + np.log(z), axis=1)
+            a = ll + np.log(z)
+        return logsumexp_meanings(a[:, :, None])[:, 0]
 
     def _compute(self) -> np.ndarray:
-        if not self._word_steps:
+        if not self.n_learnt or self.score == "prequential":
             return self._log_other + self._prequential
-        if self.score == "prequential":
-            return self._log_other + self._prequential
-        if not self._gaussian:
+        if self.classifier != "gaussian":
             return self._log_other + self._discriminative_scores()
         return self._log_other + self._gaussian_scores()
 
-    def _word_log_z(self) -> np.ndarray:
-        """log z for every class and learnt signal, shape (classes, signals, M)."""
-        tables = np.stack([self._tables[i] for i in self._word_steps])  # (n, codes, M)
-        codes = self._class_codes[self._word_steps]                       # (n, classes)
-        z = tables[np.arange(len(codes))[:, None], codes]                  # (n, classes, M)
-        with np.errstate(divide="ignore"):
-            return np.log(z.transpose(1, 0, 2))
-
     def _gaussian_scores(self) -> np.ndarray:
-        X = self._all_signals()
-        prior_mean, prior_var = gaussian_prior(X)
-        Xc = X[self._n_fixed:] - prior_mean
-        phi = linalg.quadratic_features(Xc)                 # (n, P)
-        d = Xc.shape[1]
-        log_z = self._word_log_z()                          # (C, n, M)
-        C, M = log_z.shape[0], self.n_meanings
+        prior_mean, prior_var = gaussian_prior(self._all_signals())
+        if self._origin is None:
+            self._origin = self._all_signals()[0].copy()
+        centre = prior_mean - self._origin
+        phi = linalg.quadratic_features(self.signals - self._origin)  # (n, P)
+        d, M = self.signals.shape[1], self.n_meanings
+        log_z = self._log_z.view                                     # (C, M, n)
         fixed_stats = 0.0
         if self.fixed is not None:
             Xf, Wf = self.fixed
-            fixed_stats = Wf.T @ linalg.quadratic_features(Xf - prior_mean)  # (M, P)
+            fixed_stats = Wf.T @ linalg.quadratic_features(Xf - self._origin)  # (M, P)
 
-        def evaluate(mu, cov):
+        def evaluate(mu, cov):  # log p(n_i | j, theta) (c, M, n) and log p(theta) (c,)
             precision, logdet = linalg.precision_logdet(cov)
-            theta = linalg.log_density_coefficients(mu, precision, logdet)  # (c, M, P)
+            theta = linalg.log_density_coefficients(mu, precision, logdet)
             ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
-            return ll.transpose(0, 2, 1)                                       # (c, n, M)
+            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_var,
+                                          self._kappa, self._nu, self._tied)
 
-        def refit(W):  # M-step for a stack of classes, W (c, n, M)
-            st = (W.transpose(0, 2, 1).reshape(-1, W.shape[1]) @ phi).reshape(len(W), M, -1)
-            N, S, SS = linalg.unpack_statistics(st + fixed_stats, d)
-            return gaussian_params(N, S, SS, np.zeros(d), prior_var, self._kappa, self._nu, self._tied)
+        def refit(W):  # M-step for a stack of classes, W (c, M, n)
+            st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
+            N, S, SS = linalg.unpack_statistics(st, d)
+            return gaussian_params(N, S, SS, centre, prior_var, self._kappa, self._nu, self._tied)
 
-        ll = evaluate(*self._centred_params(*self._stats, prior_mean, prior_var))
-        score = _logsumexp_last(ll + log_z).sum(axis=1)
         self.em_iterations_ = []
-        if self.em == "full":
-            active = np.arange(C)
-            for _ in range(self.max_iter):
-                a = ll[active] + log_z[active]
-                ll_a = evaluate(*refit(np.exp(a - _logsumexp_last(a)[..., None])))
-                new = _logsumexp_last(ll_a + log_z[active]).sum(axis=1)
-                self.em_iterations_.append(len(active))
-                converged = np.abs(new - score[active]) < self.tol
-                score[active] = new
-                ll[active] = ll_a
-                active = active[~converged]
-                if not len(active):
-                    break
+        if self.em == "none":
+            ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_var))
+            return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
+        weights = self._weights.view
+        ll, log_prior = evaluate(*refit(weights))
+        a = ll + log_z
+        lse = logsumexp_meanings(a)
+        score = lse.sum(axis=1) + log_prior
+        active = np.arange(len(log_z))
+        for _ in range(self.max_iter):
+            self.em_iterations_.append(len(active))
+            weights[active] = np.exp(a - lse[:, None, :])          # E-step
+            ll, log_prior = evaluate(*refit(weights[active]))      # M-step
+            a = ll + log_z[active]
+            lse = logsumexp_meanings(a)
+            new = lse.sum(axis=1) + log_prior
+            keep = np.abs(new - score[active]) >= self.tol
+            score[active] = new
+            active, a, lse = active[keep], a[keep], lse[keep]
+            if not len(active):
+                break
         return score
 
     # -- SVM and logistic regression ------------------------------------------------------------
 
     def _discriminative_scores(self) -> np.ndarray:
-        """One fit per class: Algorithm 1 with the scikit-learn model, hypothesis by hypothesis."""
-        X = np.stack(self._signals)
-        log_z = self._word_log_z()
+        """One fit per class: Algorithm 1 with the scikit-learn model, class by class."""
+        log_z, weights = self._log_z.view, self._weights.view
+        X = self.signals
         scores = np.empty(len(log_z))
         for c in range(len(log_z)):
-            _, _, scores[c] = fit_em(self._new_model(), *self._with_fixed(X, np.exp(log_z[c])),
+            _, W, scores[c] = fit_em(self._new_model(), *self._with_fixed(X, np.exp(log_z[c].T)),
                                      em=self.em, tol=self.tol, max_iter=self.max_iter,
-                                     n_fixed=self._n_fixed)
+                                     n_fixed=self._n_fixed, init=weights[c].T)
+            weights[c] = W.T
         return scores

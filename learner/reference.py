@@ -1,8 +1,9 @@
 """The plain reference: Algorithm 2 as a loop over every hypothesis, refitting from scratch.
 
-This is how the original code works (every classifier refitted every step). It is slow and
-obviously correct; the tests and ``parlance bench learner`` compare the vectorised
-:class:`learner.posterior.TaskPosterior` with it.
+This is how the original code works (every hypothesis's classifier refitted every step).
+It is slow and obviously correct; the tests and ``parlance bench learner`` compare the
+vectorised :class:`learner.posterior.TaskPosterior` with it. Like the fast path, full EM
+starts each step from the weights the hypothesis ended the previous step with.
 """
 
 from __future__ import annotations
@@ -15,35 +16,51 @@ from learner.frames import Frame, known_signal_likelihood
 from learner.models import make_model
 
 
-def reference_log_likelihood(optimal: np.ndarray, frame: Frame, steps: list[tuple],
-                             classifier: str = "gaussian", em: str = "full", score: str = "batch",
-                             alpha: float = 0.1, button_error: float = 0.1,
-                             model_params: dict | None = None, tol: float = 1e-4,
-                             max_iter: int = 20) -> np.ndarray:
-    """log L_k for every hypothesis; ``steps`` are ``(state, action, next_state, signal, button)``."""
-    table = frame.code_table(alpha)
-    words = [i for i, st in enumerate(steps) if st[3] is not None]
-    X = np.array([steps[i][3] for i in words], dtype=float)
-    out = np.empty(optimal.shape[0])
-    for k in range(optimal.shape[0]):
-        z = np.empty((len(steps), len(frame.meanings)))
-        for i, (s, a, s2, _, button) in enumerate(steps):
-            code = frame.codes(optimal[k : k + 1], s, a, s2)[0]
-            z[i] = table[code]
+class ReferencePosterior:
+    def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
+                 em: str = "full", score: str = "batch", alpha: float = 0.1,
+                 button_error: float = 0.1, model_params: dict | None = None,
+                 tol: float = 1e-2, max_iter: int = 10):
+        self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
+        self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
+        self.tol, self.max_iter = tol, max_iter
+        self.steps: list[tuple] = []
+        self.weights = [np.zeros((0, len(frame.meanings))) for _ in range(optimal.shape[0])]
+
+    def add_step(self, state, action, next_state, signal=None, button=None) -> None:
+        self.steps.append((state, action, next_state, signal, button))
+
+    def _z(self, k: int) -> np.ndarray:
+        table = self.frame.code_table(self.alpha)
+        z = np.empty((len(self.steps), len(self.frame.meanings)))
+        for i, (s, a, s2, _, button) in enumerate(self.steps):
+            z[i] = table[self.frame.codes(self.optimal[k : k + 1], s, a, s2)[0]]
             if button is not None:
-                z[i] *= known_signal_likelihood(frame, button, button_error)
-        other = [i for i in range(len(steps)) if i not in set(words)]
-        total = float(np.log(z[other].sum(axis=1)).sum())
-        if words and score == "batch":
-            _, _, ev = fit_em(make_model(classifier, **(model_params or {})), X, z[words],
-                              em=em, tol=tol, max_iter=max_iter)
-            total += ev
-        elif words:  # prequential: each signal scored by the one-step model of those before it
-            for t in range(1, len(words)):
-                model = make_model(classifier, **(model_params or {}))
-                model.fit(X[:t], normalise(z[words[:t]]))
-                ll = model.log_likelihood(X[t : t + 1])[0]
-                with np.errstate(divide="ignore"):
-                    total += float(logsumexp(ll + np.log(z[words[t]])))
-        out[k] = total
-    return out
+                z[i] *= known_signal_likelihood(self.frame, button, self.button_error)
+        return z
+
+    def log_likelihood(self) -> np.ndarray:
+        """log L_k for every hypothesis, each refitted from scratch on all the steps."""
+        words = [i for i, st in enumerate(self.steps) if st[3] is not None]
+        other = [i for i in range(len(self.steps)) if i not in set(words)]
+        X = np.array([self.steps[i][3] for i in words], dtype=float)
+        out = np.empty(self.optimal.shape[0])
+        for k in range(self.optimal.shape[0]):
+            z = self._z(k)
+            total = float(np.log(z[other].sum(axis=1)).sum())
+            if words and self.score == "batch":
+                init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
+                _, self.weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
+                                                max_iter=self.max_iter, init=init)
+                total += ev
+            elif words:  # prequential: each signal scored by the one-step model of those before it
+                for t in range(1, len(words)):
+                    model = self._model().fit(X[:t], normalise(z[words[:t]]))
+                    ll = model.log_likelihood(X[t : t + 1])[0]
+                    with np.errstate(divide="ignore"):
+                        total += float(logsumexp(ll + np.log(z[words[t]])))
+            out[k] = total
+        return out
+
+    def _model(self):
+        return make_model(self.classifier, **self.model_params)
