@@ -1,5 +1,110 @@
-"""Subcommands of `parlance` for this package (placeholder until implemented)."""
+"""`parlance simulate`, `parlance experiment` and `parlance bench learner`: the learner's shell."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
 
 
 def register(sub, bench) -> None:
-    pass
+    p = sub.add_parser("simulate", help="simulated teaching sessions, printing q(goal) over iterations",
+                       description="Run simulated teachers and summarise how fast the taught task is learnt.")
+    p.add_argument("--frame", choices=["feedback", "guidance"], default="feedback")
+    p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
+    p.add_argument("--em", choices=["full", "none"], default="full", help="full EM or the paper's one step")
+    p.add_argument("--score", choices=["batch", "prequential"], default="batch")
+    p.add_argument("--words-per-meaning", type=int, default=1)
+    p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
+    p.add_argument("--buttons", type=float, default=0.0,
+                   help="probability the teacher presses the known button instead of speaking")
+    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy"], default="egreedy")
+    p.add_argument("--alpha", type=float, default=0.1, help="the learner's assumed teacher error rate")
+    p.add_argument("--runs", type=int, default=4)
+    p.add_argument("--iterations", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--jobs", type=int, default=-1, help="processes (default: all cores)")
+    p.add_argument("--speech-dir", default=None,
+                   help="speech database DIR/<word>/*.wav (default: the shipped database)")
+    p.add_argument("--synthetic", type=float, default=None, metavar="SEPARATION",
+                   help="use synthetic Gaussian words of this separation instead of speech")
+    p.add_argument("--json", default=None, metavar="FILE")
+    p.set_defaults(func=_simulate)
+
+    b = bench.add_parser("learner", help="time one learner update against the plain reference")
+    b.add_argument("--json", default=None, metavar="FILE")
+    b.add_argument("--sizes", default="50,100,200,400", help="history lengths m")
+    b.add_argument("--repeats", type=int, default=5)
+    b.set_defaults(func=_bench)
+
+    try:
+        from learner.experiments import cli as experiments_cli
+    except ImportError:  # the experiments package is optional while it is being built
+        return
+    if hasattr(experiments_cli, "register"):
+        experiments_cli.register(sub)
+
+
+def _source(args):
+    if args.synthetic is not None:
+        from learner.teacher import SyntheticSource
+
+        return SyntheticSource(separation=args.synthetic)
+    from speech.source import DatabaseSource
+
+    return DatabaseSource.from_dir(args.speech_dir)
+
+
+def _simulate(args) -> int:
+    from learner.agent import LearnerConfig
+    from learner.simulation import RunConfig, simulate_runs, summarise
+
+    try:
+        config = RunConfig(
+            learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em,
+                                  score=args.score, alpha=args.alpha,
+                                  action_selection=args.action_selection),
+            iterations=args.iterations, words_per_meaning=args.words_per_meaning,
+            mistakes=args.mistakes, buttons=args.buttons)
+        source = _source(args)
+        results = simulate_runs(config, source, runs=args.runs, seed=args.seed, jobs=args.jobs)
+    except ValueError as e:
+        print(f"parlance simulate: {e}", file=sys.stderr)
+        return 2
+    summary = summarise(results)
+    print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
+          f"em={args.em}, score={args.score}, source: {type(source).__name__}")
+    for it, (mean, sem) in summary["q_at"].items():
+        print(f"  q(goal) after {it:>4} iterations: {mean:.3f} ± {sem:.3f}")
+    for level in ("0.5", "0.9"):
+        med = summary["first_above"][level]["median"]
+        reached = summary["first_above"][level]["reached"]
+        print(f"  iterations until q(goal) > {level}: median {med if med is not None else '-'}"
+              f" ({reached}/{args.runs} runs got there)")
+    print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"config": {**vars_of(config), "runs": args.runs, "seed": args.seed,
+                                  "source": type(source).__name__, "speech_dir": args.speech_dir},
+                       "summary": summary,
+                       "q_true": [r.q_true.tolist() for r in results],
+                       "goals": [r.goal for r in results], "starts": [r.start for r in results]},
+                      f, indent=1)
+    return 0
+
+
+def vars_of(config) -> dict:
+    from dataclasses import asdict
+
+    return asdict(config)
+
+
+def _bench(args) -> int:
+    from learner.bench import bench_learner
+
+    sizes = [int(s) for s in args.sizes.split(",")]
+    rows = bench_learner(sizes, repeats=args.repeats, out=sys.stdout)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"rows": rows}, f, indent=1)
+    return 0

@@ -14,9 +14,10 @@ q is L normalised over hypotheses. Two scores are offered:
   overfitting and, as it needs only each model's running sufficient statistics, a step costs
   the same however long the history. It uses one-step (non-EM) Gaussian models.
 
-EM is warm-started: at each new step, a hypothesis's EM starts from the weights it converged
-to at the previous step (the new signal starting from its z), which is why a step usually
-needs one or two iterations. θ is always refitted from all the data.
+EM starts every step from z (theta^0 fitted on the meanings the hypothesis implies), as in
+Algorithm 2. ``warm_start=True`` starts it from the weights of the previous step instead:
+faster, but measured on speech it locks a hypothesis into an early collapsed solution (one
+meaning taking every signal) that a fresh start from z escapes, so it is off by default.
 
 Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns
 they imply) agree on every step so far share one model; classes only ever split. The
@@ -85,7 +86,7 @@ class TaskPosterior:
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-2,
-                 max_iter: int = 10):
+                 max_iter: int = 10, warm_start: bool = False):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
@@ -103,6 +104,7 @@ class TaskPosterior:
         self.em, self.score, self.alpha, self.button_error = em, score, alpha, button_error
         self.model_params = dict(model_params or {})
         self.known, self.fixed, self.tol, self.max_iter = known, fixed, tol, max_iter
+        self.warm_start = warm_start
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
         self._code_table = frame.code_table(alpha)
@@ -179,6 +181,10 @@ class TaskPosterior:
         else:
             self._log_other = self._log_other + np.log(z.sum(axis=1))
         self._cached = None
+        if self.em == "full" and learn and self.warm_start:
+            # Warm-started EM makes the weights depend on the steps at which it ran: running it
+            # at every step makes them a function of the steps alone, so a replay reproduces them.
+            self.log_likelihood()
 
     def log_likelihood(self) -> np.ndarray:
         """log L_k for every hypothesis (up to a constant shared by all)."""
@@ -206,7 +212,8 @@ class TaskPosterior:
             Zl = Z[self._learnt_steps]
             model, _, _ = fit_em(self._new_model(), *self._with_fixed(self.signals, Zl),
                                  em=self.em, tol=self.tol, max_iter=self.max_iter,
-                                 n_fixed=self._n_fixed, init=self._weights.view[c].T)
+                                 n_fixed=self._n_fixed,
+                                 init=self._weights.view[c].T if self.warm_start else None)
             with np.errstate(divide="ignore"):
                 W[self._learnt_steps] = e_step(model.log_likelihood(self.signals), np.log(Zl))
         return model, W
@@ -248,7 +255,7 @@ class TaskPosterior:
         return make_model(self.classifier, **self.model_params)
 
     def _all_signals(self) -> np.ndarray:
-        return self._with_fixed(self.signals, np.zeros((self.n_learnt, 1)))[0] if self.fixed is not None else self.signals
+        return self.signals if self.fixed is None else np.vstack([self.fixed[0], self.signals])
 
     # All Gaussian statistics are kept relative to an origin (the first signal seen), which keeps
     # the sums of x x^T well conditioned; log densities do not depend on the origin.
@@ -272,9 +279,9 @@ class TaskPosterior:
         S += w[:, :, None] * r
         SS += w[:, :, None, None] * np.outer(r, r)
 
-    def _one_step_params(self, prior_mean, prior_var):
+    def _one_step_params(self, prior_mean, prior_cov):
         """One-step means and covariances (relative to the origin) from the running statistics."""
-        return gaussian_params(*self._stats, prior_mean - self._origin, prior_var,
+        return gaussian_params(*self._stats, prior_mean - self._origin, prior_cov,
                                self._kappa, self._nu, self._tied)
 
     def _predictive_log_evidence(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -282,8 +289,8 @@ class TaskPosterior:
         if not self.n_learnt and self.fixed is None:
             return np.zeros(len(z))  # no model yet: p(x | j) is the same for every j and hypothesis
         self._ensure_statistics(x)
-        prior_mean, prior_var = gaussian_prior(self._all_signals() if self.n_learnt else self.fixed[0])
-        mu, cov = self._one_step_params(prior_mean, prior_var)
+        prior_mean, prior_cov = gaussian_prior(self._all_signals() if self.n_learnt else self.fixed[0])
+        mu, cov = self._one_step_params(prior_mean, prior_cov)
         ll = linalg.log_density_at(x - self._origin, mu, cov)  # (C, M)
         with np.errstate(divide="ignore"):
             a = ll + np.log(z)
@@ -297,7 +304,7 @@ class TaskPosterior:
         return self._log_other + self._gaussian_scores()
 
     def _gaussian_scores(self) -> np.ndarray:
-        prior_mean, prior_var = gaussian_prior(self._all_signals())
+        prior_mean, prior_cov = gaussian_prior(self._all_signals())
         if self._origin is None:
             self._origin = self._all_signals()[0].copy()
         centre = prior_mean - self._origin
@@ -313,19 +320,21 @@ class TaskPosterior:
             precision, logdet = linalg.precision_logdet(cov)
             theta = linalg.log_density_coefficients(mu, precision, logdet)
             ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
-            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_var,
+            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_cov,
                                           self._kappa, self._nu, self._tied)
 
         def refit(W):  # M-step for a stack of classes, W (c, M, n)
             st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
             N, S, SS = linalg.unpack_statistics(st, d)
-            return gaussian_params(N, S, SS, centre, prior_var, self._kappa, self._nu, self._tied)
+            return gaussian_params(N, S, SS, centre, prior_cov, self._kappa, self._nu, self._tied)
 
         self.em_iterations_ = []
         if self.em == "none":
-            ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_var))
+            ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_cov))
             return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
         weights = self._weights.view
+        if not self.warm_start:  # Algorithm 2 as written: every step's EM starts from z
+            weights[:] = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
         ll, log_prior = evaluate(*refit(weights))
         a = ll + log_z
         lse = logsumexp_meanings(a)
@@ -348,13 +357,58 @@ class TaskPosterior:
     # -- SVM and logistic regression ------------------------------------------------------------
 
     def _discriminative_scores(self) -> np.ndarray:
-        """One fit per class: Algorithm 1 with the scikit-learn model, class by class."""
-        log_z, weights = self._log_z.view, self._weights.view
-        X = self.signals
-        scores = np.empty(len(log_z))
-        for c in range(len(log_z)):
-            _, W, scores[c] = fit_em(self._new_model(), *self._with_fixed(X, np.exp(log_z[c].T)),
-                                     em=self.em, tol=self.tol, max_iter=self.max_iter,
-                                     n_fixed=self._n_fixed, init=weights[c].T)
-            weights[c] = W.T
-        return scores
+        """Algorithm 1 with the scikit-learn model for every class at once, as :func:`fit_em` does
+        class by class, sharing the fits.
+
+        A discriminative model sees only the thresholded labels y = argmax W (the paper's hard
+        threshold, II-A), so its fit, and hence p(n | z, theta), is a function of y alone:
+        classes whose labels coincide, at any EM iteration, share one scikit-learn fit. Each
+        distinct label vector of a step is fitted once, all on one precomputed kernel matrix
+        (:meth:`learner.models._Discriminative.features`); the E-steps are vectorised over classes.
+        """
+        from scipy.special import logsumexp
+
+        M = self.n_meanings
+        X, X_all = self.signals, self._all_signals()
+        fixed_y = self.fixed[1].argmax(axis=1) if self.fixed is not None else np.zeros(0, np.int64)
+        z = np.exp(self._log_z.view).transpose(0, 2, 1)               # (C, n, M), as fit_em gets it
+        with np.errstate(divide="ignore"):
+            log_z = np.log(z)
+        fits: dict[bytes, np.ndarray] = {}
+        shared = self._new_model()            # what the estimators see (the SVM's kernel), once
+        train, test = shared.features(X_all, X_all), shared.features(X, X_all)
+
+        def log_likelihoods(w: np.ndarray) -> np.ndarray:             # (c, n, M) -> (c, n, M)
+            labels, inverse = np.unique(w.argmax(axis=2), axis=0, return_inverse=True)
+            new = [u for u, y in enumerate(labels) if y.tobytes() not in fits]
+            if new:
+                full = np.hstack([np.broadcast_to(fixed_y, (len(new), len(fixed_y))), labels[new]])
+                ll = shared.log_likelihood_many(X_all, full, X, M, train, test)
+                for u, values in zip(new, ll):
+                    fits[labels[u].tobytes()] = values
+            return np.stack([fits[y.tobytes()] for y in labels])[inverse.ravel()]
+
+        def evidence(ll: np.ndarray, lz: np.ndarray) -> np.ndarray:  # Eq. 2 per class
+            return logsumexp(ll + lz, axis=2).sum(axis=1)
+
+        if self.em == "none":
+            w = normalise(z)
+        else:
+            w = self._weights.view.transpose(0, 2, 1).copy()
+        ll = log_likelihoods(w)
+        score = evidence(ll, log_z)
+        if self.em == "full":
+            active = np.arange(len(z))
+            for _ in range(self.max_iter):
+                a = ll[active] + log_z[active]
+                w[active] = np.exp(a - logsumexp(a, axis=2, keepdims=True))   # E-step
+                ll[active] = log_likelihoods(w[active])                         # M-step
+                new = evidence(ll[active], log_z[active])
+                converged = np.abs(new - score[active]) < self.tol
+                score[active] = new
+                active = active[~converged]
+                if not len(active):
+                    break
+        self._weights.data[:, :, : self.n_learnt] = w.transpose(0, 2, 1)
+        self.discriminative_fits_ = len(fits)  # distinct scikit-learn fits this update
+        return score

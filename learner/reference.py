@@ -20,15 +20,19 @@ class ReferencePosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None,
-                 tol: float = 1e-2, max_iter: int = 10):
+                 tol: float = 1e-2, max_iter: int = 10, warm_start: bool = False):
         self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
         self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
-        self.tol, self.max_iter = tol, max_iter
+        self.tol, self.max_iter, self.warm_start = tol, max_iter, warm_start
         self.steps: list[tuple] = []
         self.weights = [np.zeros((0, len(frame.meanings))) for _ in range(optimal.shape[0])]
+        self._prequential = np.zeros(optimal.shape[0])  # running sum, and how many signals it covers
+        self._scored = 1
 
     def add_step(self, state, action, next_state, signal=None, button=None) -> None:
         self.steps.append((state, action, next_state, signal, button))
+        if self.em == "full" and signal is not None and self.warm_start:
+            self.log_likelihood()  # EM is warm-started at every step, as in the fast path
 
     def _z(self, k: int) -> np.ndarray:
         table = self.frame.code_table(self.alpha)
@@ -49,17 +53,21 @@ class ReferencePosterior:
             z = self._z(k)
             total = float(np.log(z[other].sum(axis=1)).sum())
             if words and self.score == "batch":
-                init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
+                init = None
+                if self.warm_start:
+                    init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
                 _, self.weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
                                                 max_iter=self.max_iter, init=init)
                 total += ev
-            elif words:  # prequential: each signal scored by the one-step model of those before it
-                for t in range(1, len(words)):
+            elif words:  # prequential: each new signal scored by the one-step model of those before it
+                for t in range(self._scored, len(words)):
                     model = self._model().fit(X[:t], normalise(z[words[:t]]))
                     ll = model.log_likelihood(X[t : t + 1])[0]
                     with np.errstate(divide="ignore"):
-                        total += float(logsumexp(ll + np.log(z[words[t]])))
+                        self._prequential[k] += float(logsumexp(ll + np.log(z[words[t]])))
+                total += self._prequential[k]
             out[k] = total
+        self._scored = max(self._scored, len(words))
         return out
 
     def _model(self):

@@ -64,3 +64,41 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     model = learner.reusable_model() if learner.posterior_.observed else None
     return RunResult(q_true, actions, start, goal, words, model, int(np.argmax(posterior)),
                      float(posterior.max()))
+
+
+def _one_run(config: RunConfig, source, seed_seq: np.random.SeedSequence) -> RunResult:
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # small matrices on few cores: threaded BLAS only fights itself
+        return run(config, source, np.random.default_rng(seed_seq))
+
+
+def simulate_runs(config: RunConfig, source, runs: int, seed: int = 0, jobs: int = -1) -> list[RunResult]:
+    """``runs`` independent runs, spread over processes with joblib (any joblib backend works)."""
+    from joblib import Parallel, delayed
+
+    seeds = np.random.SeedSequence(seed).spawn(runs)
+    if jobs == 1 or runs == 1:
+        return [_one_run(config, source, s) for s in seeds]
+    return Parallel(n_jobs=jobs)(delayed(_one_run)(config, source, s) for s in seeds)
+
+
+def first_above(q: np.ndarray, level: float) -> int | None:
+    """The first iteration (1-based) after which q exceeds ``level``, or None."""
+    hits = np.flatnonzero(q > level)
+    return int(hits[0]) + 1 if len(hits) else None
+
+
+def summarise(results: list[RunResult]) -> dict:
+    q = np.array([r.q_true for r in results])
+    n, T = q.shape
+    checkpoints = sorted({c for c in (10, 25, 50, 100, 200, 400, T) if c <= T})
+    sem = lambda x: float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
+    out = {"q_at": {c: (float(q[:, c - 1].mean()), sem(q[:, c - 1])) for c in checkpoints},
+           "first_above": {}, "confidently_wrong": int(sum(r.confidently_wrong for r in results))}
+    for level in (0.5, 0.9):
+        hits = [first_above(row, level) for row in q]
+        got = [h for h in hits if h is not None]
+        out["first_above"][str(level)] = {"median": float(np.median(got)) if got else None,
+                                          "reached": len(got), "per_run": hits}
+    return out

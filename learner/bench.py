@@ -1,0 +1,89 @@
+"""`parlance bench learner`: one learner update (a new step in, updated q out), vectorised
+engine against the plain reference loop, for histories of m steps."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from learner.agent import Learner, LearnerConfig
+from learner.frames import FEEDBACK
+from learner.posterior import TaskPosterior
+from learner.reference import ReferencePosterior
+from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+
+VARIANTS = {
+    "gaussian-onestep": dict(em="none", score="batch"),
+    "gaussian-em": dict(em="full", score="batch"),
+    "gaussian-prequential": dict(em="none", score="prequential"),
+}
+
+
+def teaching_history(n_steps: int, seed: int = 0) -> tuple[list[tuple], int]:
+    """A realistic history: an epsilon-greedy learner taught feedback with one synthetic word per meaning."""
+    rng = np.random.default_rng(seed)
+    source = SyntheticSource(seed=seed)
+    learner = Learner(LearnerConfig(em="none", score="prequential"))
+    goal, state = int(rng.integers(624)), int(rng.integers(624))
+    teacher = SimulatedTeacher(FEEDBACK, learner.optimal[goal], assign_words(FEEDBACK, source.words, 1, rng), source)
+    steps = []
+    for _ in range(n_steps):
+        action = learner.choose_action(state, rng)
+        nxt = int(learner.world.next_state[state, action])
+        answer = teacher.answer(state, action, nxt, rng)
+        learner.observe(state, action, nxt, answer.signal, answer.button)
+        steps.append((state, action, nxt, answer.signal, None))
+        state = nxt
+    return steps, goal
+
+
+def _timed(f) -> float:
+    t = time.perf_counter()
+    f()
+    return (time.perf_counter() - t) * 1e3
+
+
+def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
+    from threadpoolctl import threadpool_limits
+
+    sizes = sorted(sizes)
+    steps, _ = teaching_history(sizes[-1] + repeats + 1)
+    optimal = Learner().optimal
+    rows = []
+    with threadpool_limits(1):
+        for name, options in VARIANTS.items():
+            fast = TaskPosterior(optimal, FEEDBACK, **options)
+            done = 0
+            for m in sizes:
+                while done < m:
+                    fast.add_step(*steps[done])
+                    done += 1
+                fast.log_likelihood()
+                times = []
+                for _ in range(repeats):
+                    times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
+                    done += 1
+                # The reference gets the same history and the state a step needs (EM's warm-start
+                # weights; the prequential running sums), then does the same update by refitting
+                # every hypothesis from scratch. Only its time is used here: the tests check
+                # that both give the same q.
+                ref = ReferencePosterior(optimal, FEEDBACK, **options)
+                for st in steps[: done - 1]:
+                    ref.add_step(*st)
+                if options["em"] == "full":
+                    ref.weights = [fast._weights.view[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
+                                   for k in range(len(optimal))]
+                if options["score"] == "prequential":
+                    ref._scored = done - 1
+                ref_ms = _timed(lambda: (ref.add_step(*steps[done - 1]), ref.log_likelihood()))
+                fast_ms = float(np.median(times))
+                row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
+                       "reference_ms": round(ref_ms, 1), "ratio": round(ref_ms / fast_ms, 1),
+                       "classes": int(fast.n_classes)}
+                rows.append(row)
+                if out is not None:
+                    print(f"{name:22s} m={m:4d}  fast {fast_ms:8.2f} ms  reference {ref_ms:9.1f} ms  "
+                          f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
+    return rows
+

@@ -1,0 +1,70 @@
+"""Learning outcomes of whole simulated teaching sessions (seeded, synthetic words)."""
+
+import numpy as np
+import pytest
+
+from learner.agent import Learner, LearnerConfig
+from learner.simulation import RunConfig, first_above, run, simulate_runs, summarise
+from learner.teacher import SyntheticSource
+
+SEPARATED = SyntheticSource(separation=6.0, seed=0)
+
+
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+@pytest.mark.parametrize("em", ["full", "none"])
+def test_well_separated_words_teach_the_task_within_150_iterations(frame, em):
+    result = run(RunConfig(LearnerConfig(frame=frame, em=em), iterations=150), SEPARATED,
+                 np.random.default_rng(3))
+    assert result.q_true.max() > 0.9
+    assert first_above(result.q_true, 0.9) <= 150
+    assert result.best_goal == result.goal
+
+
+@pytest.mark.parametrize("score", ["batch", "prequential"])
+def test_words_whose_clusters_coincide_leave_the_belief_spread(score):
+    same = SyntheticSource(separation=0.0, seed=1)  # every word sounds the same
+    em = "full" if score == "batch" else "none"
+    for seed in range(2):
+        result = run(RunConfig(LearnerConfig(em=em, score=score), iterations=100), same,
+                     np.random.default_rng(seed))
+        assert result.final_confidence < 0.9  # no hypothesis is confidently chosen
+        assert result.q_true.max() < 0.1      # and the taught one is never singled out
+
+
+def test_known_buttons_alone_learn_the_task():
+    config = RunConfig(LearnerConfig(use_words=False), iterations=120, buttons=1.0)
+    result = run(config, SEPARATED, np.random.default_rng(4))
+    assert result.best_goal == result.goal and result.final_confidence > 0.9
+    assert result.model is None  # no word was spoken, so there is nothing to reuse
+
+
+def test_a_frozen_reused_model_learns_a_second_task_faster():
+    first = run(RunConfig(LearnerConfig(), iterations=120), SEPARATED, np.random.default_rng(5))
+    assert first.best_goal == first.goal
+    second = run(RunConfig(LearnerConfig(), iterations=120), SEPARATED, np.random.default_rng(6),
+                 words=first.words, reused=first.model)
+    assert second.best_goal == second.goal
+    assert first_above(second.q_true, 0.9) < first_above(first.q_true, 0.9)
+
+
+def test_an_adapted_reused_model_also_learns_the_second_task():
+    first = run(RunConfig(LearnerConfig(em="none"), iterations=100), SEPARATED, np.random.default_rng(5))
+    config = RunConfig(LearnerConfig(em="none", adapt_reused=True), iterations=60)
+    second = run(config, SEPARATED, np.random.default_rng(6), words=first.words, reused=first.model)
+    assert second.best_goal == second.goal and second.final_confidence > 0.9
+
+
+def test_runs_are_reproducible_and_summarised():
+    config = RunConfig(LearnerConfig(em="none"), iterations=30)
+    a = simulate_runs(config, SEPARATED, runs=2, seed=11, jobs=1)
+    b = simulate_runs(config, SEPARATED, runs=2, seed=11, jobs=1)
+    assert all(np.array_equal(x.q_true, y.q_true) for x, y in zip(a, b))
+    assert a[0].goal != a[1].goal or a[0].start != a[1].start
+    summary = summarise(a)
+    assert set(summary["first_above"]) == {"0.5", "0.9"} and 30 in summary["q_at"]
+
+
+def test_a_reused_model_must_come_from_the_same_frame():
+    first = run(RunConfig(LearnerConfig(em="none"), iterations=10), SEPARATED, np.random.default_rng(1))
+    with pytest.raises(ValueError, match="frame"):
+        Learner(LearnerConfig(frame="guidance"), reused=first.model)
