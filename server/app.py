@@ -1,0 +1,144 @@
+"""The FastAPI application: wiring only. `create_app(settings)` builds it; its lifespan opens the
+session store, warms up speech, starts the 3D scene (when enabled) and puts the
+`TeachingService` on ``app.state`` for the routes' dependency.
+
+Errors are part of the interface: the exceptions of `sessions`, `speech` and the service become
+4xx answers ``{"detail": "<a sentence for the person>"}`` here, in one place.
+"""
+
+from __future__ import annotations
+
+import pathlib
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from server import routes, scene_routes
+from server.limits import BodyLimit
+from server.service import BadRequest, TeachingService
+from server.settings import Settings
+from sessions import ArchiveError, SessionError, SessionStore, StepConflict
+from sessions.errors import ModelNotFound, NoRecording, SessionNotFound, StepNotFound
+from speech.errors import AudioError
+
+DESCRIPTION = """Teach a robot arm a pick-and-place task with your own words.
+
+Start a session (`POST /api/sessions`); the robot performs an action. Answer it
+(`POST /api/sessions/{id}/instructions` with the session's `step`, a recording and/or a button);
+the robot learns from the answer, performs its next action and answers with its belief.
+"""
+
+
+def create_app(settings: Settings | None = None, *, service: TeachingService | None = None) -> FastAPI:
+    """The app. ``service`` (tests) replaces the one the lifespan would build."""
+    settings = settings or Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        scene = None
+        store = None
+        if service is None:
+            from speech.features import SignalExtractor
+
+            store = SessionStore(settings.data_dir).open()
+            extractor = SignalExtractor.default()
+            if settings.warm_up:
+                extractor.warm_up()
+            if settings.scene:
+                from server.scene import SceneServer
+
+                scene = SceneServer(port=settings.viser_port, host=settings.host)
+                app.state.viser_port = scene.start()
+            app.state.service = TeachingService(store, extractor, scene=scene)
+        else:
+            app.state.service = service
+        app.state.scene = scene
+        try:
+            yield
+        finally:
+            if scene is not None:
+                scene.stop()
+            if store is not None:
+                store.close()
+
+    app = FastAPI(title="Parlance", description=DESCRIPTION, version=routes._version(),
+                  lifespan=lifespan)
+    app.state.settings = settings
+    app.state.viser_port = None
+    app.add_middleware(BodyLimit)
+    _add_error_handlers(app)
+    app.include_router(routes.router)
+    app.include_router(scene_routes.router)
+    # Last: everything the API does not answer is the page.
+    app.mount("/", StaticFiles(directory=_webui_dir(), html=True), name="webui")
+    return app
+
+
+def _webui_dir() -> str:
+    """The installed `webui` package's folder (a real directory: it ships in the wheel)."""
+    import webui
+
+    if getattr(webui, "__file__", None):
+        return str(pathlib.Path(webui.__file__).parent)
+    return str(next(iter(webui.__path__)))  # pragma: no cover - a namespace package
+
+
+_STATUS = (
+    (SessionNotFound, 404), (StepNotFound, 404), (NoRecording, 404), (ModelNotFound, 404),
+    (StepConflict, 409),
+    (AudioError, 422), (ArchiveError, 422), (BadRequest, 422),
+    (SessionError, 503),
+)
+
+
+def _add_error_handlers(app: FastAPI) -> None:
+    for exc_type, code in _STATUS:
+        app.add_exception_handler(exc_type, _handler(code))
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+
+
+def _handler(code: int):
+    async def handle(request: Request, exc: Exception) -> JSONResponse:
+        return JSONResponse({"detail": str(exc)}, status_code=code)
+
+    return handle
+
+
+async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    """One sentence naming each field at fault, instead of pydantic's list of dicts."""
+    parts = []
+    for error in exc.errors():
+        loc = [str(x) for x in error.get("loc", ()) if x not in ("body", "query", "path", "form")]
+        field = ".".join(loc)
+        msg = error.get("msg", "is invalid")
+        if error.get("type") == "missing":
+            parts.append(f"the field '{field}' is missing")
+        elif error.get("type") == "json_invalid":
+            parts.append("the body is not valid JSON")
+        elif field:
+            parts.append(f"'{field}': {msg}")
+        else:
+            parts.append(msg)
+    detail = "The request is not valid: " + "; ".join(parts) + "."
+    if "/instructions" in request.url.path:
+        detail += (" Send a multipart form with 'step' (the session's step) and an 'audio' "
+                   "file and/or a 'button'.")
+    return JSONResponse({"detail": detail, "errors": _jsonable(exc.errors())}, status_code=422)
+
+
+async def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    detail = exc.detail
+    if exc.status_code == 400 and request.method == "POST":
+        detail = (f"The request body could not be read as a multipart form ({detail}). Send "
+                  "multipart/form-data fields, e.g. 'step', 'audio' and 'button'.")
+    return JSONResponse({"detail": detail}, status_code=exc.status_code, headers=exc.headers)
+
+
+def _jsonable(errors: list[dict]) -> list[dict]:
+    return [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg", "")),
+             "type": str(e.get("type", ""))} for e in errors]

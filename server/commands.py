@@ -1,0 +1,175 @@
+"""`parlance serve` (the product's main command) and `parlance bench server`."""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import json
+import os
+import pathlib
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def register(sub, bench) -> None:
+    serve = sub.add_parser(
+        "serve", help="start the teaching server (web page, API and 3D scene)",
+        description="Start Parlance: the teaching page and its API at http://HOST:PORT/ "
+        "(API documentation at /docs) and the 3D scene.",
+    )
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to listen on (default: 127.0.0.1, this computer only)")
+    serve.add_argument("--port", type=int, default=8000, help="HTTP port (default: 8000)")
+    serve.add_argument("--data-dir", type=pathlib.Path, default=pathlib.Path("parlance-data"),
+                       help="where sessions are stored (default: ./parlance-data)")
+    serve.add_argument("--ssl-keyfile", type=pathlib.Path, help="TLS key (serve over HTTPS)")
+    serve.add_argument("--ssl-certfile", type=pathlib.Path, help="TLS certificate (with --ssl-keyfile)")
+    serve.add_argument("--viser-port", type=int, default=8080,
+                       help="port of the 3D scene (default: 8080; the next free one if busy)")
+    serve.add_argument("--no-scene", action="store_true", help="do not start the 3D scene")
+    serve.set_defaults(func=serve_command)
+
+    b = bench.add_parser(
+        "server", help="time answers through the HTTP API",
+        description="Start a server on a free port, teach it through the API with recordings "
+        "from the shipped speech database and print the median and p95 time from instruction "
+        "POST to response, and the start-up time until /api/config answers.",
+    )
+    b.add_argument("--steps", type=int, default=300, help="answers to time (default: 300)")
+    b.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
+    b.set_defaults(func=bench_command)
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def serve_command(args: argparse.Namespace) -> int:
+    if (args.ssl_keyfile is None) != (args.ssl_certfile is None):
+        print("parlance serve: give both --ssl-keyfile and --ssl-certfile, or neither.",
+              file=sys.stderr)
+        return 2
+    for path in (args.ssl_keyfile, args.ssl_certfile):
+        if path is not None and not path.is_file():
+            print(f"parlance serve: there is no file {path}.", file=sys.stderr)
+            return 2
+    https = args.ssl_keyfile is not None
+    if not is_loopback(args.host):
+        print(f"Listening on {args.host}: anyone who can reach this computer on the network can "
+              "open the page and teach (and listen to the recordings).", file=sys.stderr)
+        if not https:
+            print("Browsers give the microphone to a page only over HTTPS (or on localhost): "
+                  "from another computer, words will not record. Start with --ssl-keyfile and "
+                  "--ssl-certfile to serve over HTTPS.", file=sys.stderr)
+
+    import uvicorn
+
+    from server.app import create_app
+    from server.settings import Settings
+
+    settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
+                        viser_port=args.viser_port)
+    app = create_app(settings)
+    shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host
+    scheme = "https" if https else "http"
+    print(f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
+          f"sessions are stored in {args.data_dir.resolve()}", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning",
+                ssl_keyfile=str(args.ssl_keyfile) if https else None,
+                ssl_certfile=str(args.ssl_certfile) if https else None)
+    return 0
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
+                 extra: tuple[str, ...] = ("--no-scene",)) -> tuple[subprocess.Popen, float]:
+    """Start ``parlance serve`` as a child process; return it and the seconds until
+    /api/config answered. Raises RuntimeError if it dies or does not answer in time."""
+    import httpx
+
+    command = [sys.executable, "-m", "server.cli", "serve", "--port", str(port),
+               "--data-dir", str(data_dir), *extra]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    url = f"http://127.0.0.1:{port}/api/config"
+    while True:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the server exited with code {proc.returncode}: "
+                               f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
+        try:
+            if httpx.get(url, timeout=1.0).status_code == 200:
+                return proc, time.perf_counter() - t0
+        except httpx.TransportError:
+            pass
+        if time.perf_counter() - t0 > timeout:
+            proc.kill()
+            raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
+        time.sleep(0.05)
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    import httpx
+    import numpy as np
+
+    from server.scripted import ScriptedTeacher
+    from speech.database import SpeechDatabase, shipped_database_dir
+
+    database = SpeechDatabase(shipped_database_dir())
+    with tempfile.TemporaryDirectory(prefix="parlance-bench-") as tmp:
+        port = free_port()
+        proc, startup = start_server(pathlib.Path(tmp), port)
+        try:
+            with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60.0) as client:
+                goal = 17
+                session = client.post("/api/sessions", json={
+                    "frame": "feedback", "modality": "words", "seed": 0, "secret_goal": goal,
+                }).raise_for_status().json()
+                teacher = ScriptedTeacher(client, "feedback", goal, database=database, seed=0)
+                lesson = teacher.teach(session, until=None, max_steps=args.steps)
+        finally:
+            stop_server(proc)
+    ms = np.array(lesson.seconds) * 1000.0
+    figures = {
+        "steps": len(ms),
+        "p50_ms": round(float(np.median(ms)), 2),
+        "p95_ms": round(float(np.percentile(ms, 95)), 2),
+        "max_ms": round(float(ms.max()), 2),
+        "last50_p95_ms": round(float(np.percentile(ms[-50:], 95)), 2),
+        "startup_s": round(startup, 3),
+        "final_confidence": round(float(lesson.last["belief"]["confidence"]), 4),
+        "final_secret_p": round(float(lesson.last["secret_p"]), 4),
+        "cpus": os.cpu_count(),
+    }
+    print(f"parlance bench server: {figures['steps']} answers through the HTTP API "
+          "(feedback frame, words, recordings from the shipped speech database)")
+    print(f"  instruction POST -> response: median {figures['p50_ms']:.1f} ms, "
+          f"p95 {figures['p95_ms']:.1f} ms (target <= 150 ms), max {figures['max_ms']:.1f} ms, "
+          f"p95 of the last 50 {figures['last50_p95_ms']:.1f} ms")
+    print(f"  start-up until /api/config answers: {figures['startup_s']:.2f} s (target <= 10 s)")
+    print(f"  after {figures['steps']} steps: confidence {figures['final_confidence']:.3f}, "
+          f"p(secret goal) {figures['final_secret_p']:.3f}")
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2) + "\n")
+    return 0

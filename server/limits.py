@@ -1,0 +1,76 @@
+"""A cap on request bodies, enforced while they stream in (ASGI middleware).
+
+A body whose Content-Length is over the cap is refused before a byte of it is read; a body
+without one (chunked) is counted as it arrives and refused as soon as it passes the cap.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+from starlette.exceptions import HTTPException
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from server.settings import MAX_FORM_OVERHEAD, MAX_IMPORT_BYTES, MAX_JSON_BYTES, MAX_UPLOAD_BYTES
+
+_INSTRUCTIONS = re.compile(r"^/api/sessions/[^/]+/instructions/?$")
+
+
+def limit_for(path: str) -> tuple[int, str]:
+    """(cap in bytes, message when over it) for a request path."""
+    if _INSTRUCTIONS.match(path):
+        return MAX_UPLOAD_BYTES + MAX_FORM_OVERHEAD, (
+            f"The recording is larger than {MAX_UPLOAD_BYTES // 2**20} MB; a teaching word "
+            "should be a short recording (under 10 seconds)."
+        )
+    if path.rstrip("/") == "/api/sessions/import":
+        return MAX_IMPORT_BYTES, (
+            f"The session archive is larger than {MAX_IMPORT_BYTES // 2**20} MB; it is refused."
+        )
+    return MAX_JSON_BYTES, f"The request body is larger than {MAX_JSON_BYTES // 2**20} MB."
+
+
+class BodyLimit:
+    def __init__(self, app: ASGIApp):
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS"):
+            return await self.app(scope, receive, send)
+        cap, message = limit_for(scope["path"])
+        length = _content_length(scope)
+        if length is not None and length > cap:
+            return await _too_large(send, message)
+        seen = 0
+
+        async def counted() -> Message:
+            nonlocal seen
+            msg = await receive()
+            if msg["type"] == "http.request":
+                seen += len(msg.get("body", b""))
+                if seen > cap:
+                    # Raised inside body parsing: FastAPI lets HTTPExceptions through as they are.
+                    raise HTTPException(status_code=413, detail=message)
+            return msg
+
+        await self.app(scope, counted, send)
+
+
+def _content_length(scope: Scope) -> int | None:
+    for key, value in scope.get("headers", ()):
+        if key == b"content-length":
+            try:
+                return int(value)
+            except ValueError:
+                return None
+    return None
+
+
+async def _too_large(send: Send, message: str) -> None:
+    body = json.dumps({"detail": message}).encode()
+    await send({"type": "http.response.start", "status": 413,
+                "headers": [(b"content-type", b"application/json"),
+                            (b"content-length", str(len(body)).encode()),
+                            (b"connection", b"close")]})
+    await send({"type": "http.response.body", "body": body})

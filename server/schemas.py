@@ -1,0 +1,168 @@
+"""Request and response shapes of the HTTP API (pydantic), so /docs documents them."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+FrameName = Literal["feedback", "guidance"]
+Modality = Literal["words", "buttons", "both"]
+ActionName = Literal["left", "right", "grasp", "release"]
+ColourName = Literal["red", "green", "blue"]
+
+MAX_NAME_LENGTH = 100
+
+
+class StateIn(BaseModel):
+    """A world state written out: the arm's position, the held cube and four stacks."""
+
+    model_config = ConfigDict(extra="forbid")
+    arm: int = Field(ge=0, le=3, description="Arm position, 0 (teacher's left) to 3.")
+    held: ColourName | None = Field(None, description="The cube in the gripper, or null.")
+    stacks: list[list[ColourName]] = Field(
+        min_length=4, max_length=4, description="Four stacks of cubes, each listed bottom first."
+    )
+
+
+class StateOut(BaseModel):
+    index: int = Field(description="The state's number, 0..623.")
+    arm: int
+    held: ColourName | None
+    stacks: list[list[ColourName]]
+
+
+class SessionCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    frame: FrameName = Field(description="What the teacher's words mean: feedback "
+                             "(correct/wrong) or guidance (which action to do next).")
+    modality: Modality = Field(description="How the teacher answers: spoken words, the "
+                               "frame's known buttons, or both.")
+    name: str | None = Field(None, max_length=MAX_NAME_LENGTH)
+    reuse_from: str | None = Field(
+        None, description="A session (same frame) whose learnt words this session reuses."
+    )
+    seed: int | None = Field(None, ge=0, lt=2**63, description="Seeds the start state and the "
+                             "robot's choices; random when omitted.")
+    secret_goal: int | StateIn | None = Field(
+        None, description="The goal the teacher has in mind (index or state). Stored for an "
+        "honest progress measure; never given to the learner.",
+    )
+
+    @field_validator("name")
+    @classmethod
+    def _strip(cls, v: str | None) -> str | None:
+        if v is not None:
+            v = v.strip()
+            if not v:
+                raise ValueError("a session name cannot be empty")
+        return v
+
+
+class SessionRename(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(min_length=1, max_length=MAX_NAME_LENGTH)
+
+    @field_validator("name")
+    @classmethod
+    def _strip(cls, v: str) -> str:
+        v = v.strip()
+        if not v:
+            raise ValueError("a session name cannot be empty")
+        return v
+
+
+class GoalProbability(BaseModel):
+    goal: StateOut
+    p: float
+
+
+class Belief(BaseModel):
+    top: list[GoalProbability] = Field(description="The 5 most likely goals, most likely first.")
+    confidence: float = Field(description="The probability of the most likely goal.")
+
+
+class BeliefPoint(BaseModel):
+    step: int = Field(description="Answered steps when this was measured (1 after step 0).")
+    confidence: float
+    secret_p: float | None
+
+
+class Shown(BaseModel):
+    """What the robot did when asked to show its goal."""
+
+    start: StateOut
+    actions: list[ActionName]
+    goal: StateOut
+
+
+class Session(BaseModel):
+    id: str
+    name: str
+    frame: FrameName
+    modality: Modality
+    seed: int
+    step: int = Field(description="Steps answered so far; answer the current action with this "
+                      "number as `step`.")
+    previous_state: StateOut = Field(description="The state before the action just performed.")
+    action: ActionName = Field(description="The action the robot just performed, awaiting an answer.")
+    state: StateOut = Field(description="The state the action led to.")
+    belief: Belief
+    buttons: list[str] = Field(description="The buttons this session accepts (empty: words only).")
+    words: bool = Field(description="Whether this session accepts recordings.")
+    reused_from: str | None
+    secret_goal: StateOut | None
+    secret_p: float | None = Field(description="The learner's probability of the secret goal.")
+    belief_history: list[BeliefPoint]
+    created: float
+    updated: float
+    shown: Shown | None = Field(None, description="Only in the answer to POST .../goal.")
+
+
+class SessionSummary(BaseModel):
+    id: str
+    name: str
+    frame: FrameName
+    modality: Modality
+    step: int
+    reused_from: str | None
+    confidence: float | None = Field(description="After the last answered step (null before).")
+    created: float
+    updated: float
+
+
+class Step(BaseModel):
+    n: int
+    action: ActionName
+    previous_state: StateOut
+    state: StateOut
+    button: str | None
+    has_audio: bool
+    audio_url: str | None
+    meaning: str = Field(description="The meaning the current most likely hypothesis gives it.")
+    meaning_p: dict[str, float]
+    confidence: float = Field(description="The top goal probability right after this step.")
+    secret_p: float | None
+    time: float
+
+
+class Limits(BaseModel):
+    max_upload_bytes: int
+    max_import_bytes: int
+    max_audio_seconds: float
+    max_name_length: int
+
+
+class Config(BaseModel):
+    version: str
+    frames: dict[str, list[str]] = Field(description="Each frame's meanings (= its buttons).")
+    actions: list[str]
+    colours: list[str]
+    modalities: list[str]
+    n_states: int
+    limits: Limits
+    viser_port: int | None = Field(description="The 3D scene's port (null when disabled).")
+
+
+class Problem(BaseModel):
+    detail: str = Field(description="What went wrong, in a sentence for the person.")

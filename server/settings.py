@@ -1,0 +1,25 @@
+"""The server's settings: what `parlance serve` is told, in one typed object."""
+
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass
+
+MAX_UPLOAD_BYTES = 5 * 2**20
+"""A recording larger than 5 MB is refused before it is read (a word is ~100 kB as WAV)."""
+MAX_IMPORT_BYTES = 200 * 2**20
+"""A session archive holds every recording of a session: allow a few thousand words."""
+MAX_FORM_OVERHEAD = 64 * 2**10
+"""Room for the multipart boundaries and the small fields next to the recording."""
+MAX_JSON_BYTES = 1 * 2**20
+
+
+@dataclass(frozen=True)
+class Settings:
+    data_dir: pathlib.Path = pathlib.Path("parlance-data")
+    host: str = "127.0.0.1"
+    scene: bool = False
+    """Start the viser 3D scene (``parlance serve`` does; tests do not)."""
+    viser_port: int = 8080
+    warm_up: bool = True
+    """Compile the speech kernels before answering (the first word is then as fast as the rest)."""

@@ -1,0 +1,421 @@
+"""The session store: one SQLite file (WAL mode) holding sessions, steps and instruction models.
+
+Durability: every write is one transaction, committed (``synchronous=FULL``) before the method
+returns, so whatever the server acknowledged survives the process being killed at any moment.
+Answering a step is a compare-and-set on the session's step counter inside that transaction:
+of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
+
+The schema version lives in SQLite's ``user_version``; a file written by a newer Parlance is
+refused rather than misread.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import sqlite3
+import threading
+import time
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+from sessions.errors import (
+    ModelNotFound, NoRecording, SessionError, SessionNotFound, StepConflict, StepNotFound,
+)
+from sessions.records import NewStep, Pending, SessionRecord, StepRecord
+
+SCHEMA_VERSION = 1
+DATABASE_NAME = "parlance.sqlite3"
+
+_SCHEMA = """
+CREATE TABLE instruction_models (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    source_session TEXT,            -- the session it was learnt in (may since be deleted)
+    goal INTEGER,                   -- the hypothesis it belongs to
+    frame TEXT NOT NULL,
+    model TEXT NOT NULL,            -- JSON, ReusedModel.to_dict()
+    created REAL NOT NULL
+);
+CREATE TABLE sessions (
+    id TEXT PRIMARY KEY,
+    name TEXT NOT NULL,
+    frame TEXT NOT NULL,
+    modality TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    start_state INTEGER NOT NULL,
+    secret_goal INTEGER,
+    reused_from TEXT,
+    reused_model_id INTEGER REFERENCES instruction_models(id),
+    step INTEGER NOT NULL,          -- answered steps, also the number of the pending step
+    previous_state INTEGER NOT NULL,
+    action INTEGER NOT NULL,
+    state INTEGER NOT NULL,
+    shows INTEGER NOT NULL DEFAULT 0,
+    created REAL NOT NULL,
+    updated REAL NOT NULL
+);
+CREATE TABLE steps (
+    session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+    n INTEGER NOT NULL,
+    previous_state INTEGER NOT NULL,
+    action INTEGER NOT NULL,
+    state INTEGER NOT NULL,
+    button TEXT,
+    signal BLOB,                    -- float64 little-endian, 20 values
+    audio BLOB,                     -- the recording exactly as uploaded
+    audio_type TEXT,
+    time REAL NOT NULL,
+    confidence REAL NOT NULL,
+    secret_p REAL,
+    PRIMARY KEY (session_id, n)
+);
+"""
+
+_SESSION_COLUMNS = (
+    "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
+    "step, previous_state, action, state, shows, created, updated"
+)
+_STEP_COLUMNS = (
+    "n, previous_state, action, state, button, signal, audio IS NOT NULL, audio_type, time, "
+    "confidence, secret_p"
+)
+
+
+class SessionStore:
+    """Sessions in ``data_dir/parlance.sqlite3``. Thread-safe: one connection behind a lock
+    (SQLite serialises writers anyway, and every operation here takes well under a millisecond
+    apart from the fsync of a commit)."""
+
+    def __init__(self, data_dir: str | os.PathLike):
+        self.data_dir = pathlib.Path(data_dir)
+        self.path = self.data_dir / DATABASE_NAME
+        self._lock = threading.RLock()
+        self._conn: sqlite3.Connection | None = None
+
+    # --- lifecycle ------------------------------------------------------------------------
+
+    def open(self) -> "SessionStore":
+        try:
+            self.data_dir.mkdir(parents=True, exist_ok=True)
+            conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
+        except (OSError, sqlite3.Error) as exc:
+            raise SessionError(f"Cannot open the data directory {self.data_dir}: {exc}") from exc
+        conn.execute("PRAGMA journal_mode=WAL")
+        conn.execute("PRAGMA synchronous=FULL")
+        conn.execute("PRAGMA foreign_keys=ON")
+        conn.execute("PRAGMA busy_timeout=5000")
+        version = conn.execute("PRAGMA user_version").fetchone()[0]
+        if version == 0:
+            with _transaction(conn):
+                if conn.execute("PRAGMA user_version").fetchone()[0] == 0:
+                    for statement in _SCHEMA.split(";"):
+                        if statement.strip():
+                            conn.execute(statement)
+                    conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
+        elif version > SCHEMA_VERSION:
+            conn.close()
+            raise SessionError(
+                f"The sessions in {self.path} were written by a newer Parlance (schema "
+                f"{version}, this one reads {SCHEMA_VERSION}); upgrade Parlance or use another "
+                "--data-dir."
+            )
+        self._conn = conn
+        return self
+
+    def close(self) -> None:
+        with self._lock:
+            if self._conn is not None:
+                self._conn.close()
+                self._conn = None
+
+    def __enter__(self) -> "SessionStore":
+        return self.open() if self._conn is None else self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def schema_version(self) -> int:
+        with self._lock:
+            return self._db.execute("PRAGMA user_version").fetchone()[0]
+
+    @property
+    def _db(self) -> sqlite3.Connection:
+        if self._conn is None:
+            raise RuntimeError("the session store is not open")
+        return self._conn
+
+    @contextmanager
+    def _write(self) -> Iterator[sqlite3.Connection]:
+        with self._lock, _transaction(self._db) as conn:
+            yield conn
+
+    # --- sessions -------------------------------------------------------------------------
+
+    def create(self, *, frame: str, modality: str, seed: int, start_state: int, pending: Pending,
+               name: str | None = None, secret_goal: int | None = None,
+               reused_from: str | None = None, reused_model_id: int | None = None,
+               session_id: str | None = None, created: float | None = None) -> SessionRecord:
+        """A new session waiting for the answer to step 0 (``pending``)."""
+        now = time.time()
+        session_id = session_id or uuid.uuid4().hex[:12]
+        with self._write() as db:
+            if name is None:
+                count = db.execute("SELECT COUNT(*) FROM sessions").fetchone()[0]
+                name = f"Session {count + 1}"
+            db.execute(
+                f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 0, ?, ?, ?, 0, ?, ?)",
+                (session_id, name, frame, modality, int(seed), int(start_state), _opt_int(secret_goal),
+                 reused_from, reused_model_id, int(pending.previous_state), int(pending.action),
+                 int(pending.state), created or now, now),
+            )
+        return self.get(session_id)
+
+    def get(self, session_id: str) -> SessionRecord:
+        with self._lock:
+            row = self._db.execute(
+                f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE id = ?", (session_id,)
+            ).fetchone()
+        if row is None:
+            raise SessionNotFound(session_id)
+        return _session(row)
+
+    def list(self) -> list[SessionRecord]:
+        with self._lock:
+            rows = self._db.execute(
+                f"SELECT {_SESSION_COLUMNS} FROM sessions ORDER BY created, rowid"
+            ).fetchall()
+        return [_session(r) for r in rows]
+
+    def rename(self, session_id: str, name: str) -> SessionRecord:
+        with self._write() as db:
+            cur = db.execute("UPDATE sessions SET name = ?, updated = ? WHERE id = ?",
+                             (name, time.time(), session_id))
+            if cur.rowcount == 0:
+                raise SessionNotFound(session_id)
+        return self.get(session_id)
+
+    def delete(self, session_id: str) -> None:
+        """The session and all its steps. Instruction models learnt in it stay (sessions that
+        reused them still replay)."""
+        with self._write() as db:
+            cur = db.execute("DELETE FROM sessions WHERE id = ?", (session_id,))
+            if cur.rowcount == 0:
+                raise SessionNotFound(session_id)
+
+    # --- steps ----------------------------------------------------------------------------
+
+    def record_step(self, session_id: str, step: NewStep, pending: Pending) -> SessionRecord:
+        """Store the answer to step ``step.n`` and the robot's next step, atomically.
+
+        Raises `StepConflict` unless the session waits for exactly step ``step.n``.
+        """
+        now = time.time()
+        with self._write() as db:
+            cur = db.execute(
+                "UPDATE sessions SET step = step + 1, previous_state = ?, action = ?, state = ?, "
+                "updated = ? WHERE id = ? AND step = ?",
+                (int(pending.previous_state), int(pending.action), int(pending.state), now,
+                 session_id, int(step.n)),
+            )
+            if cur.rowcount == 0:
+                self._raise_conflict(db, session_id, step.n)
+            db.execute(
+                "INSERT INTO steps (session_id, n, previous_state, action, state, button, signal, "
+                "audio, audio_type, time, confidence, secret_p) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                _step_row(session_id, step),
+            )
+        return self.get(session_id)
+
+    def move(self, session_id: str, expected_step: int, pending: Pending) -> SessionRecord:
+        """Replace the pending step without answering it (the robot was asked to show its
+        goal). Counts the show; `StepConflict` if a step was answered meanwhile."""
+        with self._write() as db:
+            cur = db.execute(
+                "UPDATE sessions SET previous_state = ?, action = ?, state = ?, shows = shows + 1, "
+                "updated = ? WHERE id = ? AND step = ?",
+                (int(pending.previous_state), int(pending.action), int(pending.state), time.time(),
+                 session_id, int(expected_step)),
+            )
+            if cur.rowcount == 0:
+                self._raise_conflict(db, session_id, expected_step)
+        return self.get(session_id)
+
+    def steps(self, session_id: str) -> list[StepRecord]:
+        """Every answered step, in order (without the recordings' bytes)."""
+        with self._lock:
+            self.get(session_id)
+            rows = self._db.execute(
+                f"SELECT {_STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
+            ).fetchall()
+        return [_step(r) for r in rows]
+
+    def history(self, session_id: str) -> list[tuple[int, float, float | None]]:
+        """``(n, confidence, secret_p)`` after every answered step, in order."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT n, confidence, secret_p FROM steps WHERE session_id = ? ORDER BY n",
+                (session_id,),
+            ).fetchall()
+        return [(int(n), float(c), p) for n, c, p in rows]
+
+    def last_confidences(self) -> dict[str, float]:
+        """Each session's confidence after its last answered step (sessions with steps only)."""
+        with self._lock:
+            rows = self._db.execute(
+                "SELECT s.session_id, s.confidence FROM steps s JOIN sessions ON sessions.id = "
+                "s.session_id WHERE s.n = sessions.step - 1"
+            ).fetchall()
+        return {sid: float(c) for sid, c in rows}
+
+    def audio(self, session_id: str, n: int) -> tuple[bytes, str]:
+        """The recording of step ``n`` exactly as uploaded, and its content type."""
+        with self._lock:
+            self.get(session_id)
+            row = self._db.execute(
+                "SELECT audio, audio_type FROM steps WHERE session_id = ? AND n = ?",
+                (session_id, int(n)),
+            ).fetchone()
+        if row is None:
+            raise StepNotFound(session_id, n)
+        if row[0] is None:
+            raise NoRecording(session_id, n)
+        return bytes(row[0]), row[1] or "application/octet-stream"
+
+    def recordings(self, session_id: str) -> dict[int, bytes]:
+        """Every recording of a session by step number (for export)."""
+        with self._lock:
+            self.get(session_id)
+            rows = self._db.execute(
+                "SELECT n, audio FROM steps WHERE session_id = ? AND audio IS NOT NULL ORDER BY n",
+                (session_id,),
+            ).fetchall()
+        return {int(n): bytes(a) for n, a in rows}
+
+    # --- instruction models ---------------------------------------------------------------
+
+    def save_model(self, *, frame: str, model: dict, source_session: str | None,
+                   goal: int | None) -> int:
+        """Keep an instruction model (JSON-serialisable dict) for reuse; returns its id."""
+        with self._write() as db:
+            cur = db.execute(
+                "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (source_session, _opt_int(goal), frame, json.dumps(model), time.time()),
+            )
+            return int(cur.lastrowid)
+
+    def model(self, model_id: int) -> dict:
+        """A saved model: ``{"id", "frame", "goal", "source_session", "model"}``."""
+        with self._lock:
+            row = self._db.execute(
+                "SELECT id, frame, goal, source_session, model FROM instruction_models WHERE id = ?",
+                (int(model_id),),
+            ).fetchone()
+        if row is None:
+            raise ModelNotFound(model_id)
+        return {"id": row[0], "frame": row[1], "goal": row[2], "source_session": row[3],
+                "model": json.loads(row[4])}
+
+    # --- import ---------------------------------------------------------------------------
+
+    def insert_imported(self, *, record: SessionRecord, steps: list[NewStep],
+                        model: dict | None) -> SessionRecord:
+        """Store a whole session read from an archive in one transaction (new id given by the
+        caller in ``record``). ``model``: the instruction model it reused, if any."""
+        with self._write() as db:
+            model_id = None
+            if model is not None:
+                cur = db.execute(
+                    "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
+                    "VALUES (?, ?, ?, ?, ?)",
+                    (model.get("source_session"), _opt_int(model.get("goal")), record.frame,
+                     json.dumps(model["model"]), time.time()),
+                )
+                model_id = int(cur.lastrowid)
+            p = record.pending
+            db.execute(
+                f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (record.id, record.name, record.frame, record.modality, record.seed,
+                 record.start_state, _opt_int(record.secret_goal), record.reused_from, model_id,
+                 record.step, p.previous_state, p.action, p.state, record.shows, record.created,
+                 time.time()),
+            )
+            db.executemany(
+                "INSERT INTO steps (session_id, n, previous_state, action, state, button, signal, "
+                "audio, audio_type, time, confidence, secret_p) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [_step_row(record.id, s) for s in steps],
+            )
+        return self.get(record.id)
+
+    def exists(self, session_id: str) -> bool:
+        with self._lock:
+            return self._db.execute(
+                "SELECT 1 FROM sessions WHERE id = ?", (session_id,)
+            ).fetchone() is not None
+
+    # --- helpers --------------------------------------------------------------------------
+
+    @staticmethod
+    def _raise_conflict(db: sqlite3.Connection, session_id: str, given: int):
+        row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
+        if row is None:
+            raise SessionNotFound(session_id)
+        raise StepConflict(session_id, expected=int(row[0]), given=int(given))
+
+
+@contextmanager
+def _transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
+    """BEGIN IMMEDIATE ... COMMIT, or ROLLBACK on any exception (autocommit connection)."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        yield conn
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+    conn.execute("COMMIT")
+
+
+def _opt_int(value) -> int | None:
+    return None if value is None else int(value)
+
+
+def _session(row) -> SessionRecord:
+    (sid, name, frame, modality, seed, start, secret, reused_from, model_id, step, prev, action,
+     state, shows, created, updated) = row
+    return SessionRecord(
+        id=sid, name=name, frame=frame, modality=modality, seed=int(seed), start_state=int(start),
+        secret_goal=secret, reused_from=reused_from, reused_model_id=model_id, step=int(step),
+        pending=Pending(int(prev), int(action), int(state)), shows=int(shows),
+        created=float(created), updated=float(updated),
+    )
+
+
+def _signal_blob(signal: np.ndarray | None) -> bytes | None:
+    if signal is None:
+        return None
+    return np.ascontiguousarray(signal, dtype="<f8").tobytes()
+
+
+def _step_row(session_id: str, s: NewStep) -> tuple:
+    return (session_id, int(s.n), int(s.previous_state), int(s.action), int(s.state), s.button,
+            _signal_blob(s.signal), s.audio, s.audio_type, float(s.time), float(s.confidence),
+            None if s.secret_p is None else float(s.secret_p))
+
+
+def _step(row) -> StepRecord:
+    n, prev, action, state, button, signal, has_audio, audio_type, t, conf, secret_p = row
+    return StepRecord(
+        n=int(n), previous_state=int(prev), action=int(action), state=int(state), button=button,
+        signal=None if signal is None else np.frombuffer(signal, dtype="<f8").copy(),
+        has_audio=bool(has_audio), audio_type=audio_type, time=float(t), confidence=float(conf),
+        secret_p=secret_p,
+    )

@@ -1,0 +1,117 @@
+"""`parlance serve` and `parlance bench server` (server/commands.py), and the scene wiring of
+the app's lifespan (server/app.py)."""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import pytest
+
+from server import commands
+from server.app import create_app
+from server.cli import build_parser, main
+from server.settings import Settings
+from tests.server.conftest import answer, new_session
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+
+def test_serve_defaults_to_loopback_port_8000_and_parlance_data():
+    args = build_parser().parse_args(["serve"])
+    assert (args.host, args.port, str(args.data_dir)) == ("127.0.0.1", 8000, "parlance-data")
+    assert args.viser_port == 8080 and not args.no_scene
+
+
+@pytest.fixture
+def no_uvicorn(monkeypatch):
+    calls = []
+    import uvicorn
+
+    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: calls.append((app, kw)))
+    return calls
+
+
+def test_serve_runs_the_app_under_uvicorn_on_loopback_quietly(no_uvicorn, tmp_path, capsys):
+    assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--port", "8123"]) == 0
+    (app, kw), = no_uvicorn
+    assert kw["host"] == "127.0.0.1" and kw["port"] == 8123 and kw["ssl_keyfile"] is None
+    assert app.state.settings.scene is False and app.state.settings.data_dir == tmp_path
+    out = capsys.readouterr()
+    assert "http://localhost:8123/" in out.out and "anyone" not in out.err
+
+
+def test_serving_on_the_network_warns_about_https_and_strangers(no_uvicorn, tmp_path, capsys):
+    main(["serve", "--no-scene", "--host", "0.0.0.0", "--data-dir", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert "anyone" in err and "HTTPS" in err and "--ssl-keyfile" in err
+
+
+def test_https_needs_both_files(no_uvicorn, tmp_path, capsys):
+    key = tmp_path / "key.pem"
+    key.write_text("k")
+    assert main(["serve", "--ssl-keyfile", str(key)]) == 2
+    assert "both" in capsys.readouterr().err
+    cert = tmp_path / "cert.pem"
+    cert.write_text("c")
+    main(["serve", "--no-scene", "--host", "192.168.1.5", "--ssl-keyfile", str(key),
+          "--ssl-certfile", str(cert), "--data-dir", str(tmp_path)])
+    (_, kw), = no_uvicorn
+    assert kw["ssl_keyfile"] == str(key) and kw["ssl_certfile"] == str(cert)
+    err = capsys.readouterr().err
+    assert "anyone" in err and "microphone" not in err
+
+
+def test_loopback_addresses():
+    assert all(map(commands.is_loopback, ["127.0.0.1", "::1", "localhost", "127.0.0.2"]))
+    assert not any(map(commands.is_loopback, ["0.0.0.0", "192.168.1.5", "example.org"]))
+
+
+class FakeScene:
+    instances: list["FakeScene"] = []
+
+    def __init__(self, port=8080, host="127.0.0.1"):
+        self.port, self.host, self.shown, self.stopped = port, host, [], False
+        FakeScene.instances.append(self)
+
+    def start(self):
+        return self.port + 1  # as if the port was busy
+
+    def stop(self):
+        self.stopped = True
+
+    def show(self, session_id, previous_state, action, state, ghost_goal):
+        self.shown.append((session_id, previous_state, action, state, ghost_goal))
+
+
+def test_the_scene_starts_with_the_app_and_is_shown_every_move(monkeypatch, tmp_path, word):
+    import server.scene
+
+    monkeypatch.setattr(server.scene, "SceneServer", FakeScene)
+    app = create_app(Settings(data_dir=tmp_path, scene=True, viser_port=9000, warm_up=False))
+    with TestClient(app) as client:
+        scene = FakeScene.instances[-1]
+        assert client.get("/api/config").json()["viser_port"] == 9001
+        s = new_session(client, secret_goal=12)
+        assert scene.shown[-1] == (s["id"], s["previous_state"]["index"],
+                                   ["left", "right", "grasp", "release"].index(s["action"]),
+                                   s["state"]["index"], None)
+        t = answer(client, s, audio=word).json()
+        assert scene.shown[-1][1:] == (t["previous_state"]["index"],
+                                       ["left", "right", "grasp", "release"].index(t["action"]),
+                                       t["state"]["index"], t["belief"]["top"][0]["goal"]["index"])
+        before = len(scene.shown)
+        g = client.post(f"/api/sessions/{s['id']}/goal").json()
+        assert len(scene.shown) == before + len(g["shown"]["actions"]) + 1
+    assert scene.stopped
+
+
+@pytest.mark.slow
+def test_bench_server_prints_and_writes_the_figures(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "server", "--steps", "5", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert {"p50_ms", "p95_ms", "startup_s"} <= set(figures) and figures["steps"] == 5
+    assert "median" in capsys.readouterr().out
