@@ -1,0 +1,203 @@
+"""Fixtures for the page tests: a real server (FastAPI + viser in one process, as `parlance
+serve` runs them) and Debian's chromium driven by playwright, with a fake microphone that plays
+a WAV file the test chooses."""
+
+from __future__ import annotations
+
+import shutil
+import socket
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+BASE_ARGS = [
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-features=MediaRouter,OptimizationHints,Translate",
+]
+
+
+def pytest_collection_modifyitems(config, items):
+    if CHROMIUM is None:
+        skip = pytest.mark.skip(reason="chromium is not installed (apt-get install chromium)")
+        for item in items:
+            if "browser" in item.keywords:
+                item.add_marker(skip)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class LiveServer:
+    """`create_app` served by uvicorn in a thread, the 3D scene enabled."""
+
+    def __init__(self, data_dir: Path) -> None:
+        import uvicorn
+
+        from server.app import create_app
+        from server.settings import Settings
+
+        self.port = _free_port()
+        self.app = create_app(Settings(data_dir=data_dir, scene=True, viser_port=_free_port(),
+                                       warm_up=True))
+        self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port,
+                                                    log_level="warning", lifespan="on"))
+        self.thread = threading.Thread(target=self.server.run, daemon=True)
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    @property
+    def scene(self):
+        return self.app.state.scene
+
+    def __enter__(self) -> "LiveServer":
+        self.thread.start()
+        deadline = time.time() + 120
+        while not self.server.started:
+            if not self.thread.is_alive() or time.time() > deadline:
+                raise RuntimeError("the test server did not start")
+            time.sleep(0.05)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.server.should_exit = True
+        self.thread.join(timeout=20)
+
+
+@pytest.fixture(scope="session")
+def live_server(tmp_path_factory):
+    with LiveServer(tmp_path_factory.mktemp("parlance-data")) as server:
+        yield server
+
+
+def say_wav(word: str, path: Path, voice: str = "en") -> Path:
+    """A 16 kHz mono WAV of ``word`` (espeak-ng, then sox), with silence around it."""
+    raw = path.with_suffix(".raw.wav")
+    subprocess.run(["espeak-ng", "-v", voice, "-s", "140", "-w", str(raw), word], check=True)
+    subprocess.run(["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(path),
+                    "pad", "0.15", "0.4"], check=True)
+    raw.unlink()
+    return path
+
+
+@pytest.fixture(scope="session")
+def words(tmp_path_factory):
+    """Two different spoken words (and a long silence) as WAV files."""
+    if shutil.which("espeak-ng") is None or shutil.which("sox") is None:
+        pytest.skip("espeak-ng and sox are needed to make the test words")
+    d = tmp_path_factory.mktemp("words")
+    return {w: say_wav(w, d / f"{w}.wav") for w in ("yes", "no")}
+
+
+@pytest.fixture(scope="session")
+def playwright_instance():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        yield p
+
+
+class FakeMicrophone:
+    """The WAV file chromium's fake microphone plays (from its start) each time the page opens
+    the microphone; :meth:`play` chooses the next one."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def play(self, wav: Path) -> None:
+        shutil.copyfile(wav, self.path)
+
+
+@pytest.fixture(scope="session")
+def microphone(tmp_path_factory, words):
+    mic = FakeMicrophone(tmp_path_factory.mktemp("mic") / "mic.wav")
+    mic.play(words["yes"])
+    return mic
+
+
+@pytest.fixture(scope="session")
+def browser_with_mic(playwright_instance, microphone):
+    browser = playwright_instance.chromium.launch(
+        executable_path=CHROMIUM,
+        args=BASE_ARGS + [
+            "--use-fake-ui-for-media-stream",
+            "--use-fake-device-for-media-stream",
+            f"--use-file-for-fake-audio-capture={microphone.path}%noloop",
+            "--autoplay-policy=no-user-gesture-required",
+        ],
+    )
+    yield browser
+    browser.close()
+
+
+@pytest.fixture(scope="session")
+def browser_without_mic(playwright_instance):
+    """The microphone permission is refused (as when a person clicks "Block")."""
+    browser = playwright_instance.chromium.launch(
+        executable_path=CHROMIUM,
+        args=BASE_ARGS + ["--use-fake-device-for-media-stream", "--deny-permission-prompts"],
+    )
+    yield browser
+    browser.close()
+
+
+class PageLog:
+    """Everything a page asked for and every error it showed or threw."""
+
+    def __init__(self, page) -> None:
+        self.requests: list[str] = []
+        self.errors: list[str] = []
+        page.on("request", lambda r: self.requests.append(r.url))
+        page.on("pageerror", lambda e: self.errors.append(str(e)))
+
+
+@pytest.fixture
+def open_page(live_server):
+    pages = []
+
+    def _open(browser, path: str = "/"):
+        context = browser.new_context(viewport={"width": 1280, "height": 800})
+        context.set_default_timeout(60_000)  # generous: CI machines with 2 cores share them
+        page = context.new_page()
+        log = PageLog(page)
+        page.goto(live_server.url + path)
+        page.wait_for_selector("body[data-ready=true]", timeout=30_000)
+        pages.append(context)
+        return page, log
+
+    yield _open
+    for context in pages:
+        context.close()
+
+
+def read_wav(data: bytes) -> tuple[np.ndarray, int]:
+    import io
+
+    import soundfile
+
+    x, rate = soundfile.read(io.BytesIO(data), dtype="float32")
+    return (x if x.ndim == 1 else x.mean(axis=1)), rate
+
+
+def similarity(a: np.ndarray, b: np.ndarray) -> float:
+    """Peak normalised cross-correlation of two signals at the same rate (1 = same shape)."""
+    n = len(a) + len(b)
+    size = 1 << (n - 1).bit_length()
+    corr = np.fft.irfft(np.fft.rfft(a, size) * np.conj(np.fft.rfft(b, size)), size)
+    return float(np.abs(corr).max() / (np.linalg.norm(a) * np.linalg.norm(b) + 1e-12))
