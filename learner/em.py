@@ -26,7 +26,7 @@ def normalise(z: np.ndarray) -> np.ndarray:
 
 
 def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-2,
-           max_iter: int = 10, n_fixed: int = 0, init: np.ndarray | None = None):
+           max_iter: int = 5, n_fixed: int = 0, init: np.ndarray | None = None):
     """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M).
 
     ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` starts from

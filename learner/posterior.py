@@ -15,7 +15,9 @@ q is L normalised over hypotheses. Two scores are offered:
   the same however long the history. It uses one-step (non-EM) Gaussian models.
 
 EM starts every step from z (theta^0 fitted on the meanings the hypothesis implies), as in
-Algorithm 2. ``warm_start=True`` starts it from the weights of the previous step instead:
+Algorithm 2, and stops when no score changes by more than ``tol`` = 0.01 nats (1 % in q), or
+after ``max_iter`` = 5 iterations: on a seeded teaching history, q after 5 iterations is within
+5e-5 of q from EM run to 1e-6 at 100 steps, and within 1e-14 at 400 (docs/design.md). ``warm_start=True`` starts it from the weights of the previous step instead:
 faster, but measured on speech it locks a hypothesis into an early collapsed solution (one
 meaning taking every signal) that a fresh start from z escapes, so it is off by default.
 
@@ -86,7 +88,7 @@ class TaskPosterior:
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-2,
-                 max_iter: int = 10, warm_start: bool = False):
+                 max_iter: int = 5, warm_start: bool = False):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
@@ -317,7 +319,12 @@ class TaskPosterior:
             fixed_stats = Wf.T @ linalg.quadratic_features(Xf - self._origin)  # (M, P)
 
         def evaluate(mu, cov):  # log p(n_i | j, theta) (c, M, n) and log p(theta) (c,)
-            precision, logdet = linalg.precision_logdet(cov)
+            if self._tied:  # one covariance per class: invert it once, not once per meaning
+                precision, logdet = linalg.precision_logdet(cov[:, 0])
+                precision = np.broadcast_to(precision[:, None], cov.shape)
+                logdet = np.broadcast_to(logdet[:, None], cov.shape[:2])
+            else:
+                precision, logdet = linalg.precision_logdet(cov)
             theta = linalg.log_density_coefficients(mu, precision, logdet)
             ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
             return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_cov,

@@ -20,7 +20,7 @@ class ReferencePosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None,
-                 tol: float = 1e-2, max_iter: int = 10, warm_start: bool = False):
+                 tol: float = 1e-2, max_iter: int = 5, warm_start: bool = False):
         self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
         self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
         self.tol, self.max_iter, self.warm_start = tol, max_iter, warm_start
