@@ -163,7 +163,8 @@ function renderBelief() {
     bar.appendChild(fill);
     const text = document.createElement("span");
     text.className = "p";
-    text.textContent = `${(p * 100).toFixed(p < 0.1 ? 1 : 0)}%`;
+    // Early on every goal is near 1/624 = 0.16 %: two decimals there show the belief moving.
+    text.textContent = `${(p * 100).toFixed(p < 0.01 ? 2 : p < 0.1 ? 1 : 0)}%`;
     const words = document.createElement("span");
     words.className = "small muted";
     words.textContent = (i === 0 ? "most likely: " : "") + describeState(goal)
