@@ -152,6 +152,8 @@ function renderBelief() {
   s.belief.top.forEach(({ goal, p }, i) => {
     const li = document.createElement("li");
     li.className = "goal";
+    li.dataset.goal = goal.index;
+    li.dataset.p = p;  // full precision, for scripts: early on every shown value reads 0.16 %
     if (s.secret_goal && goal.index === s.secret_goal.index) li.classList.add("secret");
     li.appendChild(drawState(goal, { width: 72 }));
     const info = document.createElement("div");

@@ -133,7 +133,9 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
     page, log = open_page(browser_with_mic)
     session_id = start_session(page, modality="words")
     assert page.get_by_role("button", name="Correct").count() == 0  # words only
-    before = page.get_by_test_id("belief").inner_text()
+    belief_values = ("Array.from(document.querySelectorAll('[data-testid=belief] li'))"
+                     ".map(li => li.dataset.goal + ':' + li.dataset.p).join(' ')")
+    before = page.evaluate(belief_values)
     played, latencies = [], []
     for n in range(3):
         session = session_of(live_server, session_id)
@@ -166,7 +168,7 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
     assert history.locator("tbody tr[data-step]").count() == 3
     assert history.get_by_role("button", name=re.compile("Play your word")).count() == 3
     assert history.locator(".chip").count() == 3
-    assert page.get_by_test_id("belief").inner_text() != before
+    assert page.evaluate(belief_values) != before
     assert page.get_by_test_id("confidence").get_attribute("data-value") != str(1 / 624)
 
     for n, word in enumerate(played):
