@@ -1,0 +1,126 @@
+"""`parlance experiment NAME`: reproduce one result of the paper's section III-B (or `all`)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    """Add the ``experiment`` subcommand to the top-level subparsers ``sub``."""
+    from learner.experiments.specs import NAMES  # light: no numpy-heavy work at import
+
+    p = sub.add_parser(
+        "experiment", help="reproduce Table I or a figure (4-9) of the paper's section III-B",
+        description="Simulated teachers speak words from a speech database; the measure is q(ξ*), "
+                    "the normalised likelihood of the taught task, mean and standard error over runs. "
+                    "Writes a PNG plot, curves.csv, summary.md (and table.csv for table1).")
+    p.add_argument("name", choices=(*NAMES, "all"), metavar="NAME",
+                   help=f"one of {', '.join(NAMES)}, or all")
+    p.add_argument("--runs", type=int, default=20, help="runs per curve, each with its own start and goal (20)")
+    p.add_argument("--speech-dir", type=Path, default=None,
+                   help="speech database DIR/<word>/<take>.wav (default: the shipped one)")
+    p.add_argument("--jobs", type=int, default=-1, help="worker processes (default: all cores)")
+    p.add_argument("--seed", type=int, default=0, help="base seed (0)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output directory (default results/NAME/; with all, OUT/NAME/ for each)")
+    p.add_argument("--backend", default=None, help=argparse.SUPPRESS)     # a joblib backend, e.g. dask
+    p.add_argument("--iterations", type=int, default=None, help=argparse.SUPPRESS)  # smoke runs
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    import time
+
+    from learner.experiments.report import curve_rows, format_iterations, table_rows, write_all
+    from learner.experiments.runner import limit_threads, run_experiment
+    from learner.experiments.specs import EXPERIMENTS, NAMES
+
+    limit_threads()
+    if args.runs < 1 or (args.iterations is not None and args.iterations < 1):
+        print("parlance experiment: --runs and --iterations must be at least 1", file=sys.stderr)
+        return 2
+    from speech.source import DatabaseSource
+
+    try:
+        source = DatabaseSource.from_dir(args.speech_dir)
+    except Exception as exc:  # a missing or malformed database: say so, do not trace back
+        print(f"parlance experiment: cannot read the speech database: {exc}", file=sys.stderr)
+        return 2
+    source_name = f"{args.speech_dir}" if args.speech_dir else "the shipped speech database"
+    source_name += f" ({len(source.words)} words)"
+    command = _command(args)
+
+    # fig4 before table1: Table I's one-word runs are the first 100 iterations of Fig. 4's.
+    names = ("fig4", "table1", *NAMES[2:]) if args.name == "all" else (args.name,)
+    cache: dict = {}
+    context = _backend(args.backend)
+    timings = []
+    with context:
+        for name in names:
+            exp = EXPERIMENTS[name]
+            if args.iterations is not None:
+                exp = exp.with_iterations(args.iterations)
+            if args.name == "all":
+                out = (args.out or Path("results")) / name
+            else:
+                out = args.out or Path("results") / name
+            result = run_experiment(exp, source, runs=args.runs, seed=args.seed, jobs=args.jobs,
+                                    progress=not args.no_progress, cache=cache)
+            write_all(result, out, command, source_name)
+            timings.append((name, result.wall, sum(result.cpu.values())))
+            print(f"{name}: {result.wall:.0f} s -> {out}/")
+            if exp.table:
+                for c, w, m, s in table_rows(result):
+                    paper = exp.table[c, w]
+                    print(f"  {c:8s} {w} word(s): {m:.2f} ({s:.2f})   paper {paper[0]:.1f} ({paper[1]:.1f})")
+            else:
+                for r in curve_rows(result):
+                    print(f"  {r['curve']:32s} q_end {r['mean_end']:.2f} ± {r['sem_end']:.2f}   "
+                          f">0.5 at {format_iterations(r['first_0.5'], r['iterations'])}, "
+                          f">0.9 at {format_iterations(r['first_0.9'], r['iterations'])}")
+    if args.name == "all":
+        parent = args.out or Path("results")
+        lines = [f"# Timing of `{command}`", "",
+                 "Runs already computed for an earlier experiment with the same configuration are "
+                 "reused (see learner/experiments/runner.py), so an experiment's time is that of "
+                 "the runs it added.", "",
+                 "| experiment | wall s | CPU s |", "|---|---|---|"]
+        lines += [f"| [{n}]({n}/summary.md) | {w:.0f} | {c:.0f} |" for n, w, c in sorted(timings, key=lambda t: NAMES.index(t[0]))]
+        lines += [f"| total | {sum(t[1] for t in timings):.0f} | {sum(t[2] for t in timings):.0f} |", ""]
+        (parent / "timing.md").write_text("\n".join(lines))
+        print(f"all: {sum(t[1] for t in timings):.0f} s")
+    return 0
+
+
+def _command(args: argparse.Namespace) -> str:
+    parts = ["parlance", "experiment", args.name, "--runs", str(args.runs), "--seed", str(args.seed)]
+    if args.speech_dir:
+        parts += ["--speech-dir", str(args.speech_dir)]
+    if args.out:
+        parts += ["--out", str(args.out)]
+    if args.iterations:
+        parts += ["--iterations", str(args.iterations)]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def _backend(name: str | None):
+    """A joblib backend for the runs (dask, ray, threading, ...) or the default (loky)."""
+    import contextlib
+
+    if name is None:
+        return contextlib.nullcontext()
+    import joblib
+
+    if name == "ray":
+        from ray.util.joblib import register_ray
+
+        register_ray()
+    elif name == "dask":
+        import distributed  # noqa: F401  (registers the backend; connect with DASK_SCHEDULER_ADDRESS)
+
+        distributed.Client()
+    return joblib.parallel_config(backend=name)

@@ -1,0 +1,174 @@
+"""Running an experiment: every curve x every run, spread over processes with joblib.
+
+Seeds. A run is a function of ``(seed, r, configuration)``: run ``r`` draws its start and goal
+states (and, per frame and number of words per meaning, the teacher's words) from
+``SeedSequence([seed, r])``, so every curve compared in a figure, and in every figure, shares
+them run by run (a paired comparison); the run's own randomness (actions, which take of a
+word is spoken, mistakes) comes from ``SeedSequence([seed, configuration, r])``. So the same
+configuration gives the same runs wherever it appears (Table I's one-word column is Fig. 4 at
+iteration 100; Fig. 5's ε-greedy curve is Fig. 4's Gaussian one), and a ``cache`` shared
+between experiments computes them once: a run of n iterations is the prefix of a longer one.
+
+Parallelism. The runs are independent tasks given to ``joblib.Parallel(n_jobs=jobs)`` without
+naming a backend, so the caller's joblib configuration decides where they run: loky processes
+by default, or a cluster, e.g.::
+
+    from dask.distributed import Client; client = Client("scheduler:8786")
+    with joblib.parallel_config(backend="dask"):
+        run_experiment(get_experiment("fig4"), source, runs=20)
+
+(Ray: ``from ray.util.joblib import register_ray; register_ray()`` then ``backend="ray"``;
+the CLI's ``--backend dask|ray`` does this.) A task carries its own signal source, which is
+small and picklable. Workers use one BLAS thread each.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import zlib
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from learner.experiments.specs import Experiment
+from learner.frames import get_frame
+from learner.simulation import RunConfig, run
+from learner.teacher import assign_words
+from learner.world import default_world
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _key(text: str) -> int:
+    return zlib.crc32(text.encode())
+
+
+def config_key(config: RunConfig) -> str:
+    """What a run depends on, besides the seed and its index: the configuration, less its length."""
+    return repr(replace(config, iterations=0))
+
+
+def shared_rng(seed: int, r: int, *extra: int) -> np.random.Generator:
+    """What every curve of run ``r`` shares: start, goal and (per ``extra``) the words."""
+    return np.random.default_rng(np.random.SeedSequence([seed, r, *extra]))
+
+
+def run_rng(seed: int, key: str, r: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence([seed, _key(key), r]))
+
+
+def run_words(config: RunConfig, source, seed: int, r: int) -> dict:
+    frame = get_frame(config.learner.frame)
+    rng = shared_rng(seed, r, _key(frame.name), config.words_per_meaning)
+    return assign_words(frame, source.words, config.words_per_meaning, rng)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run of one curve (fig9: one run of both phases)."""
+    curves: tuple[str, ...]
+    configs: tuple[RunConfig, ...]
+    r: int
+    seed: int
+
+    @property
+    def cost(self) -> float:  # a rough guess, to start the longest tasks first
+        weight = {"gaussian": 1.0, "svm": 6.0, "logreg": 2.0}
+        return sum(weight[c.learner.classifier] * (1 + 2 * (c.learner.frame == "guidance"))
+                   * c.iterations ** 1.5 for c in self.configs)
+
+    @property
+    def cache_key(self) -> tuple | None:
+        if len(self.configs) > 1:
+            return None  # a reuse run: its second phase depends on the first's model
+        return (self.seed, self.r, config_key(self.configs[0]))
+
+
+def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
+    """Run one task: q(xi*) per iteration for each of its curves, and the CPU seconds it took."""
+    from threadpoolctl import threadpool_limits
+
+    clock = time.process_time()
+    n_states = default_world().n_states
+    with threadpool_limits(1):
+        share = shared_rng(task.seed, task.r)
+        start, goal = (int(v) for v in share.integers(n_states, size=2))
+        first, *rest = task.configs
+        words = run_words(first, source, task.seed, task.r)
+        result = run(first, source, run_rng(task.seed, config_key(first), task.r),
+                     start=start, goal=goal, words=words)
+        out = {task.curves[0]: result.q_true}
+        for label, config in zip(task.curves[1:], rest):  # fig9: a new task, the classifier reused
+            new_start, new_goal = (int(v) for v in share.integers(n_states, size=2))
+            while new_goal == goal:
+                new_goal = int(share.integers(n_states))
+            second = run(config, source, run_rng(task.seed, "reused " + config_key(config), task.r),
+                         start=new_start, goal=new_goal, words=result.words, reused=result.model)
+            out[label] = second.q_true
+    return task, out, time.process_time() - clock
+
+
+@dataclass
+class ExperimentResult:
+    experiment: Experiment
+    q: dict[str, np.ndarray]          # curve label -> (runs, iterations) q(xi*)
+    cpu: dict[str, float]             # curve label -> CPU seconds summed over runs
+    wall: float                       # seconds
+    runs: int
+    seed: int
+    jobs: int
+    reused: dict | None = None        # curve label -> runs taken from the cache, not rerun
+
+
+def tasks_of(experiment: Experiment, runs: int, seed: int) -> list[Task]:
+    if experiment.reuse:
+        labels = tuple(c.label for c in experiment.curves)
+        configs = tuple(c.config for c in experiment.curves)
+        return [Task(labels, configs, r, seed) for r in range(runs)]
+    return [Task((c.label,), (c.config,), r, seed) for c in experiment.curves for r in range(runs)]
+
+
+def limit_threads() -> None:
+    """One BLAS thread per worker: set before the workers start, which inherit the environment."""
+    for var in THREAD_VARIABLES:
+        os.environ.setdefault(var, "1")
+
+
+def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0, jobs: int = -1,
+                   progress: bool = True, cache: dict | None = None) -> ExperimentResult:
+    """Every run of every curve of ``experiment``. ``cache`` (a dict, kept by the caller across
+    experiments) holds finished runs by (seed, run, configuration): those are not rerun."""
+    from joblib import Parallel, delayed
+    from tqdm import tqdm
+
+    limit_threads()
+    cache = {} if cache is None else cache
+    q = {c.label: np.zeros((runs, c.config.iterations)) for c in experiment.curves}
+    cpu = {c.label: 0.0 for c in experiment.curves}
+    todo, reused = [], {c.label: 0 for c in experiment.curves}
+    for task in tasks_of(experiment, runs, seed):
+        hit = cache.get(task.cache_key) if task.cache_key else None
+        if hit is not None and len(hit) >= task.configs[0].iterations:
+            q[task.curves[0]][task.r] = hit[: task.configs[0].iterations]
+            reused[task.curves[0]] += 1
+        else:
+            todo.append(task)
+    todo.sort(key=lambda t: -t.cost)
+    clock = time.perf_counter()
+    bar = tqdm(total=len(todo), desc=experiment.name, unit="run", disable=not progress, leave=True)
+    if jobs == 1 or len(todo) <= 1:
+        results = (simulate(t, source) for t in todo)
+    else:
+        results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
+            delayed(simulate)(t, source) for t in todo)
+    for task, curves, seconds in results:
+        for label, values in curves.items():
+            q[label][task.r] = values
+            cpu[label] += seconds / len(curves)
+        if task.cache_key:
+            cache[task.cache_key] = curves[task.curves[0]].copy()
+        bar.update()
+    bar.close()
+    return ExperimentResult(experiment, q, cpu, time.perf_counter() - clock, runs, seed,
+                            jobs if jobs > 0 else (os.cpu_count() or 1), reused)

@@ -1,0 +1,99 @@
+"""`parlance experiment`: the runner, the seeds and a smoke run of every experiment.
+
+The smoke run checks that the outputs exist and are well formed, not the paper's numbers
+(those come from a full run, committed under docs/results/).
+"""
+
+import argparse
+import csv
+
+import numpy as np
+import pytest
+
+from learner.experiments import cli
+from learner.experiments.report import CURVE_COLUMNS, TABLE_COLUMNS, first_above, mean_sem, median_first_above
+from learner.experiments.runner import run_experiment
+from learner.experiments.specs import EXPERIMENTS, NAMES, get_experiment
+from learner.teacher import SyntheticSource
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(prog="parlance")
+    cli.register(parser.add_subparsers(dest="command", required=True))
+    return parser.parse_args(argv)
+
+
+def test_every_result_of_section_III_B_is_an_experiment():
+    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9")
+    assert len(EXPERIMENTS["table1"].curves) == 9 and len(EXPERIMENTS["fig7"].curves) == 10
+    assert EXPERIMENTS["fig4"].iterations >= 200 and EXPERIMENTS["fig8"].iterations == 250
+    with pytest.raises(ValueError, match="unknown experiment"):
+        get_experiment("fig10")
+
+
+def test_the_subcommand_has_the_documented_options():
+    args = _parse(["experiment", "fig4"])
+    assert (args.runs, args.jobs, args.seed, args.out, args.speech_dir) == (20, -1, 0, None, None)
+    assert callable(args.func)
+    with pytest.raises(SystemExit):
+        _parse(["experiment", "fig10"])
+
+
+def test_a_run_depends_on_seed_index_and_configuration_only_so_figures_share_runs():
+    source = SyntheticSource()
+    fig4 = get_experiment("fig4").with_iterations(6)
+    table1 = get_experiment("table1").with_iterations(4)
+    a = run_experiment(fig4, source, runs=2, seed=1, jobs=1, progress=False)
+    b = run_experiment(table1, source, runs=2, seed=1, jobs=1, progress=False)
+    assert np.array_equal(a.q["SVM"][:, :4], b.q["SVM, 1 word"])  # computed twice, same runs
+    cache = {}
+    run_experiment(fig4, source, runs=2, seed=1, jobs=1, progress=False, cache=cache)
+    c = run_experiment(table1, source, runs=2, seed=1, jobs=1, progress=False, cache=cache)
+    assert c.reused["SVM, 1 word"] == 2 and c.reused["SVM, 3 words"] == 0
+    assert np.array_equal(c.q["SVM, 1 word"], b.q["SVM, 1 word"])
+
+
+def test_a_run_is_deterministic_given_its_seed():
+    source = SyntheticSource()
+    exp = get_experiment("fig9").with_iterations(4)
+    a = run_experiment(exp, source, runs=2, seed=3, jobs=1, progress=False)
+    b = run_experiment(exp, source, runs=2, seed=3, jobs=1, progress=False)
+    for label in a.q:
+        assert np.array_equal(a.q[label], b.q[label])
+    c = run_experiment(exp, source, runs=2, seed=4, jobs=1, progress=False)
+    assert not all(np.array_equal(a.q[k], c.q[k]) for k in a.q)
+
+
+def test_iterations_to_a_level_are_counted_from_one_and_never_is_infinite():
+    q = np.array([[0.1, 0.6, 0.95], [0.1, 0.2, 0.3], [0.7, 0.8, 0.91]])
+    assert list(first_above(q, 0.5)) == [2, np.inf, 1]
+    assert median_first_above(q, 0.5) == 2
+    assert median_first_above(q, 0.9) == 3
+    mean, sem = mean_sem(q)
+    assert np.allclose(mean, q.mean(0)) and np.allclose(sem, q.std(0, ddof=1) / np.sqrt(3))
+
+
+@pytest.mark.slow
+def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
+    args = _parse(["experiment", "all", "--runs", "2", "--iterations", "8", "--jobs", "2",
+                   "--out", str(tmp_path), "--no-progress"])
+    assert args.func(args) == 0
+    assert (tmp_path / "timing.md").exists()
+    for name in NAMES:
+        out = tmp_path / name
+        with open(out / "curves.csv") as f:
+            rows = list(csv.DictReader(f))
+        assert tuple(rows[0]) == CURVE_COLUMNS
+        labels = {c.label for c in EXPERIMENTS[name].curves}
+        assert {r["curve"] for r in rows} == labels
+        assert len(rows) == 8 * len(labels)
+        assert all(r["n_runs"] == "2" and 0 <= float(r["mean"]) <= 1 and float(r["sem"]) >= 0 for r in rows)
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        summary = (out / "summary.md").read_text()
+        assert f"parlance experiment all --runs 2 --seed 0 --out {tmp_path} --iterations 8" in summary
+        assert "to q > 0.5" in summary and "to q > 0.9" in summary
+    with open(tmp_path / "table1" / "table.csv") as f:
+        table = list(csv.DictReader(f))
+    assert tuple(table[0]) == TABLE_COLUMNS and len(table) == 9
+    assert {(r["classifier"], r["words_per_meaning"]) for r in table} == {
+        (c, str(w)) for c in ("gaussian", "svm", "logreg") for w in (1, 3, 6)}
