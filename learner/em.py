@@ -25,12 +25,12 @@ def normalise(z: np.ndarray) -> np.ndarray:
     return z / z.sum(axis=-1, keepdims=True)
 
 
-def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-2,
+def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-3,
            max_iter: int = 5, n_fixed: int = 0, init: np.ndarray | None = None):
     """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M).
 
     ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` starts from
-    the weights ``init`` (default: z normalised), then alternates E and M steps until the log
+    z normalised or, when it scores better, from the weights ``init``, then alternates E and M steps until the log
     evidence changes by less than ``tol``, at most ``max_iter`` times.
 
     The first ``n_fixed`` rows are labelled data (a reused session's): the model is fitted on
@@ -44,10 +44,19 @@ def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1
     fixed_w, X_new = z[:n_fixed], X[n_fixed:]
     with np.errstate(divide="ignore"):
         log_z = np.log(z[n_fixed:])
-    w = normalise(z[n_fixed:]) if init is None or em == "none" else np.asarray(init, float)
-    model.fit(X, np.vstack([fixed_w, w]))
-    ll = model.log_likelihood(X_new)
-    score = log_evidence(ll, log_z) + model.log_prior()
+    starts = [normalise(z[n_fixed:])]
+    if init is not None and em == "full":
+        starts.append(np.asarray(init, float))
+    best = None
+    for w in starts:  # keep the start of highest penalised evidence (the first on ties)
+        model.fit(X, np.vstack([fixed_w, w]))
+        ll = model.log_likelihood(X_new)
+        score = log_evidence(ll, log_z) + model.log_prior()
+        if best is None or score > best[2]:
+            best = (w, ll, score)
+    w, ll, score = best
+    if len(starts) > 1 and w is not starts[-1]:
+        model.fit(X, np.vstack([fixed_w, w]))
     if em == "full":
         for _ in range(max_iter):
             w = e_step(ll, log_z)

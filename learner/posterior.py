@@ -14,12 +14,17 @@ q is L normalised over hypotheses. Two scores are offered:
   overfitting and, as it needs only each model's running sufficient statistics, a step costs
   the same however long the history. It uses one-step (non-EM) Gaussian models.
 
-EM starts every step from z (theta^0 fitted on the meanings the hypothesis implies), as in
-Algorithm 2, and stops when no score changes by more than ``tol`` = 0.01 nats (1 % in q), or
-after ``max_iter`` = 5 iterations: on a seeded teaching history, q after 5 iterations is within
-5e-5 of q from EM run to 1e-6 at 100 steps, and within 1e-14 at 400 (docs/design.md). ``warm_start=True`` starts it from the weights of the previous step instead:
-faster, but measured on speech it locks a hypothesis into an early collapsed solution (one
-meaning taking every signal) that a fresh start from z escapes, so it is off by default.
+EM (the Gaussian's) starts each step from the better, by penalised evidence, of two points:
+z (theta^0 fitted on the meanings the hypothesis implies, as in Algorithm 2) and the weights
+it ended the previous step with (the new signal starting from its z). From z alone, 5
+iterations were not enough late in long guidance runs (q of the taught task fell from 1 to 0
+and back, an artefact of stopping early); from the previous weights alone, a hypothesis could
+stay locked in a collapsed solution found early (one meaning taking every signal) that a
+fresh start from z escapes. It stops when no score changes by more than ``tol`` = 0.001 nats,
+or after ``max_iter`` = 5 iterations (docs/design.md); with 0.01 nats, slowly converging
+hypotheses stopped too early and the same late dips appeared. ``warm_start=False``
+gives the z start alone. Because the start depends on the previous step, EM runs at every
+step, so the state is a function of the steps alone and a replay reproduces it.
 
 Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns
 they imply) agree on every step so far share one model; classes only ever split. The
@@ -87,8 +92,8 @@ class TaskPosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
-                 fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-2,
-                 max_iter: int = 5, warm_start: bool = False):
+                 fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
+                 max_iter: int = 5, warm_start: bool = True):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
@@ -107,6 +112,7 @@ class TaskPosterior:
         self.model_params = dict(model_params or {})
         self.known, self.fixed, self.tol, self.max_iter = known, fixed, tol, max_iter
         self.warm_start = warm_start
+        self._warm = warm_start and classifier == "gaussian" and em == "full"
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
         self._code_table = frame.code_table(alpha)
@@ -183,7 +189,7 @@ class TaskPosterior:
         else:
             self._log_other = self._log_other + np.log(z.sum(axis=1))
         self._cached = None
-        if self.em == "full" and learn and self.warm_start:
+        if self.em == "full" and learn and self.warm_start and self.classifier == "gaussian":
             # Warm-started EM makes the weights depend on the steps at which it ran: running it
             # at every step makes them a function of the steps alone, so a replay reproduces them.
             self.log_likelihood()
@@ -215,7 +221,7 @@ class TaskPosterior:
             model, _, _ = fit_em(self._new_model(), *self._with_fixed(self.signals, Zl),
                                  em=self.em, tol=self.tol, max_iter=self.max_iter,
                                  n_fixed=self._n_fixed,
-                                 init=self._weights.view[c].T if self.warm_start else None)
+                                 init=self._weights.view[c].T if self._warm else None)
             with np.errstate(divide="ignore"):
                 W[self._learnt_steps] = e_step(model.log_likelihood(self.signals), np.log(Zl))
         return model, W
@@ -340,12 +346,19 @@ class TaskPosterior:
             ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_cov))
             return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
         weights = self._weights.view
-        if not self.warm_start:  # Algorithm 2 as written: every step's EM starts from z
-            weights[:] = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
-        ll, log_prior = evaluate(*refit(weights))
+        from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
+        ll, log_prior = evaluate(*refit(from_z))
         a = ll + log_z
         lse = logsumexp_meanings(a)
         score = lse.sum(axis=1) + log_prior
+        if self.warm_start:  # also try the previous step's weights; keep the better start
+            ll_w, log_prior_w = evaluate(*refit(weights))
+            a_w = ll_w + log_z
+            lse_w = logsumexp_meanings(a_w)
+            score_w = lse_w.sum(axis=1) + log_prior_w
+            warm = score_w > score
+            from_z[warm], a[warm], lse[warm], score[warm] = weights[warm], a_w[warm], lse_w[warm], score_w[warm]
+        weights[:] = from_z
         active = np.arange(len(log_z))
         for _ in range(self.max_iter):
             self.em_iterations_.append(len(active))
@@ -398,10 +411,7 @@ class TaskPosterior:
         def evidence(ll: np.ndarray, lz: np.ndarray) -> np.ndarray:  # Eq. 2 per class
             return logsumexp(ll + lz, axis=2).sum(axis=1)
 
-        if self.em == "none":
-            w = normalise(z)
-        else:
-            w = self._weights.view.transpose(0, 2, 1).copy()
+        w = normalise(z)  # EM from z each step (the Gaussian alone also tries the previous weights)
         ll = log_likelihoods(w)
         score = evidence(ll, log_z)
         if self.em == "full":

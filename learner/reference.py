@@ -3,7 +3,8 @@
 This is how the original code works (every hypothesis's classifier refitted every step).
 It is slow and obviously correct; the tests and ``parlance bench learner`` compare the
 vectorised :class:`learner.posterior.TaskPosterior` with it. Like the fast path, full EM
-starts each step from the weights the hypothesis ended the previous step with.
+(Gaussian) starts each step from the better of z and the weights the hypothesis ended the
+previous step with.
 """
 
 from __future__ import annotations
@@ -20,10 +21,11 @@ class ReferencePosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None,
-                 tol: float = 1e-2, max_iter: int = 5, warm_start: bool = False):
+                 tol: float = 1e-3, max_iter: int = 5, warm_start: bool = True):
         self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
         self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
         self.tol, self.max_iter, self.warm_start = tol, max_iter, warm_start
+        self._warm = warm_start and classifier == "gaussian" and em == "full"
         self.steps: list[tuple] = []
         self.weights = [np.zeros((0, len(frame.meanings))) for _ in range(optimal.shape[0])]
         self._prequential = np.zeros(optimal.shape[0])  # running sum, and how many signals it covers
@@ -31,7 +33,7 @@ class ReferencePosterior:
 
     def add_step(self, state, action, next_state, signal=None, button=None) -> None:
         self.steps.append((state, action, next_state, signal, button))
-        if self.em == "full" and signal is not None and self.warm_start:
+        if self.em == "full" and signal is not None and self._warm:
             self.log_likelihood()  # EM is warm-started at every step, as in the fast path
 
     def _z(self, k: int) -> np.ndarray:
@@ -54,7 +56,7 @@ class ReferencePosterior:
             total = float(np.log(z[other].sum(axis=1)).sum())
             if words and self.score == "batch":
                 init = None
-                if self.warm_start:
+                if self._warm:
                     init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
                 _, self.weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
                                                 max_iter=self.max_iter, init=init)
