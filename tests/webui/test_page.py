@@ -137,11 +137,15 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
                      ".map(li => li.dataset.goal + ':' + li.dataset.p).join(' ')")
     before = page.evaluate(belief_values)
     played, latencies = [], []
-    for n in range(3):
+    # The first answers may leave the belief exactly where it was: with a handful of signals,
+    # one Gaussian for all of them is every hypothesis's best fit. Speak until it moves.
+    n = -1
+    while n < 2 or (page.evaluate(belief_values) == before and n < 11):
+        n += 1
         session = session_of(live_server, session_id)
         word = feedback_word(session)
         microphone.play(words[word])
-        if n < 2:
+        if n != 2:
             released = hold_speak(page, wav_seconds(words[word]) + 0.3)
         else:  # the space bar holds to speak as well
             page.keyboard.down("Space")
@@ -163,11 +167,12 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
         assert page.locator("#error").is_hidden(), page.locator("#error-text").inner_text()
         assert rows.count() == n + 1
 
-    assert step_count(page) == 3
+    answered = len(played)
+    assert step_count(page) == answered
     history = page.get_by_test_id("history")
-    assert history.locator("tbody tr[data-step]").count() == 3
-    assert history.get_by_role("button", name=re.compile("Play your word")).count() == 3
-    assert history.locator(".chip").count() == 3
+    assert history.locator("tbody tr[data-step]").count() == answered
+    assert history.get_by_role("button", name=re.compile("Play your word")).count() == answered
+    assert history.locator(".chip").count() == answered
     assert page.evaluate(belief_values) != before
     assert page.get_by_test_id("confidence").get_attribute("data-value") != str(1 / 624)
 
