@@ -69,14 +69,18 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 # every hypothesis from scratch. Only its time is used here: the tests check
                 # that both give the same q.
                 ref = ReferencePosterior(optimal, FEEDBACK, **options)
-                for st in steps[: done - 1]:
-                    ref.add_step(*st)
+                ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
                 if options["em"] == "full":
                     ref.weights = [fast._weights.view[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
                                    for k in range(len(optimal))]
                 if options["score"] == "prequential":
                     ref._scored = done - 1
-                ref_ms = _timed(lambda: (ref.add_step(*steps[done - 1]), ref.log_likelihood()))
+                def update():  # warm-started EM already runs inside add_step
+                    ref.add_step(*steps[done - 1])
+                    if not ref._warm:
+                        ref.log_likelihood()
+
+                ref_ms = _timed(update)
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                        "reference_ms": round(ref_ms, 1), "ratio": round(ref_ms / fast_ms, 1),
