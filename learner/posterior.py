@@ -189,7 +189,7 @@ class TaskPosterior:
         else:
             self._log_other = self._log_other + np.log(z.sum(axis=1))
         self._cached = None
-        if self.em == "full" and learn and self.warm_start and self.classifier == "gaussian":
+        if self._warm and learn:
             # Warm-started EM makes the weights depend on the steps at which it ran: running it
             # at every step makes them a function of the steps alone, so a replay reproduces them.
             self.log_likelihood()
