@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
+from dataclasses import asdict
 
 
 def register(sub, bench) -> None:
@@ -84,19 +84,13 @@ def _simulate(args) -> int:
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"config": {**vars_of(config), "runs": args.runs, "seed": args.seed,
+            json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
                                   "source": type(source).__name__, "speech_dir": args.speech_dir},
                        "summary": summary,
                        "q_true": [r.q_true.tolist() for r in results],
                        "goals": [r.goal for r in results], "starts": [r.start for r in results]},
                       f, indent=1)
     return 0
-
-
-def vars_of(config) -> dict:
-    from dataclasses import asdict
-
-    return asdict(config)
 
 
 def _bench(args) -> int:
