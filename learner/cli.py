@@ -79,7 +79,7 @@ def _simulate(args) -> int:
     for level in ("0.5", "0.9"):
         med = summary["first_above"][level]["median"]
         reached = summary["first_above"][level]["reached"]
-        print(f"  iterations until q(goal) > {level}: median {med if med is not None else '-'}"
+        print(f"  iterations until q(goal) > {level}: median {med if med is not None else f'> {args.iterations}'}"
               f" ({reached}/{args.runs} runs got there)")
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
     if args.json:

@@ -83,10 +83,11 @@ def simulate_runs(config: RunConfig, source, runs: int, seed: int = 0, jobs: int
     return Parallel(n_jobs=jobs)(delayed(_one_run)(config, source, s) for s in seeds)
 
 
-def first_above(q: np.ndarray, level: float) -> int | None:
-    """The first iteration (1-based) after which q exceeds ``level``, or None."""
-    hits = np.flatnonzero(q > level)
-    return int(hits[0]) + 1 if len(hits) else None
+def first_above(q: np.ndarray, level: float) -> np.ndarray:
+    """Per run (last axis: iterations), the first iteration (1-based) after which q exceeds
+    ``level``; inf if never, so that a median over runs counts the runs that never got there."""
+    above = np.asarray(q) > level
+    return np.where(above.any(axis=-1), above.argmax(axis=-1) + 1.0, np.inf)
 
 
 def summarise(results: list[RunResult]) -> dict:
@@ -97,8 +98,10 @@ def summarise(results: list[RunResult]) -> dict:
     out = {"q_at": {c: (float(q[:, c - 1].mean()), sem(q[:, c - 1])) for c in checkpoints},
            "first_above": {}, "confidently_wrong": int(sum(r.confidently_wrong for r in results))}
     for level in (0.5, 0.9):
-        hits = [first_above(row, level) for row in q]
-        got = [h for h in hits if h is not None]
-        out["first_above"][str(level)] = {"median": float(np.median(got)) if got else None,
-                                          "reached": len(got), "per_run": hits}
+        hits = first_above(q, level)
+        median = float(np.median(hits))
+        out["first_above"][str(level)] = {
+            "median": median if np.isfinite(median) else None,  # None: most runs never got there
+            "reached": int(np.isfinite(hits).sum()),
+            "per_run": [int(h) if np.isfinite(h) else None for h in hits]}
     return out

@@ -16,6 +16,7 @@ import numpy as np
 from learner.agent import LearnerConfig
 from learner.experiments.runner import ExperimentResult
 from learner.experiments.specs import CLASSIFIER_LABELS
+from learner.simulation import first_above
 
 CURVE_COLUMNS = ("curve", "iteration", "mean", "sem", "n_runs")
 TABLE_COLUMNS = ("classifier", "words_per_meaning", "mean", "std")
@@ -26,12 +27,6 @@ def mean_sem(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and standard error over runs (axis 0) of a (runs, iterations) array."""
     sem = q.std(axis=0, ddof=1) / np.sqrt(len(q)) if len(q) > 1 else np.zeros(q.shape[1])
     return q.mean(axis=0), sem
-
-
-def first_above(q: np.ndarray, level: float) -> np.ndarray:
-    """Per run, the first iteration (1-based) after which q(xi*) exceeds ``level``; inf if never."""
-    above = q > level
-    return np.where(above.any(axis=1), above.argmax(axis=1) + 1.0, np.inf)
 
 
 def median_first_above(q: np.ndarray, level: float) -> float:
