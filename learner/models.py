@@ -85,8 +85,8 @@ def gaussian_log_prior(mu, precision, logdet, prior_mean, prior_cov, kappa, nu, 
     few signals.
     """
     r = mu - prior_mean
-    mean_term = -0.5 * kappa * np.einsum("...d,...de,...e->...", r, precision, r)
-    trace = np.einsum("...de,ed->...", precision, prior_cov)
+    mean_term = -0.5 * kappa * ((r[..., None, :] @ precision)[..., 0, :] * r).sum(axis=-1)
+    trace = (precision * prior_cov).sum(axis=(-2, -1))  # tr(precision prior_cov), both symmetric
     cov_term = -0.5 * nu * (logdet + trace)
     if tied:
         return mean_term.sum(axis=-1) + cov_term[..., 0]

@@ -316,31 +316,8 @@ class TaskPosterior:
         if self._origin is None:
             self._origin = self._all_signals()[0].copy()
         centre = prior_mean - self._origin
-        phi = linalg.quadratic_features(self.signals - self._origin)  # (n, P)
-        d, M = self.signals.shape[1], self.n_meanings
         log_z = self._log_z.view                                     # (C, M, n)
-        fixed_stats = 0.0
-        if self.fixed is not None:
-            Xf, Wf = self.fixed
-            fixed_stats = Wf.T @ linalg.quadratic_features(Xf - self._origin)  # (M, P)
-
-        def evaluate(mu, cov):  # log p(n_i | j, theta) (c, M, n) and log p(theta) (c,)
-            if self._tied:  # one covariance per class: invert it once, not once per meaning
-                precision, logdet = linalg.precision_logdet(cov[:, 0])
-                precision = np.broadcast_to(precision[:, None], cov.shape)
-                logdet = np.broadcast_to(logdet[:, None], cov.shape[:2])
-            else:
-                precision, logdet = linalg.precision_logdet(cov)
-            theta = linalg.log_density_coefficients(mu, precision, logdet)
-            ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
-            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_cov,
-                                          self._kappa, self._nu, self._tied)
-
-        def refit(W):  # M-step for a stack of classes, W (c, M, n)
-            st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
-            N, S, SS = linalg.unpack_statistics(st, d)
-            return gaussian_params(N, S, SS, centre, prior_cov, self._kappa, self._nu, self._tied)
-
+        evaluate, refit = (self._tied_engine if self._tied else self._full_engine)(centre, prior_cov)
         self.em_iterations_ = []
         if self.em == "none":
             ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_cov))
@@ -373,6 +350,74 @@ class TaskPosterior:
             if not len(active):
                 break
         return score
+
+    # Both engines give, for a stack of classes, ``evaluate(mu, cov) -> (ll, extra)`` such that
+    # ll + log z is, up to a term that is the same for every meaning of a signal, the log of
+    # p(n_i | j, theta) z_ij, and the penalised evidence is sum_i logsumexp_j(ll + log z) + extra;
+    # and ``refit(W) -> (mu, cov)``, the M-step from EM weights W (c, M, n).
+
+    def _full_engine(self, centre, prior_cov):
+        """One covariance per meaning: log densities and weighted statistics both become one
+        product with the quadratic features Phi(x) (P = 1 + D + D(D+1)/2 columns)."""
+        phi = linalg.quadratic_features(self.signals - self._origin)  # (n, P)
+        d, M = self.signals.shape[1], self.n_meanings
+        fixed_stats = 0.0
+        if self.fixed is not None:
+            Xf, Wf = self.fixed
+            fixed_stats = Wf.T @ linalg.quadratic_features(Xf - self._origin)  # (M, P)
+
+        def evaluate(mu, cov):
+            precision, logdet = linalg.precision_logdet(cov)
+            theta = linalg.log_density_coefficients(mu, precision, logdet)
+            ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
+            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_cov,
+                                          self._kappa, self._nu, False)
+
+        def refit(W):
+            st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
+            N, S, SS = linalg.unpack_statistics(st, d)
+            return gaussian_params(N, S, SS, centre, prior_cov, self._kappa, self._nu, False)
+
+        return evaluate, refit
+
+    def _tied_engine(self, centre, prior_cov):
+        """One covariance per class, shared by its meanings. Then nothing needs the quadratic
+        features: with precision L, log N(x | mu_j) = x^T L mu_j - mu_j^T L mu_j / 2 plus a part
+        that is the same for every meaning, whose sum over signals is -tr(L T)/2 - n log|2 pi C|/2
+        with T = sum_i x_i x_i^T; and as EM weights sum to 1 over meanings, the meanings'
+        scatters sum to T less their means' part. A step costs O(c M n D), not O(c M n D^2)."""
+        X = self.signals - self._origin                              # (n, D)
+        n, d = X.shape
+        M = self.n_meanings
+        T = X.T @ X
+        N_fixed, S_fixed, T_fit = 0.0, 0.0, T
+        if self.fixed is not None:
+            Xf, Wf = self.fixed[0] - self._origin, self.fixed[1]
+            N_fixed, S_fixed, T_fit = Wf.sum(axis=0), Wf.T @ Xf, T + Xf.T @ Xf
+        # what every class's pooled scatter starts from: the prior's and all signals' (D, D)
+        base = self._nu * prior_cov + T_fit + M * self._kappa * np.outer(centre, centre)
+
+        def evaluate(mu, cov):
+            if cov.ndim == 4:  # the one-step parameters come as one (broadcast) copy per meaning
+                cov = cov[:, 0]
+            precision, logdet = linalg.precision_logdet(cov)         # (c, D, D), (c,)
+            b = mu @ precision                                       # (c, M, D): L mu_j
+            ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
+            ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
+            trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(L T), T symmetric
+            shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
+            return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
+                                                   prior_cov, self._kappa, self._nu, True)
+
+        def refit(W):
+            N = W.sum(axis=2) + N_fixed                              # (c, M)
+            S = (W.reshape(-1, n) @ X).reshape(len(W), M, d) + S_fixed
+            mu = (S + self._kappa * centre) / (N + self._kappa)[:, :, None]
+            scatter = (mu * (N + self._kappa)[:, :, None]).transpose(0, 2, 1) @ mu   # (c, D, D)
+            cov = (base - scatter) / (self._nu + N.sum(axis=1))[:, None, None]
+            return mu, cov
+
+        return evaluate, refit
 
     # -- SVM and logistic regression ------------------------------------------------------------
 

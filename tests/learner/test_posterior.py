@@ -40,9 +40,11 @@ CASES = [
     (FEEDBACK, dict(em="none", score="prequential")),
     (FEEDBACK, dict(em="full", alpha=0.0, warm_start=False)),
     (FEEDBACK, dict(em="none", model_params={"tied": False})),
+    (FEEDBACK, dict(em="full", warm_start=False, model_params={"tied": False})),
     (GUIDANCE, dict(em="none")),
     (GUIDANCE, dict(em="full", warm_start=False)),
     (GUIDANCE, dict(em="none", score="prequential")),
+    (GUIDANCE, dict(em="full", warm_start=False, model_params={"tied": False})),
 ]
 
 
@@ -72,6 +74,29 @@ def test_warm_started_em_agrees_with_the_reference_up_to_near_ties(optimal, fram
     q_ref = _q(ref.log_likelihood())
     np.testing.assert_allclose(fast.posterior(), q_ref, atol=1e-3)
     assert np.argmax(fast.posterior()) == np.argmax(q_ref)
+
+
+@pytest.mark.parametrize("em", ["none", "full"])
+def test_adapted_reuse_gives_plain_em_on_the_old_and_new_signals(optimal, em):
+    """With ``fixed`` data (a reused session's labelled signals) every hypothesis's model is fitted
+    on them too but scores only the new signals: Algorithm 1 with ``n_fixed``, hypothesis by
+    hypothesis."""
+    from learner.em import fit_em
+    from learner.models import GaussianModel
+
+    rng = np.random.default_rng(11)
+    Xf = rng.normal(size=(8, 20)) + 2.5 * (np.arange(8) % 2)[:, None]
+    Wf = np.eye(2)[np.arange(8) % 2] * 0.9 + 0.05
+    fast = TaskPosterior(optimal, FEEDBACK, em=em, warm_start=False, fixed=(Xf, Wf))
+    ref = ReferencePosterior(optimal, FEEDBACK, em=em, warm_start=False)
+    steps = _random_steps(rng, FEEDBACK, 10, p_signal=1.0, p_button=0.0)
+    for step in steps:
+        fast.add_step(*step)
+    ref.steps = steps
+    X = np.stack([st[3] for st in steps])
+    ll = np.array([fit_em(GaussianModel(), np.vstack([Xf, X]), np.vstack([Wf, ref._z(k)]), em=em,
+                          n_fixed=len(Xf))[2] for k in range(624)])
+    np.testing.assert_allclose(fast.posterior(), _q(ll), atol=1e-6)
 
 
 def test_svm_fast_path_matches_the_reference(optimal):
