@@ -64,13 +64,13 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 for _ in range(repeats):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
                     done += 1
-                # The reference gets the same history and the state a step needs (EM's warm-start
-                # weights; the prequential running sums), then does the same update by refitting
+                # The reference gets the same history and the state a step needs (the prequential
+                # running sums; with a warm start, EM's weights), then does the same update by refitting
                 # every hypothesis from scratch. Only its time is used here: the tests check
                 # that both give the same q.
                 ref = ReferencePosterior(optimal, FEEDBACK, **options)
                 ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
-                if options["em"] == "full":
+                if ref._warm:
                     ref.weights = [fast._weights.view[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
                                    for k in range(len(optimal))]
                 if options["score"] == "prequential":

@@ -14,23 +14,20 @@ q is L normalised over hypotheses. Two scores are offered:
   overfitting and, as it needs only each model's running sufficient statistics, a step costs
   the same however long the history. It uses one-step (non-EM) Gaussian models.
 
-EM (the Gaussian's) starts each step from the better, by penalised evidence, of two points:
-z (theta^0 fitted on the meanings the hypothesis implies, as in Algorithm 2) and the weights
-it ended the previous step with (the new signal starting from its z). From z alone, 5
-iterations were not enough late in long guidance runs (q of the taught task fell from 1 to 0
-and back, an artefact of stopping early); from the previous weights alone, a hypothesis could
-stay locked in a collapsed solution found early (one meaning taking every signal) that a
-fresh start from z escapes. It stops when no score changes by more than ``tol`` = 0.001 nats,
-or after ``max_iter`` = 5 iterations (docs/design.md); with 0.01 nats, slowly converging
-hypotheses stopped too early and the same late dips appeared. ``warm_start=False``
-gives the z start alone. Because the start depends on the previous step, EM runs at every
-step, so the state is a function of the steps alone and a replay reproduces it.
+EM starts each step from z (theta^0 fitted on the meanings the hypothesis implies, as in
+Algorithm 2) and stops when no score changes by more than ``tol`` = 0.001 nats, or after
+``max_iter`` = 5 iterations. ``warm_start=True`` also tries, for the Gaussian, the weights
+each hypothesis ended the previous step with and keeps the better start: it converges faster
+for the taught task but also keeps wrong hypotheses in optima found early, and over 10 runs
+of each of three heavy cases (docs/design.md) it did worse than z alone. With it, EM runs at
+every step, so that the state stays a function of the steps alone and a replay reproduces it.
 
 Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns
 they imply) agree on every step so far share one model; classes only ever split. The
-Gaussians of all classes are fitted and evaluated at once through the quadratic features
-of :mod:`learner.linalg`, so one EM iteration is two matrix products. Arrays are laid out
-(classes, meanings, signals).
+Gaussians of all classes are fitted and evaluated at once, so one EM iteration is two matrix
+products: with a tied covariance (the default) over the signals themselves, otherwise over
+their quadratic features (:mod:`learner.linalg`). Arrays are laid out (classes, meanings,
+signals).
 
 :class:`learner.reference.ReferencePosterior` is the plain loop over hypotheses that this
 must agree with.
@@ -93,7 +90,7 @@ class TaskPosterior:
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
-                 max_iter: int = 5, warm_start: bool = True):
+                 max_iter: int = 5, warm_start: bool = False):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
@@ -128,7 +125,7 @@ class TaskPosterior:
         self._learnt_steps: list[int] = []        # steps whose signal the model learns from
         self._X = np.zeros((16, 0))
         self._log_z = _Columns(self.n_meanings)   # (classes, M, learnt signals)
-        self._weights = _Columns(self.n_meanings) # warm-start EM weights, same layout
+        self._weights = _Columns(self.n_meanings) # EM weights of the last update, same layout
         self._log_other = np.zeros(1)             # per class: evidence of steps without a learnt signal
         self._prequential = np.zeros(1)
         self._stats = None                        # per class one-step (N, S, SS), from the origin
@@ -206,7 +203,8 @@ class TaskPosterior:
         return q / q.sum()
 
     def hypothesis_fit(self, hypothesis: int):
-        """(model, W) of one hypothesis by the plain Algorithm 1, from its warm-start weights.
+        """(model, W) of one hypothesis by the plain Algorithm 1 (with ``warm_start``, from the
+        weights the engine ended the previous step with).
 
         ``W`` (steps, meanings) is the meaning each step gets under that hypothesis: the EM
         weights for learnt signals, z times the known likelihoods for the other steps.

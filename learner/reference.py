@@ -3,8 +3,8 @@
 This is how the original code works (every hypothesis's classifier refitted every step).
 It is slow and obviously correct; the tests and ``parlance bench learner`` compare the
 vectorised :class:`learner.posterior.TaskPosterior` with it. Like the fast path, full EM
-(Gaussian) starts each step from the better of z and the weights the hypothesis ended the
-previous step with.
+starts each step from z, and with ``warm_start`` (Gaussian) from the better of z and the
+weights the hypothesis ended the previous step with.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ class ReferencePosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None,
-                 tol: float = 1e-3, max_iter: int = 5, warm_start: bool = True):
+                 tol: float = 1e-3, max_iter: int = 5, warm_start: bool = False):
         self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
         self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
         self.tol, self.max_iter, self.warm_start = tol, max_iter, warm_start

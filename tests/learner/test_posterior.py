@@ -66,8 +66,8 @@ def test_warm_started_em_agrees_with_the_reference_up_to_near_ties(optimal, fram
     within rounding of each other, the two implementations may pick differently, which moved
     one hypothesis's q by 2e-4 in this test's feedback history."""
     rng = np.random.default_rng(7)
-    fast = TaskPosterior(optimal, frame, em="full")
-    ref = ReferencePosterior(optimal, frame, em="full")
+    fast = TaskPosterior(optimal, frame, em="full", warm_start=True)
+    ref = ReferencePosterior(optimal, frame, em="full", warm_start=True)
     for step in _random_steps(rng, frame, 14):
         fast.add_step(*step)
         ref.add_step(*step)
