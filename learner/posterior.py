@@ -379,11 +379,12 @@ class TaskPosterior:
         return evaluate, refit
 
     def _tied_engine(self, centre, prior_cov):
-        """One covariance per class, shared by its meanings. Then nothing needs the quadratic
-        features: with precision L, log N(x | mu_j) = x^T L mu_j - mu_j^T L mu_j / 2 plus a part
-        that is the same for every meaning, whose sum over signals is -tr(L T)/2 - n log|2 pi C|/2
-        with T = sum_i x_i x_i^T; and as EM weights sum to 1 over meanings, the meanings'
-        scatters sum to T less their means' part. A step costs O(c M n D), not O(c M n D^2)."""
+        """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
+        needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
+        part that is the same for every meaning, whose sum over the signals is
+        -tr(Λ T)/2 - n log|2 pi Σ|/2 with T = sum_i x_i x_i^T; and as EM weights sum to 1 over
+        meanings, the meanings' scatters add up to T less their means' part. An EM iteration
+        costs O(c M n D), not O(c M n D^2)."""
         X = self.signals - self._origin                              # (n, D)
         n, d = X.shape
         M = self.n_meanings
@@ -399,10 +400,10 @@ class TaskPosterior:
             if cov.ndim == 4:  # the one-step parameters come as one (broadcast) copy per meaning
                 cov = cov[:, 0]
             precision, logdet = linalg.precision_logdet(cov)         # (c, D, D), (c,)
-            b = mu @ precision                                       # (c, M, D): L mu_j
+            b = mu @ precision                                       # (c, M, D): Λ mu_j
             ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
             ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
-            trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(L T), T symmetric
+            trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
             shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
             return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
                                                    prior_cov, self._kappa, self._nu, True)
