@@ -18,6 +18,7 @@ import time
 VARIANTS = {
     "z, 5 iterations (default)": dict(warm_start=False, max_iter=5),
     "better of z and warm, 5": dict(warm_start=True, max_iter=5),
+    "z, 10 iterations": dict(warm_start=False, max_iter=10),
     "z, 20 iterations": dict(warm_start=False, max_iter=20),
 }
 CASES = (("table1", "Gaussian, 6 words"), ("fig7", "full EM, 20% mistakes"), ("fig6", "ε-greedy"))
@@ -42,16 +43,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=-1)
+    parser.add_argument("--variants", default=";".join(VARIANTS), help="names separated by semicolons")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import numpy as np
     from joblib import Parallel, delayed
 
-    jobs = [(v, e, label, r) for v in VARIANTS for e, label in CASES for r in range(args.runs)]
+    variants = [v for v in VARIANTS if v in args.variants.split(";")]
+    jobs = [(v, e, label, r) for v in variants for e, label in CASES for r in range(args.runs)]
     results = Parallel(n_jobs=args.jobs)(delayed(one_run)(VARIANTS[v], e, label, r) for v, e, label, r in jobs)
     print("| EM variant | " + " | ".join(f"{e} {label}" for e, label in CASES) + " |")
     print("|---" * (len(CASES) + 1) + "|")
-    for v in VARIANTS:
+    for v in variants:
         cells = []
         for e, label in CASES:
             rows = [res for job, res in zip(jobs, results) if job[:3] == (v, e, label)]

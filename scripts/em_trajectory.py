@@ -1,0 +1,63 @@
+"""Replay run R of Fig. 6's ε-greedy curve for T steps, then print EM's score per iteration
+from z for the taught task and for the most likely one.
+
+    python scripts/em_trajectory.py R T          # e.g. 12 100, or 15 250
+
+docs/design.md ("What goes wrong in long guidance runs") quotes its output: where the taught
+task needs more than the learner's 5 iterations to overtake a wrong one.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+
+def main() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import numpy as np
+
+    from learner.agent import Learner
+    from learner.em import e_step, log_evidence, normalise
+    from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
+    from learner.experiments.specs import EXPERIMENTS
+    from learner.models import GaussianModel
+    from learner.teacher import SimulatedTeacher
+    from speech.source import DatabaseSource
+
+    r, steps = int(sys.argv[1]), int(sys.argv[2])
+    source = DatabaseSource.from_dir(None)
+    config = next(c for c in EXPERIMENTS["fig6"].curves if c.label == "ε-greedy").config
+    start, goal = (int(v) for v in shared_rng(0, r).integers(624, size=2))  # as the runner draws them
+    rng = run_rng(0, config_key(config), r)
+    learner = Learner(config.learner)
+    teacher = SimulatedTeacher(learner.frame, learner.optimal[goal], run_words(config, source, 0, r), source)
+    state = start
+    for _ in range(steps):
+        action = learner.choose_action(state, rng)
+        nxt = int(learner.world.next_state[state, action])
+        answer = teacher.answer(state, action, nxt, rng)
+        learner.observe(state, action, nxt, answer.signal, answer.button)
+        state = nxt
+    q = learner.posterior()
+    best = int(np.argmax(q))
+    print(f"run {r}, step {steps}: taught task {goal} ({learner.world.render(goal)}) q = {q[goal]:.3f}; "
+          f"most likely {best} ({learner.world.render(best)})")
+    print(f"optimal actions at the taught goal (left, right, grasp, release): {learner.optimal[goal, goal].astype(int)}")
+    tp = learner.posterior_
+    X = tp.signals
+    for k in dict.fromkeys((goal, best)):
+        c = tp.class_of[k]
+        Z = np.stack([t[code] for t, code in zip(tp._tables, tp._class_codes[:, c])])[tp._learnt_steps]
+        log_z, w, model, scores = np.log(Z), normalise(Z), GaussianModel(), []
+        for _ in range(60):
+            model.fit(X, w)
+            ll = model.log_likelihood(X)
+            scores.append(log_evidence(ll, log_z) + model.log_prior())
+            w = e_step(ll, log_z)
+        print(f"hypothesis {k}: score from z, then after 1..11 iterations " + " ".join(f"{s:.0f}" for s in scores[:12])
+              + f"; after 60: {scores[-1]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
