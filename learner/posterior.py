@@ -315,10 +315,10 @@ class TaskPosterior:
             self._origin = self._all_signals()[0].copy()
         centre = prior_mean - self._origin
         log_z = self._log_z.view                                     # (C, M, n)
-        evaluate, refit = (self._tied_engine if self._tied else self._full_engine)(centre, prior_cov)
+        evaluate, refit, from_cov = (self._tied_engine if self._tied else self._full_engine)(centre, prior_cov)
         self.em_iterations_ = []
         if self.em == "none":
-            ll, log_prior = evaluate(*self._one_step_params(prior_mean, prior_cov))
+            ll, log_prior = evaluate(*from_cov(*self._one_step_params(prior_mean, prior_cov)))
             return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
         weights = self._weights.view
         from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
@@ -349,10 +349,11 @@ class TaskPosterior:
                 break
         return score
 
-    # Both engines give, for a stack of classes, ``evaluate(mu, cov) -> (ll, extra)`` such that
-    # ll + log z is, up to a term that is the same for every meaning of a signal, the log of
-    # p(n_i | j, theta) z_ij, and the penalised evidence is sum_i logsumexp_j(ll + log z) + extra;
-    # and ``refit(W) -> (mu, cov)``, the M-step from EM weights W (c, M, n).
+    # Both engines give, for a stack of classes: ``refit(W) -> params``, the M-step from EM weights
+    # W (c, M, n); ``evaluate(*params) -> (ll, extra)`` such that ll + log z is, up to a term that
+    # is the same for every meaning of a signal, the log of p(n_i | j, theta) z_ij, and the
+    # penalised evidence is sum_i logsumexp_j(ll + log z) + extra; and ``from_cov(mu, cov) ->
+    # params`` for means and covariances computed elsewhere (the one-step parameters).
 
     def _full_engine(self, centre, prior_cov):
         """One covariance per meaning: log densities and weighted statistics both become one
@@ -376,7 +377,7 @@ class TaskPosterior:
             N, S, SS = linalg.unpack_statistics(st, d)
             return gaussian_params(N, S, SS, centre, prior_cov, self._kappa, self._nu, False)
 
-        return evaluate, refit
+        return evaluate, refit, lambda mu, cov: (mu, cov)
 
     def _tied_engine(self, centre, prior_cov):
         """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
@@ -393,13 +394,13 @@ class TaskPosterior:
         if self.fixed is not None:
             Xf, Wf = self.fixed[0] - self._origin, self.fixed[1]
             N_fixed, S_fixed, T_fit = Wf.sum(axis=0), Wf.T @ Xf, T + Xf.T @ Xf
-        # what every class's pooled scatter starts from: the prior's and all signals' (D, D)
-        base = self._nu * prior_cov + T_fit + M * self._kappa * np.outer(centre, centre)
+        # What every class's pooled scatter starts from, the prior's and all signals' (D, D): a
+        # class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
+        B = self._nu * prior_cov + T_fit + M * self._kappa * np.outer(centre, centre)
+        B_inv, logdet_B = linalg.precision_logdet(B)
+        diagonal = np.arange(M)
 
-        def evaluate(mu, cov):
-            if cov.ndim == 4:  # the one-step parameters come as one (broadcast) copy per meaning
-                cov = cov[:, 0]
-            precision, logdet = linalg.precision_logdet(cov)         # (c, D, D), (c,)
+        def evaluate(mu, precision, logdet):                         # (c, M, D), (c, D, D), (c,)
             b = mu @ precision                                       # (c, M, D): Λ mu_j
             ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
             ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
@@ -409,14 +410,25 @@ class TaskPosterior:
                                                    prior_cov, self._kappa, self._nu, True)
 
         def refit(W):
+            """Precision and log-determinant by Woodbury and the determinant lemma: the
+            covariance is B, shared, less a rank-M part, so only M x M matrices are inverted."""
             N = W.sum(axis=2) + N_fixed                              # (c, M)
             S = (W.reshape(-1, n) @ X).reshape(len(W), M, d) + S_fixed
-            mu = (S + self._kappa * centre) / (N + self._kappa)[:, :, None]
-            scatter = (mu * (N + self._kappa)[:, :, None]).transpose(0, 2, 1) @ mu   # (c, D, D)
-            cov = (base - scatter) / (self._nu + N.sum(axis=1))[:, None, None]
-            return mu, cov
+            w = N + self._kappa
+            mu = (S + self._kappa * centre) / w[:, :, None]
+            V = mu @ B_inv                                           # (c, M, D): B^-1 mu_j
+            K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
+            K[:, diagonal, diagonal] += 1.0 / w
+            s = self._nu + N.sum(axis=1)                             # (c,)
+            precision = B_inv + V.transpose(0, 2, 1) @ np.linalg.solve(K, V)
+            precision *= s[:, None, None]
+            logdet = logdet_B + np.log(w).sum(axis=1) + np.linalg.slogdet(K)[1] - d * np.log(s)
+            return mu, precision, logdet
 
-        return evaluate, refit
+        def from_cov(mu, cov):  # the one-step covariances come as one (broadcast) copy per meaning
+            return (mu, *linalg.precision_logdet(cov[:, 0]))
+
+        return evaluate, refit, from_cov
 
     # -- SVM and logistic regression ------------------------------------------------------------
 

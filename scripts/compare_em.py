@@ -5,7 +5,8 @@
 The table in docs/design.md ("EM: from z each step, capped") came from this script. Each run is
 the experiment runner's own run r (same start, goal, words and randomness as
 `parlance experiment`), with only the learner's EM options changed. It prints the mean q(ξ*)
-at the measured iteration, how many runs end below 0.5, and CPU seconds per run.
+at the measured iteration, how many runs end below 0.5, the share of steps after step 100
+whose q(ξ*) is below 0.5 (the dips), and CPU seconds per run.
 """
 
 from __future__ import annotations
@@ -60,7 +61,9 @@ def main() -> None:
             rows = [res for job, res in zip(jobs, results) if job[:3] == (v, e, label)]
             q = np.stack([values for values, _ in rows])
             cpu = np.mean([seconds for _, seconds in rows])
-            cells.append(f"q({q.shape[1]}) {q[:, -1].mean():.2f} ({(q[:, -1] < 0.5).sum()} below 0.5), {cpu:.1f} s")
+            dips = (q[:, 100:] < 0.5).mean() if q.shape[1] > 100 else float("nan")
+            cells.append(f"q({q.shape[1]}) {q[:, -1].mean():.2f} ({(q[:, -1] < 0.5).sum()} below 0.5; "
+                         f"{100 * dips:.0f} % of steps after 100 below 0.5), {cpu:.1f} s")
         print(f"| {v} | " + " | ".join(cells) + " |")
 
 
