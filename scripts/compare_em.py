@@ -50,7 +50,11 @@ def main() -> None:
     import numpy as np
     from joblib import Parallel, delayed
 
-    variants = [v for v in VARIANTS if v in args.variants.split(";")]
+    asked = [v.strip() for v in args.variants.split(";") if v.strip()]
+    unknown = [v for v in asked if v not in VARIANTS]
+    if unknown or not asked:
+        parser.error(f"unknown variant(s) {unknown}: use names from {list(VARIANTS)}, separated by ';'")
+    variants = [v for v in VARIANTS if v in asked]
     jobs = [(v, e, label, r) for v in variants for e, label in CASES for r in range(args.runs)]
     results = Parallel(n_jobs=args.jobs)(delayed(one_run)(VARIANTS[v], e, label, r) for v, e, label, r in jobs)
     print("| EM variant | " + " | ".join(f"{e} {label}" for e, label in CASES) + " |")
