@@ -320,17 +320,18 @@ class TaskPosterior:
         if self.em == "none":
             ll, log_prior = evaluate(*from_cov(*self._one_step_params(prior_mean, prior_cov)))
             return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
+
+        def fit_and_score(W, lz):  # M-step on W; the next E-step's terms; the penalised evidence
+            ll, log_prior = evaluate(*refit(W))
+            a = ll + lz
+            lse = logsumexp_meanings(a)
+            return a, lse, lse.sum(axis=1) + log_prior
+
         weights = self._weights.view
         from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
-        ll, log_prior = evaluate(*refit(from_z))
-        a = ll + log_z
-        lse = logsumexp_meanings(a)
-        score = lse.sum(axis=1) + log_prior
+        a, lse, score = fit_and_score(from_z, log_z)
         if self.warm_start:  # also try the previous step's weights; keep the better start
-            ll_w, log_prior_w = evaluate(*refit(weights))
-            a_w = ll_w + log_z
-            lse_w = logsumexp_meanings(a_w)
-            score_w = lse_w.sum(axis=1) + log_prior_w
+            a_w, lse_w, score_w = fit_and_score(weights, log_z)
             warm = score_w > score
             from_z[warm], a[warm], lse[warm], score[warm] = weights[warm], a_w[warm], lse_w[warm], score_w[warm]
         weights[:] = from_z
@@ -338,10 +339,7 @@ class TaskPosterior:
         for _ in range(self.max_iter):
             self.em_iterations_.append(len(active))
             weights[active] = np.exp(a - lse[:, None, :])          # E-step
-            ll, log_prior = evaluate(*refit(weights[active]))      # M-step
-            a = ll + log_z[active]
-            lse = logsumexp_meanings(a)
-            new = lse.sum(axis=1) + log_prior
+            a, lse, new = fit_and_score(weights[active], log_z[active])  # M-step
             keep = np.abs(new - score[active]) >= self.tol
             score[active] = new
             active, a, lse = active[keep], a[keep], lse[keep]
