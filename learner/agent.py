@@ -83,6 +83,11 @@ class Learner:
     def posterior(self) -> np.ndarray:
         return self.posterior_.posterior()
 
+    def unknown_probability(self) -> float:
+        """The belief's mass on no task at all ("I can't tell yet"): what the 624 tasks' masses
+        leave of 1."""
+        return float(max(0.0, 1.0 - self.posterior().sum()))
+
     def best_goal(self) -> int:
         return int(np.argmax(self.posterior()))
 
