@@ -18,7 +18,7 @@ def test_the_fast_svm_is_svc_up_to_where_platt_sigmoid_is_fitted(n, seed):
     fast = SVMModel().fit(X, np.eye(2)[y])
     K = fast.features(X, X)
     svc = SVC(C=0.1, kernel="precomputed").fit(K, y)
-    from learner.models import _decision
+    from learner.models.svm import _decision
 
     assert np.allclose(_decision(fast.estimator_._fitted, K), -svc.decision_function(K), atol=1e-10)
     p = fast.estimator_.predict_proba(K)[:, 1]

@@ -1,0 +1,153 @@
+"""An RBF support vector machine with Platt's probabilities (III-A.4: sigma = 1000, C = 0.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from learner.models import libsvm
+from learner.models.discriminative import LOG_FLOOR, _Discriminative
+
+
+def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Platt's sigmoid P(positive | f) = 1 / (1 + exp(A f + B)) for every row of decision values
+    ``F`` (U, n) with labels ``positive`` (U, n) bool, by the Newton method with backtracking of
+    Lin, Lin and Weng (2007), on Platt's smoothed targets (N+ + 1) / (N+ + 2) and 1 / (N- + 2)."""
+    n_pos = positive.sum(axis=1, keepdims=True)
+    n_neg = positive.shape[1] - n_pos
+    T = np.where(positive, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
+    A = np.zeros(len(F))
+    B = np.log((n_neg[:, 0] + 1.0) / (n_pos[:, 0] + 1.0))
+
+    def objective(a, b, f, t):
+        z = a[:, None] * f + b[:, None]          # -log p = log(1 + e^z), -log(1 - p) = log(1 + e^-z)
+        return (t * np.logaddexp(0.0, z) + (1.0 - t) * np.logaddexp(0.0, -z)).sum(axis=1)
+
+    value = objective(A, B, F, T)
+    active = np.arange(len(F))
+    for _ in range(max_iter):
+        f, t = F[active], T[active]
+        z = A[active, None] * f + B[active, None]
+        p = 1.0 / (1.0 + np.exp(z))               # P(positive)
+        d1, d2 = t - p, p * (1.0 - p)
+        g1, g2 = (d1 * f).sum(axis=1), d1.sum(axis=1)
+        h11, h22, h21 = (d2 * f * f).sum(axis=1) + 1e-12, d2.sum(axis=1) + 1e-12, (d2 * f).sum(axis=1)
+        det = h11 * h22 - h21 * h21
+        dA, dB = -(h22 * g1 - h21 * g2) / det, -(-h21 * g1 + h11 * g2) / det
+        gd = g1 * dA + g2 * dB
+        step = np.ones(len(active))
+        new = objective(A[active] + dA, B[active] + dB, f, t)
+        for _ in range(30):  # backtrack where the sufficient decrease fails
+            bad = new >= value[active] + 1e-4 * step * gd
+            if not bad.any():
+                break
+            step[bad] *= 0.5
+            new[bad] = objective(A[active][bad] + step[bad] * dA[bad], B[active][bad] + step[bad] * dB[bad],
+                                 f[bad], t[bad])
+        A[active] += step * dA
+        B[active] += step * dB
+        value[active] = new
+        done = (np.abs(g1) < 1e-5) & (np.abs(g2) < 1e-5) | (step < 1e-9)
+        active = active[~done]
+        if not len(active):
+            break
+    return A, B
+
+
+def _decision(fitted, K: np.ndarray) -> np.ndarray:
+    """libsvm's binary decision value f(x) = sum_i alpha_i y_i K(x, x_i) - rho (> 0: the first class)."""
+    support, _, _, dual, intercept = fitted[:5]
+    return K[:, support] @ dual[0] + intercept[0]
+
+
+class _PlattSVC:
+    """An SVM with Platt's probabilities, on scikit-learn's libsvm with a precomputed kernel.
+
+    Two classes: one libsvm solve, then Platt's sigmoid (:func:`platt_sigmoid`) fitted on the
+    training decision values, as Platt (1999) allows, with his smoothed targets against the
+    bias. scikit-learn's ``SVC(probability=True)`` fits the sigmoid on 5-fold cross-validated
+    decision values instead: six solves per fit, and the learner fits hundreds of SVMs per step
+    (the cost that made the paper's authors drop the SVM). More classes: libsvm's own
+    (cross-validated, pairwise-coupled) probabilities. libsvm is called directly, with SVC's
+    arguments: SVC's input checks cost more than the solve on these small problems.
+    """
+
+    def __init__(self, C: float, random_state: int):
+        self.C, self.random_state = C, random_state
+
+    def fit(self, K: np.ndarray, y: np.ndarray) -> "_PlattSVC":
+        self.classes_, yi = np.unique(y, return_inverse=True)
+        binary = len(self.classes_) == 2
+        self._fitted = libsvm.fit(K, yi, self.C, not binary, self.random_state)
+        if binary:
+            A, B = platt_sigmoid(_decision(self._fitted, K)[None, :], (yi == 1)[None, :])
+            self._sigmoid = (A[0], B[0])
+        return self
+
+    def predict_proba(self, K: np.ndarray) -> np.ndarray:
+        if len(self.classes_) == 2:
+            A, B = self._sigmoid
+            p = 1.0 / (1.0 + np.exp(A * _decision(self._fitted, K) + B))
+            return np.column_stack([1.0 - p, p])
+        return libsvm.predict_proba(self._fitted, K)
+
+
+class SVMModel(_Discriminative):
+    """An RBF support vector machine with Platt-scaled probabilities (scikit-learn's libsvm).
+
+    The paper's sigma = 1000 and C = 0.1 were chosen for its raw DTW distances, whose spread
+    is of the order of sigma. Restated for any feature scale: gamma = 1 / (2 sigma^2) with
+    sigma^2 = D * Var(X) / 2, which is scikit-learn's ``gamma="scale"`` (the kernel width
+    follows the overall spread of the signals), and C = 0.1 as in the paper.
+
+    The SVM is given the RBF kernel matrix precomputed, which is the same SVM as
+    ``kernel="rbf"`` (to rounding) and lets all hypotheses of a step share one kernel matrix
+    (:meth:`features`). Probabilities are Platt's, fitted on the training decision values
+    (:class:`_PlattSVC`); ``exact_sklearn=True`` fits scikit-learn's ``SVC(probability=True)``
+    instead, whose sigmoid is cross-validated (about ten times slower).
+    """
+
+    def __init__(self, C: float = 0.1, gamma: str | float = "scale", random_state: int = 0,
+                 exact_sklearn: bool = False):
+        self.C = C
+        self.gamma = gamma
+        self.random_state = random_state
+        self.exact_sklearn = exact_sklearn
+
+    def _gamma(self, X_fit: np.ndarray) -> float:
+        if self.gamma != "scale":
+            return float(self.gamma)
+        var = X_fit.var()
+        return 1.0 / (X_fit.shape[1] * var) if var != 0 else 1.0  # as scikit-learn's "scale"
+
+    def features(self, X: np.ndarray, X_fit: np.ndarray) -> np.ndarray:
+        """The RBF kernel between ``X`` and the training signals ``X_fit``."""
+        from sklearn.metrics.pairwise import rbf_kernel
+
+        return rbf_kernel(np.asarray(X, float), np.asarray(X_fit, float), gamma=self._gamma(X_fit))
+
+    def log_likelihood_many(self, X_fit: np.ndarray, labels: np.ndarray, X: np.ndarray,
+                            n_meanings: int, features_fit=None, features=None) -> np.ndarray:
+        if n_meanings != 2 or self.exact_sklearn:
+            return super().log_likelihood_many(X_fit, labels, X, n_meanings, features_fit, features)
+        K = self.features(X_fit, X_fit) if features_fit is None else features_fit
+        Kx = self.features(X, X_fit) if features is None else features
+        out = np.zeros((len(labels), len(Kx), 2))
+        ones = labels.sum(axis=1)
+        both = np.flatnonzero((ones > 0) & (ones < labels.shape[1]))  # one meaning: no information
+        if len(both):
+            fits = [libsvm.fit(K, labels[u], self.C, False, self.random_state) for u in both]
+            A, B = platt_sigmoid(np.stack([_decision(f, K) for f in fits]), labels[both] == 1)
+            Fx = np.stack([_decision(f, Kx) for f in fits])
+            p = 1.0 / (1.0 + np.exp(A[:, None] * Fx + B[:, None]))
+            proba = np.stack([1.0 - p, p], axis=2)
+            prior = np.stack([1.0 - ones[both] / labels.shape[1], ones[both] / labels.shape[1]], axis=1)
+            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
+                         - np.log(prior)[:, None, :])
+        return out
+
+    def _make(self):
+        if not self.exact_sklearn:
+            return _PlattSVC(self.C, self.random_state)
+        from sklearn.svm import SVC
+
+        return SVC(C=self.C, kernel="precomputed", probability=True, random_state=self.random_state)
