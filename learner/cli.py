@@ -74,6 +74,11 @@ def _simulate(args) -> int:
     summary = summarise(results)
     print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
           f"em={args.em}, score={args.score}, source: {type(source).__name__}")
+    skipped = getattr(source, "skipped", ())
+    if skipped:  # unusable takes of the speech database, left out
+        from speech.database import format_skipped
+
+        print(format_skipped(skipped))
     for it, (mean, sem) in summary["q_at"].items():
         print(f"  q(goal) after {it:>4} iterations: {mean:.3f} ± {sem:.3f}")
     for level in ("0.5", "0.9"):
@@ -85,7 +90,8 @@ def _simulate(args) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
-                                  "source": type(source).__name__, "speech_dir": args.speech_dir},
+                                  "source": type(source).__name__, "speech_dir": args.speech_dir,
+                                  "skipped": [s.as_json() for s in skipped]},
                        "summary": summary,
                        "q_true": [r.q_true.tolist() for r in results],
                        "goals": [r.goal for r in results], "starts": [r.start for r in results]},

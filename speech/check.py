@@ -87,3 +87,45 @@ def within_between(signals: dict[str, np.ndarray]) -> tuple[float, float]:
     same = y[:, None] == y[None]
     off = ~np.eye(len(X), dtype=bool)
     return float(d[same & off].mean()), float(d[~same].mean())
+
+
+def speaker_dirs(root) -> dict:
+    """{speaker: folder}. A database (DIR/<word>/<take>) is one speaker named after DIR; a
+    development set (DIR/<speaker>/<word>/<take>: no audio directly in its word-level folders,
+    only sub-folders) is one speaker per sub-folder."""
+    import pathlib
+
+    from speech.errors import DatabaseError
+
+    root = pathlib.Path(root)
+    if not root.is_dir():
+        raise DatabaseError(f"The speech database {root} does not exist or is not a folder.")
+    children = sorted(p for p in root.iterdir() if p.is_dir())
+    nested = children and all(
+        any(q.is_dir() for q in c.iterdir()) and not any(q.is_file() for q in c.iterdir())
+        for c in children
+    )
+    return {c.name: c for c in children} if nested else {root.name: root}
+
+
+def check_database(path, extractor) -> dict:
+    """`separability` and `within_between` of one speaker's database, with its size, the
+    extraction time per recording (no cache) and the skipped takes."""
+    import time
+
+    from speech.database import SpeechDatabase
+
+    db = SpeechDatabase(path, extractor, cache=False)
+    start = time.perf_counter()
+    loaded = db.load()
+    elapsed = time.perf_counter() - start
+    n = sum(len(s) for s in loaded.signals.values())
+    report = separability(loaded.signals)
+    within, between = within_between(loaded.signals)
+    report.update(
+        database=str(db.path), words=len(loaded.signals), recordings=n,
+        extraction_ms_per_recording=1000 * elapsed / n,
+        within=within, between=between, within_between_ratio=within / between,
+        skipped=[s.as_json() for s in loaded.skipped],
+    )
+    return report

@@ -71,45 +71,60 @@ def features_command(args) -> int:
 
 
 def check_command(args) -> int:
-    import time
-
-    from speech.check import separability, within_between
-    from speech.database import SpeechDatabase, shipped_database_dir
+    from speech.check import check_database, speaker_dirs
+    from speech.database import format_skipped, shipped_database_dir
     from speech.errors import DatabaseError
 
+    root = args.dir or shipped_database_dir()
     try:
         extractor = _extractor(args)
         extractor.warm_up()
-        db = SpeechDatabase(args.dir or shipped_database_dir(), extractor, cache=False)
-        start = time.perf_counter()
-        signals = db.all_signals()
-        elapsed = time.perf_counter() - start
+        speakers = speaker_dirs(root)
+        reports = {name: check_database(path, extractor) for name, path in speakers.items()}
     except DatabaseError as exc:
         print(exc, file=sys.stderr)
         return 2
-    n = sum(len(s) for s in signals.values())
-    report = separability(signals)
-    within, between = within_between(signals)
-    report.update(
-        database=str(db.path), words=len(signals), recordings=n,
-        extraction_ms_per_recording=1000 * elapsed / n,
-        within_between_ratio=within / between,
-    )
-    print(f"database {db.path}: {len(signals)} words, {n} recordings")
-    print(f"extraction: {report['extraction_ms_per_recording']:.1f} ms per recording "
-          f"({elapsed:.2f} s in all, no cache)")
-    print(f"signal distance, same word / different words: {within:.3f} / {between:.3f} "
-          f"(ratio {within / between:.2f})")
-    print(f"cross-validated accuracy, per-word Gaussian, all {len(signals)} words: "
+    if len(reports) == 1:
+        (report,) = reports.values()
+        _print_one(report)
+        output = report
+    else:
+        print(f"{root}: {len(reports)} speakers")
+        print(f"{'speaker':14s} {'words':>5s} {'takes':>5s} {'accuracy':>8s} {'ratio':>6s} {'skipped':>7s}")
+        for name, r in reports.items():
+            print(f"{name:14s} {r['words']:5d} {r['recordings']:5d} {r['accuracy']:8.3f} "
+                  f"{r['within_between_ratio']:6.2f} {len(r['skipped']):7d}")
+        for name, r in reports.items():
+            if r["skipped"]:
+                print(f"{name}: " + format_skipped(_skipped(r)))
+        output = {"database": str(root), "speakers": reports}
+    if args.json:
+        args.json.write_text(json.dumps(output, indent=2) + "\n")
+    return 0
+
+
+def _skipped(report):
+    from speech.database import Skipped
+
+    return [Skipped(**s) for s in report["skipped"]]
+
+
+def _print_one(report) -> None:
+    from speech.database import format_skipped
+
+    print(f"database {report['database']}: {report['words']} words, {report['recordings']} recordings")
+    if report["skipped"]:
+        print(format_skipped(_skipped(report)))
+    print(f"extraction: {report['extraction_ms_per_recording']:.1f} ms per recording (no cache)")
+    print(f"signal distance, same word / different words: {report['within']:.3f} / "
+          f"{report['between']:.3f} (ratio {report['within_between_ratio']:.2f})")
+    print(f"cross-validated accuracy, per-word Gaussian, all {report['words']} words: "
           f"{report['accuracy']:.3f}")
     for name, accuracy in report["subsets"].items():
         print(f"  {name}: {accuracy:.3f}")
     print("per word:")
     for word, accuracy in report["per_word"].items():
         print(f"  {word:12s} {accuracy:.3f}")
-    if args.json:
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
-    return 0
 
 
 def bench_command(args) -> int:

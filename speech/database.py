@@ -2,10 +2,15 @@
 
 Layout: DIR/<word>/<any name>.{wav,flac,ogg}, one speaker per DIR; the folder name is the word
 (lower-cased). Signals go through the content-keyed `SignalCache`.
+
+One unusable take (too short, silent, not audio) never sinks a database of hundreds: it is
+skipped and reported (`Skipped`: path and reason). Loading fails only when a word is left with
+fewer than `MIN_TAKES` usable takes, because a word's takes are what a classifier learns from.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import pathlib
 
@@ -14,11 +19,43 @@ import numpy as np
 from speech.errors import AudioError, DatabaseError
 from speech.params import AUDIO_SUFFIXES
 
+MIN_TAKES = 2
+"""Fewest usable takes of a word: cross-validation (and a word's spread) needs two."""
+
 
 def shipped_database_dir() -> pathlib.Path:
     """The database shipped in the package: one simulated speaker (espeak-ng en-us+m3 with
     take-to-take variability; scripts/make_speech_database.py)."""
     return pathlib.Path(__file__).parent / "data" / "database"
+
+
+@dataclasses.dataclass(frozen=True)
+class Skipped:
+    """A recording left out of a database, and why (the `AudioError`'s sentence)."""
+
+    path: str
+    reason: str
+
+    def as_json(self) -> dict:
+        return {"path": self.path, "reason": self.reason}
+
+
+def format_skipped(skipped) -> str:
+    """'skipped N recordings:' and one indented 'path: reason' line each ('' if none)."""
+    if not skipped:
+        return ""
+    lines = [f"skipped {len(skipped)} unusable recording{'s' if len(skipped) != 1 else ''}:"]
+    lines += [f"  {s.path}: {s.reason}" for s in skipped]
+    return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadedDatabase:
+    """Every usable take of every word, as signals, and the takes that were skipped."""
+
+    signals: dict[str, np.ndarray]
+    """word -> (usable takes, 20), in file-name order."""
+    skipped: tuple[Skipped, ...]
 
 
 class SpeechDatabase:
@@ -73,13 +110,14 @@ class SpeechDatabase:
         except KeyError:
             raise KeyError(f"'{word}' is not a word of speech database {self.path}") from None
 
-    def signals(self, word: str) -> np.ndarray:
-        """(takes, 20) signals of every recording of `word`, in file-name order."""
+    def load_word(self, word: str) -> tuple[np.ndarray, tuple[Skipped, ...]]:
+        """((usable takes, 20) signals of `word` in file-name order, the skipped takes).
+        Raises `DatabaseError` naming the word if fewer than `MIN_TAKES` takes are usable."""
         from speech.cache import SignalCache
 
         extractor = self.extractor
         cache = SignalCache(extractor.fingerprint) if self._cache else None
-        rows = []
+        rows, skipped = [], []
         for path in self.recordings(word):
             content = path.read_bytes()
             key = cache.key(content) if cache else None
@@ -88,11 +126,30 @@ class SpeechDatabase:
                 try:
                     value = extractor.signal(content)
                 except AudioError as exc:
-                    raise DatabaseError(f"Recording {path} cannot be used: {exc}") from exc
+                    skipped.append(Skipped(str(path), str(exc)))
+                    continue
                 if cache:
                     cache.put(key, value)
             rows.append(value)
-        return np.stack(rows)
+        if len(rows) < MIN_TAKES:
+            detail = "".join(f"; {s.path}: {s.reason}" for s in skipped)
+            raise DatabaseError(
+                f"The word '{word}' of speech database {self.path} has {len(rows)} usable "
+                f"take{'s' if len(rows) != 1 else ''}; it needs at least {MIN_TAKES}{detail}"
+            )
+        return np.stack(rows), tuple(skipped)
+
+    def signals(self, word: str) -> np.ndarray:
+        """(usable takes, 20) signals of `word`, in file-name order (unusable takes left out)."""
+        return self.load_word(word)[0]
+
+    def load(self) -> LoadedDatabase:
+        """Every word's usable signals, and every skipped take (word order, then file order)."""
+        signals, skipped = {}, []
+        for word in self.words:
+            signals[word], left_out = self.load_word(word)
+            skipped.extend(left_out)
+        return LoadedDatabase(signals, tuple(skipped))
 
     def all_signals(self) -> dict[str, np.ndarray]:
-        return {word: self.signals(word) for word in self.words}
+        return self.load().signals

@@ -8,6 +8,7 @@ kept: it is decoded in memory and dropped.
 from __future__ import annotations
 
 import io
+import math
 import os
 
 import numpy as np
@@ -84,9 +85,12 @@ def prepare(samples: np.ndarray, sample_rate: int) -> np.ndarray:
         )
     speech = endpoint.speech_seconds(mono)
     if speech < MIN_SPEECH_SECONDS:
+        # Round down, so the figure quoted is always below the limit quoted (never "0.10 s ...
+        # at least 0.1 s").
+        quoted = math.floor(speech * 100 + 1e-9) / 100
         raise AudioError(
-            f"The recording is only {speech:.2f} s of speech; say the word a little longer "
-            f"(at least {MIN_SPEECH_SECONDS:g} s)."
+            f"The recording is only {quoted:.2f} s of speech; say the word a little longer "
+            f"(at least {MIN_SPEECH_SECONDS:.2f} s)."
         )
     return mono.astype(np.float32)
 

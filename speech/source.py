@@ -3,7 +3,8 @@
 Protocol (what the learner's simulated teacher calls):
     words: tuple[str, ...]
     draw(word, rng) -> (20,) signal of one take of `word`, chosen uniformly with `rng`.
-All signals are computed at construction, so `draw` is indexing, and the object holds only a
+`skipped` lists the database's unusable takes (`speech.database.Skipped`), for the caller to
+report. All signals are computed at construction, so `draw` is indexing, and the object holds only a
 tuple and numpy arrays: cheap to pickle into joblib workers.
 """
 
@@ -20,7 +21,9 @@ class DatabaseSource:
     """Signals of every take of every word of one speaker, drawn at random."""
 
     def __init__(self, database: SpeechDatabase):
-        signals = database.all_signals()
+        loaded = database.load()
+        signals = loaded.signals
+        self.skipped: tuple = loaded.skipped
         self.words: tuple[str, ...] = tuple(sorted(signals))
         self.signals_: dict[str, np.ndarray] = {w: signals[w] for w in self.words}
         for array in self.signals_.values():

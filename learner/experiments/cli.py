@@ -52,6 +52,11 @@ def main(args: argparse.Namespace) -> int:
         return 2
     source_name = f"{args.speech_dir}" if args.speech_dir else "the shipped speech database"
     source_name += f" ({len(source.words)} words)"
+    if source.skipped:  # unusable takes of the speech database, left out
+        from speech.database import format_skipped
+
+        source_name += f" ({len(source.skipped)} unusable recordings skipped)"
+        print(format_skipped(source.skipped))
     command = _command(args)
 
     # fig4 before table1: Table I's one-word runs are the first 100 iterations of Fig. 4's.

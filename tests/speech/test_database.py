@@ -78,14 +78,16 @@ def test_signals_are_cached_by_file_content(tmp_path, monkeypatch):
     np.testing.assert_allclose(changed[1], SpeechDatabase(tmp_path).signals("no")[2])
 
 
-def test_a_rejected_recording_names_its_file_and_is_not_cached(tmp_path):
+def test_a_rejected_recording_is_skipped_with_its_reason_and_is_not_cached(tmp_path):
     from speech.cache import SignalCache
 
-    small_db(tmp_path, words=("yes",), takes=1)
+    small_db(tmp_path, words=("yes",), takes=2)
     sf.write(tmp_path / "yes" / "bad.wav", np.zeros(16000), 16000)
     db = SpeechDatabase(tmp_path, cache=True)
-    with pytest.raises(DatabaseError, match=r"bad\.wav.*silent"):
-        db.signals("yes")
+    signals, skipped = db.load_word("yes")
+    assert signals.shape == (2, 20)
+    assert [s.path for s in skipped] == [str(tmp_path / "yes" / "bad.wav")]
+    assert "silent" in skipped[0].reason
     cache = SignalCache(db.extractor.fingerprint)
     assert cache.get(cache.key((tmp_path / "yes" / "bad.wav").read_bytes())) is None
 

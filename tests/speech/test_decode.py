@@ -63,10 +63,23 @@ def test_rejects_empty_input():
 
 def test_rejects_under_a_tenth_of_a_second_of_speech():
     blip = tone(0.05)
-    with pytest.raises(AudioError, match=r"only 0\.0\d s of speech.*at least 0\.1 s") as info:
+    with pytest.raises(AudioError, match=r"only 0\.0\d s of speech.*at least 0\.10 s") as info:
         decode(encode(padded(blip, pad_s=0.5)))
     assert str(info.value)[0].isupper() and str(info.value).endswith(".")
     assert MIN_SPEECH_SECONDS == 0.1
+
+
+@pytest.mark.parametrize("measured, quoted", [(0.0996, "0.09"), (0.0999999, "0.09"), (0.05, "0.05")])
+def test_a_take_just_under_the_limit_is_quoted_rounded_down_so_the_message_agrees_with_itself(
+    monkeypatch, measured, quoted
+):
+    import speech.decode
+
+    monkeypatch.setattr(speech.decode.endpoint, "speech_seconds", lambda samples: measured)
+    with pytest.raises(AudioError) as info:
+        prepare(tone(0.5), SAMPLE_RATE)
+    assert f"only {quoted} s of speech" in str(info.value)
+    assert "at least 0.10 s" in str(info.value)
 
 
 def test_rejects_over_ten_seconds():
