@@ -22,7 +22,9 @@ from server.limits import BodyLimit
 from server.service import BadRequest, TeachingService
 from server.settings import Settings
 from sessions import ArchiveError, SessionError, SessionStore, StepConflict
-from sessions.errors import ModelNotFound, NoRecording, SessionNotFound, StepNotFound
+from sessions.errors import (
+    ModelNotFound, NoRecording, NothingToUndo, SessionNotFound, StepNotFound,
+)
 from speech.errors import AudioError
 
 DESCRIPTION = """Teach a robot arm a pick-and-place task with your own words.
@@ -53,7 +55,8 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
 
                 scene = SceneServer(port=settings.viser_port, host=settings.host)
                 app.state.viser_port = scene.start()
-            app.state.service = TeachingService(store, extractor, scene=scene)
+            app.state.service = TeachingService(
+                store, extractor, scene=scene, learner_memory_bytes=settings.learner_memory_bytes)
         else:
             app.state.service = service
         app.state.scene = scene
@@ -90,7 +93,7 @@ def _webui_dir() -> str:
 _STATUS = (
     (SessionNotFound, 404), (StepNotFound, 404), (NoRecording, 404), (ModelNotFound, 404),
     (StepConflict, 409),
-    (AudioError, 422), (ArchiveError, 422), (BadRequest, 422),
+    (AudioError, 422), (ArchiveError, 422), (BadRequest, 422), (NothingToUndo, 422),
     (SessionError, 503),
 )
 

@@ -8,10 +8,11 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, File, Form, Request, Response, UploadFile, status
 
 from learner.frames import FRAMES
+from learner.selection import STRATEGIES
 from learner.world import ACTIONS, COLOURS, default_world
 from server import schemas
 from server.service import MODALITIES, Recording, TeachingService, content_type_of
-from server.settings import MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES
+from server.settings import DEFAULT_ACTION_SELECTION, MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES
 from speech.decode import MAX_SECONDS
 from starlette.exceptions import HTTPException
 
@@ -47,6 +48,7 @@ def config(request: Request) -> schemas.Config:
         version=_version(),
         frames={name: list(f.meanings) for name, f in FRAMES.items()},
         actions=list(ACTIONS), colours=list(COLOURS), modalities=list(MODALITIES),
+        action_selections=list(STRATEGIES), default_action_selection=DEFAULT_ACTION_SELECTION,
         n_states=default_world().n_states,
         limits=schemas.Limits(
             max_upload_bytes=MAX_UPLOAD_BYTES, max_import_bytes=MAX_IMPORT_BYTES,
@@ -100,6 +102,7 @@ def delete_session(session_id: str, service: Service) -> Response:
 def answer(
     session_id: str,
     service: Service,
+    response: Response,
     step: Annotated[int, Form(ge=0, description="The step answered: the session's `step`.")],
     audio: Annotated[UploadFile | None, File(description="A recording (WAV, FLAC or OGG) "
                                              "of one word, at most 5 MB.")] = None,
@@ -113,7 +116,21 @@ def answer(
         data = _read_capped(audio, MAX_UPLOAD_BYTES, "recording")
         recording = Recording(data, content_type_of(data, audio.content_type))
     button = (button or "").strip() or None
-    return service.answer(session_id, step, recording, button)
+    timings: dict[str, float] = {}
+    session = service.answer(session_id, step, recording, button, timings)
+    # Where the answer's time went (decode+features, learner, SQLite commit, view), for
+    # `parlance bench load` and the browser's network panel.
+    response.headers["Server-Timing"] = ", ".join(
+        f"{name};dur={seconds * 1000:.2f}" for name, seconds in timings.items())
+    return session
+
+
+@router.post("/sessions/{session_id}/undo", response_model=schemas.Session, responses=_PROBLEMS,
+             tags=["teaching"])
+def undo(session_id: str, body: schemas.Undo, service: Service) -> schemas.Session:
+    """Withdraw the latest answer: `step` is the session's current step, and step - 1 (with its
+    recording) is deleted; the robot is back before that answer, with the belief it had."""
+    return service.undo(session_id, body.step)
 
 
 @router.post("/sessions/{session_id}/goal", response_model=schemas.Session, responses=_PROBLEMS,

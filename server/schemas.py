@@ -48,6 +48,10 @@ class SessionCreate(BaseModel):
         None, description="The goal the teacher has in mind (index or state). Stored for an "
         "honest progress measure; never given to the learner.",
     )
+    action_selection: str | None = Field(
+        None, description="How the robot chooses its actions (see /api/config's "
+        "`action_selections`); the server's default when omitted.",
+    )
 
     @field_validator("name")
     @classmethod
@@ -80,6 +84,8 @@ class GoalProbability(BaseModel):
 class Belief(BaseModel):
     top: list[GoalProbability] = Field(description="The 5 most likely goals, most likely first.")
     confidence: float = Field(description="The probability of the most likely goal.")
+    unknown: float = Field(description="Posterior mass of 'the signals carry no meaning yet': "
+                           "I can't tell yet.")
 
 
 class BeliefPoint(BaseModel):
@@ -111,6 +117,7 @@ class Session(BaseModel):
     buttons: list[str] = Field(description="The buttons this session accepts (empty: words only).")
     words: bool = Field(description="Whether this session accepts recordings.")
     reused_from: str | None
+    action_selection: str = Field(description="How the robot chooses its actions.")
     secret_goal: StateOut | None
     secret_p: float | None = Field(description="The learner's probability of the secret goal.")
     belief_history: list[BeliefPoint]
@@ -146,6 +153,12 @@ class Step(BaseModel):
     time: float
 
 
+class Undo(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    step: int = Field(ge=0, description="The session's current `step`; its latest answer "
+                      "(step - 1) is withdrawn.")
+
+
 class Limits(BaseModel):
     max_upload_bytes: int
     max_import_bytes: int
@@ -159,6 +172,8 @@ class Config(BaseModel):
     actions: list[str]
     colours: list[str]
     modalities: list[str]
+    action_selections: list[str] = Field(description="The robot's ways of choosing actions.")
+    default_action_selection: str
     n_states: int
     limits: Limits
     viser_port: int | None = Field(description="The 3D scene's port (null when disabled).")

@@ -12,6 +12,9 @@ MAX_IMPORT_BYTES = 200 * 2**20
 MAX_FORM_OVERHEAD = 64 * 2**10
 """Room for the multipart boundaries and the small fields next to the recording."""
 MAX_JSON_BYTES = 1 * 2**20
+DEFAULT_ACTION_SELECTION = "egreedy"
+"""How the robot of a new session chooses its actions when the request does not say (one of
+`learner.selection.STRATEGIES`)."""
 
 
 @dataclass(frozen=True)
@@ -23,3 +26,6 @@ class Settings:
     viser_port: int = 8080
     warm_up: bool = True
     """Compile the speech kernels before answering (the first word is then as fast as the rest)."""
+    learner_memory_bytes: int = 256 * 2**20
+    """Learners kept in memory (their arrays); beyond it the least recently taught are dropped
+    and replayed from the store when needed."""

@@ -9,14 +9,14 @@ Nothing here knows about learning: states and actions are integers, signals floa
 """
 
 from sessions.errors import (
-    ArchiveError, ModelNotFound, NoRecording, SessionError, SessionNotFound, StepConflict,
-    StepNotFound,
+    ArchiveError, ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound,
+    StepConflict, StepNotFound, StoreUnusable,
 )
 from sessions.records import NewStep, Pending, SessionRecord, StepRecord
 from sessions.store import SCHEMA_VERSION, SessionStore
 
 __all__ = [
-    "ArchiveError", "ModelNotFound", "NoRecording", "SessionError", "SessionNotFound",
-    "StepConflict", "StepNotFound", "NewStep", "Pending", "SessionRecord", "StepRecord",
+    "ArchiveError", "ModelNotFound", "NoRecording", "NothingToUndo", "SessionError", "SessionNotFound",
+    "StepConflict", "StepNotFound", "StoreUnusable", "NewStep", "Pending", "SessionRecord", "StepRecord",
     "SCHEMA_VERSION", "SessionStore",
 ]

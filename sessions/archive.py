@@ -12,7 +12,7 @@ import io
 import json
 import math
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +49,7 @@ def write_archive(record: SessionRecord, steps: list[StepRecord], recordings: di
             "modality": record.modality, "seed": record.seed, "start_state": record.start_state,
             "secret_goal": record.secret_goal, "reused_from": record.reused_from,
             "step": record.step, "shows": record.shows, "created": record.created,
+            "action_selection": record.action_selection,
             "pending": {"previous_state": record.pending.previous_state,
                         "action": record.pending.action, "state": record.pending.state},
         },
@@ -156,6 +157,10 @@ def _parse(manifest: dict, zf: zipfile.ZipFile, infos: dict) -> Archive:
                         _int(pending["state"])),
         shows=_int(s.get("shows", 0)), created=_float(s["created"]), updated=_float(s["created"]),
     )
+    action_selection = s.get("action_selection")  # absent in archives written before it
+    if action_selection is not None and not isinstance(action_selection, str):
+        raise ArchiveError("The archive's action selection is malformed.")
+    record = replace(record, action_selection=action_selection)
     model = manifest.get("instruction_model")
     if model is not None:
         if not isinstance(model, dict) or not isinstance(model.get("model"), dict):

@@ -42,5 +42,16 @@ class StepConflict(SessionError):
         self.session_id, self.expected, self.given = session_id, expected, given
 
 
+class StoreUnusable(SessionError):
+    """The sessions file cannot be used as it is (damaged, not writable, disk full); the
+    message names the path and what to do."""
+
+
+class NothingToUndo(SessionError, ValueError):
+    def __init__(self, session_id: str):
+        super().__init__(f"Session '{session_id}' has no answer yet: there is nothing to undo.")
+        self.session_id = session_id
+
+
 class ArchiveError(SessionError, ValueError):
     """An uploaded session archive that is not a zip we wrote, or is damaged."""

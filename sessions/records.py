@@ -35,6 +35,9 @@ class SessionRecord:
     """How many times the robot was asked to "show me" (seeds the action after each show)."""
     created: float
     updated: float
+    action_selection: str | None = None
+    """How the robot chooses its actions (a name of `learner.selection.STRATEGIES`); None for
+    sessions stored before it was a choice, which used "egreedy"."""
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,8 @@ Answering a step is a compare-and-set on the session's step counter inside that 
 of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
 
 The schema version lives in SQLite's ``user_version``; a file written by a newer Parlance is
-refused rather than misread.
+refused rather than misread, and a file of an older schema is migrated in place, in one
+transaction (`_MIGRATIONS`), the first time it is opened.
 """
 
 from __future__ import annotations
@@ -24,11 +25,12 @@ from contextlib import contextmanager
 import numpy as np
 
 from sessions.errors import (
-    ModelNotFound, NoRecording, SessionError, SessionNotFound, StepConflict, StepNotFound,
+    ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound, StepConflict,
+    StepNotFound, StoreUnusable,
 )
 from sessions.records import NewStep, Pending, SessionRecord, StepRecord
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 DATABASE_NAME = "parlance.sqlite3"
 
 _SCHEMA = """
@@ -56,7 +58,8 @@ CREATE TABLE sessions (
     state INTEGER NOT NULL,
     shows INTEGER NOT NULL DEFAULT 0,
     created REAL NOT NULL,
-    updated REAL NOT NULL
+    updated REAL NOT NULL,
+    action_selection TEXT           -- the robot's strategy, NULL (schema 1) means "egreedy"
 );
 CREATE TABLE steps (
     session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
@@ -75,9 +78,15 @@ CREATE TABLE steps (
 );
 """
 
+_MIGRATIONS = {
+    # from schema 1: the robot's action selection per session (absent before: "egreedy")
+    1: ("ALTER TABLE sessions ADD COLUMN action_selection TEXT",),
+}
+"""Statements that take a file from schema ``version`` to ``version + 1``."""
+
 _SESSION_COLUMNS = (
     "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
-    "step, previous_state, action, state, shows, created, updated"
+    "step, previous_state, action, state, shows, created, updated, action_selection"
 )
 _STEP_COLUMNS = (
     "n, previous_state, action, state, button, signal, audio IS NOT NULL, audio_type, time, "
@@ -99,11 +108,54 @@ class SessionStore:
     # --- lifecycle ------------------------------------------------------------------------
 
     def open(self) -> "SessionStore":
+        """Open (creating or migrating) the file. A damaged file, a directory that cannot be
+        written and a full disk raise `StoreUnusable` naming the path and what to do; a file
+        that is refused is not written to."""
+        self._check_usable()
+        try:
+            conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
+        except sqlite3.Error as exc:
+            raise StoreUnusable(f"Cannot open {self.path}: {exc}. Check that the data "
+                                "directory exists and can be written, or use another "
+                                "--data-dir.") from exc
+        try:
+            self._set_up(conn)
+        except BaseException as exc:
+            conn.close()
+            if isinstance(exc, sqlite3.Error) and not isinstance(exc, SessionError):
+                raise StoreUnusable(_advice(self.path, exc)) from exc
+            raise
+        self._conn = conn
+        return self
+
+    def _check_usable(self) -> None:
+        """Refuse, without writing a byte to it, a file that is not an intact SQLite database,
+        and a data directory where nothing can be written."""
         try:
             self.data_dir.mkdir(parents=True, exist_ok=True)
-            conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
-        except (OSError, sqlite3.Error) as exc:
-            raise SessionError(f"Cannot open the data directory {self.data_dir}: {exc}") from exc
+            probe = self.data_dir / f".parlance-write-test-{os.getpid()}"
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            raise StoreUnusable(
+                f"Cannot write to the data directory {self.data_dir} ({exc.strerror or exc}). "
+                "Give this user write permission there, free some disk space, or start with "
+                "--data-dir pointing to a writable directory."
+            ) from exc
+        if not self.path.exists():
+            return
+        try:
+            ro = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True)
+            try:
+                result = ro.execute("PRAGMA quick_check").fetchone()[0]
+            finally:
+                ro.close()
+        except sqlite3.Error as exc:
+            raise StoreUnusable(_damaged(self.path, str(exc))) from exc
+        if result != "ok":
+            raise StoreUnusable(_damaged(self.path, result))
+
+    def _set_up(self, conn: sqlite3.Connection) -> None:
         conn.execute("PRAGMA journal_mode=WAL")
         conn.execute("PRAGMA synchronous=FULL")
         conn.execute("PRAGMA foreign_keys=ON")
@@ -117,14 +169,13 @@ class SessionStore:
                             conn.execute(statement)
                     conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
         elif version > SCHEMA_VERSION:
-            conn.close()
             raise SessionError(
                 f"The sessions in {self.path} were written by a newer Parlance (schema "
                 f"{version}, this one reads {SCHEMA_VERSION}); upgrade Parlance or use another "
                 "--data-dir."
             )
-        self._conn = conn
-        return self
+        elif version < SCHEMA_VERSION:
+            _migrate(conn)
 
     def close(self) -> None:
         with self._lock:
@@ -151,15 +202,21 @@ class SessionStore:
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Connection]:
-        with self._lock, _transaction(self._db) as conn:
-            yield conn
+        """One transaction; a full disk (or a file gone bad meanwhile) becomes `StoreUnusable`
+        and the transaction is rolled back, so nothing of it is stored."""
+        try:
+            with self._lock, _transaction(self._db) as conn:
+                yield conn
+        except sqlite3.Error as exc:
+            raise StoreUnusable(_advice(self.path, exc)) from exc
 
     # --- sessions -------------------------------------------------------------------------
 
     def create(self, *, frame: str, modality: str, seed: int, start_state: int, pending: Pending,
                name: str | None = None, secret_goal: int | None = None,
                reused_from: str | None = None, reused_model_id: int | None = None,
-               session_id: str | None = None, created: float | None = None) -> SessionRecord:
+               session_id: str | None = None, created: float | None = None,
+               action_selection: str | None = None) -> SessionRecord:
         """A new session waiting for the answer to step 0 (``pending``)."""
         now = time.time()
         session_id = session_id or uuid.uuid4().hex[:12]
@@ -169,10 +226,10 @@ class SessionStore:
                 name = f"Session {count + 1}"
             db.execute(
                 f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 0, ?, ?, ?, 0, ?, ?)",
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 0, ?, ?, ?, 0, ?, ?, ?)",
                 (session_id, name, frame, modality, int(seed), int(start_state), _opt_int(secret_goal),
                  reused_from, reused_model_id, int(pending.previous_state), int(pending.action),
-                 int(pending.state), created or now, now),
+                 int(pending.state), created or now, now, action_selection),
             )
         return self.get(session_id)
 
@@ -245,6 +302,31 @@ class SessionStore:
             )
             if cur.rowcount == 0:
                 self._raise_conflict(db, session_id, expected_step)
+        return self.get(session_id)
+
+    def undo(self, session_id: str, expected_step: int) -> SessionRecord:
+        """Withdraw the latest answer (step ``expected_step - 1``): delete it, with its
+        recording, and make its move pending again, in one transaction. `StepConflict` unless
+        the session has answered exactly ``expected_step`` steps; `NothingToUndo` at step 0."""
+        with self._write() as db:
+            row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
+            if row is None:
+                raise SessionNotFound(session_id)
+            if int(row[0]) != int(expected_step):
+                raise StepConflict(session_id, expected=int(row[0]), given=int(expected_step))
+            if expected_step == 0:
+                raise NothingToUndo(session_id)
+            n = int(expected_step) - 1
+            prev, action, state = db.execute(
+                "SELECT previous_state, action, state FROM steps WHERE session_id = ? AND n = ?",
+                (session_id, n),
+            ).fetchone()
+            db.execute("DELETE FROM steps WHERE session_id = ? AND n = ?", (session_id, n))
+            db.execute(
+                "UPDATE sessions SET step = ?, previous_state = ?, action = ?, state = ?, "
+                "updated = ? WHERE id = ?",
+                (n, int(prev), int(action), int(state), time.time(), session_id),
+            )
         return self.get(session_id)
 
     def steps(self, session_id: str) -> list[StepRecord]:
@@ -342,11 +424,11 @@ class SessionStore:
             p = record.pending
             db.execute(
                 f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (record.id, record.name, record.frame, record.modality, record.seed,
                  record.start_state, _opt_int(record.secret_goal), record.reused_from, model_id,
                  record.step, p.previous_state, p.action, p.state, record.shows, record.created,
-                 time.time()),
+                 time.time(), record.action_selection),
             )
             db.executemany(
                 "INSERT INTO steps (session_id, n, previous_state, action, state, button, signal, "
@@ -384,18 +466,50 @@ def _transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
     conn.execute("COMMIT")
 
 
+def _damaged(path: pathlib.Path, reason: str) -> str:
+    return (f"The sessions file {path} is damaged ({reason}); nothing was changed in it. "
+            "Restore it from a backup, or move it away to start with no sessions (or start "
+            "with another --data-dir).")
+
+
+def _advice(path: pathlib.Path, exc: sqlite3.Error) -> str:
+    """A sentence for an SQLite error: what it means for the person and what to do."""
+    text = str(exc)
+    if "full" in text:
+        return (f"The disk holding {path} is full, so nothing more can be stored; this answer "
+                "was not saved. Free some disk space and answer again.")
+    if "readonly" in text or "read-only" in text:
+        return (f"{path} cannot be written ({text}). Give this user write permission on it "
+                "and its directory, or use another --data-dir.")
+    if "malformed" in text or "not a database" in text:
+        return _damaged(path, text)
+    return f"The sessions file {path} cannot be used ({text})."
+
+
+def _migrate(conn: sqlite3.Connection) -> None:
+    """Bring an older schema up to `SCHEMA_VERSION`, one version at a time, in one transaction
+    (a crash half-way leaves the file as it was)."""
+    with _transaction(conn):
+        version = conn.execute("PRAGMA user_version").fetchone()[0]
+        while version < SCHEMA_VERSION:
+            for statement in _MIGRATIONS[version]:
+                conn.execute(statement)
+            version += 1
+        conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
+
+
 def _opt_int(value) -> int | None:
     return None if value is None else int(value)
 
 
 def _session(row) -> SessionRecord:
     (sid, name, frame, modality, seed, start, secret, reused_from, model_id, step, prev, action,
-     state, shows, created, updated) = row
+     state, shows, created, updated, action_selection) = row
     return SessionRecord(
         id=sid, name=name, frame=frame, modality=modality, seed=int(seed), start_state=int(start),
         secret_goal=secret, reused_from=reused_from, reused_model_id=model_id, step=int(step),
         pending=Pending(int(prev), int(action), int(state)), shows=int(shows),
-        created=float(created), updated=float(updated),
+        created=float(created), updated=float(updated), action_selection=action_selection,
     )
 
 

@@ -40,8 +40,10 @@ def test_creating_a_session_performs_the_first_action(client):
         assert set(state) == {"index", "arm", "held", "stacks"}
         assert 0 <= state["arm"] <= 3 and len(state["stacks"]) == 4
     assert len(s["belief"]["top"]) == 5
-    assert abs(s["belief"]["confidence"] - 1 / 624) < 1e-9
-    assert s["secret_goal"]["index"] == 42 and abs(s["secret_p"] - 1 / 624) < 1e-9
+    # before any answer every task is equally likely; the rest is "I can't tell yet"
+    uniform = (1 - s["belief"]["unknown"]) / 624
+    assert abs(s["belief"]["confidence"] - uniform) < 1e-9
+    assert s["secret_goal"]["index"] == 42 and abs(s["secret_p"] - uniform) < 1e-9
     assert s["buttons"] == [] and s["words"] is True
     assert s["reused_from"] is None and s["belief_history"] == []
 
@@ -175,5 +177,5 @@ def test_a_session_reusing_words_exports_and_imports_with_its_frozen_model(clien
                        files={"archive": ("s.zip", data, "application/zip")}).json()
     assert copy["reused_from"] == first["id"]
     assert copy["belief"] == second["belief"]
-    client.app.state.service._forget(copy["id"])  # replay from the store, model included
+    client.app.state.service.learners.forget(copy["id"])  # replay from the store, model included
     assert_same_belief(client.get(f"/api/sessions/{copy['id']}").json()["belief"], second["belief"])

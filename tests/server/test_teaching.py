@@ -33,7 +33,7 @@ def test_spoken_teaching_learns_the_goal_then_reuse_learns_a_new_goal_faster(cli
     assert len(reuse.sessions) < len(lesson.sessions)
     # the reused model survives the first session being deleted
     client.delete(f"/api/sessions/{first['id']}")
-    client.app.state.service._forget(second["id"])  # force a replay from the store
+    client.app.state.service.learners.forget(second["id"])  # force a replay from the store
     again = client.get(f"/api/sessions/{second['id']}").json()
     assert_same_belief(again["belief"], reuse.last["belief"])
 

@@ -73,3 +73,16 @@ def test_malformed_manifests_are_refused_with_a_reason(store, change, phrase):
 def test_not_a_zip_is_refused():
     with pytest.raises(ArchiveError, match="not a zip"):
         read_archive(b"hello")
+
+
+def test_the_action_selection_goes_through_the_archive_and_is_absent_in_old_ones(store):
+    r = make(store, action_selection="greedy")
+    data = write_archive(r, [], {}, None)
+    assert read_archive(data).record.action_selection == "greedy"
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        manifest = json.loads(zf.read("manifest.json"))
+    del manifest["session"]["action_selection"]  # an archive written before the choice
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as zf:
+        zf.writestr("manifest.json", json.dumps(manifest))
+    assert read_archive(buffer.getvalue()).record.action_selection is None

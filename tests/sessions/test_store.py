@@ -166,5 +166,5 @@ def test_a_newer_schema_is_refused(tmp_path):
 def test_an_unusable_data_dir_is_a_session_error(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
-    with pytest.raises(SessionError, match="Cannot open the data directory"):
+    with pytest.raises(SessionError, match="Cannot write to the data directory .*file.data"):
         SessionStore(blocker / "data").open()

@@ -1,0 +1,146 @@
+"""The learners of the sessions being taught, kept in memory, and the per-session locks.
+
+A session's belief is a pure function of its stored steps, so a learner can be dropped at
+any time and rebuilt by replaying them. Replay only observes the steps and asks for the
+posterior once at the end: the default learner runs EM lazily in ``posterior()``, so a
+replay costs one EM per equivalence class, not one per stored step.
+
+The cache is bounded by memory (the learners' arrays), not by a count: a session with a
+long history costs more than a fresh one, and a fixed count either thrashes or overflows.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from collections import OrderedDict
+from collections.abc import Callable
+
+import numpy as np
+
+from sessions import SessionNotFound, SessionRecord, SessionStore
+
+DEFAULT_MEMORY_BYTES = 256 * 2**20
+"""Learners kept in memory, in bytes of their arrays (a 300-step session's learner is ~1 MB)."""
+
+
+def learner_nbytes(learner) -> int:
+    """The bytes of the arrays a learner holds, less those every learner shares (the world's
+    tables and the planner's optimal actions, which are cached once per process)."""
+    shared = {id(getattr(learner, "optimal", None)), id(getattr(learner, "world", None))}
+    world = getattr(learner, "world", None)
+    if world is not None:
+        shared.update(id(v) for v in vars(world).values())
+    seen: set[int] = set(shared)
+    total = 0
+    stack = [learner]
+    while stack:
+        obj = stack.pop()
+        if id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, np.ndarray):
+            total += obj.nbytes
+        elif isinstance(obj, dict):
+            stack.extend(obj.values())
+        elif isinstance(obj, (list, tuple, set, frozenset)):
+            stack.extend(obj)
+        elif isinstance(obj, (int, float, str, bytes, bool, type(None))):
+            total += sys.getsizeof(obj) if isinstance(obj, bytes) else 0
+        elif hasattr(obj, "__dict__") and not isinstance(obj, type) and not callable(obj):
+            stack.extend(vars(obj).values())
+    return total
+
+
+class LearnerCache:
+    """Learners by session id, least recently used first out once their arrays pass
+    ``max_bytes`` (the one in use is never evicted). ``factory(record, reused)`` builds an
+    empty learner for a session; the store gives its steps to replay."""
+
+    def __init__(self, store: SessionStore, factory: Callable, reused_model: Callable,
+                 max_bytes: int = DEFAULT_MEMORY_BYTES):
+        self.store = store
+        self.factory = factory
+        self.reused_model = reused_model
+        self.max_bytes = int(max_bytes)
+        self._learners: OrderedDict[str, object] = OrderedDict()
+        self._sizes: dict[str, int] = {}
+        self._guard = threading.Lock()
+        self.replays = 0
+        """Learners rebuilt from the store so far (a measure of thrashing)."""
+
+    def __len__(self) -> int:
+        with self._guard:
+            return len(self._learners)
+
+    @property
+    def nbytes(self) -> int:
+        with self._guard:
+            return sum(self._sizes.values())
+
+    def get(self, record: SessionRecord):
+        """The session's learner, up to date with its stored steps (call under its lock)."""
+        with self._guard:
+            learner = self._learners.get(record.id)
+            if learner is not None:
+                self._learners.move_to_end(record.id)
+        if learner is not None and learner.n_steps == record.step:
+            return learner
+        reused = None
+        if record.reused_model_id is not None:
+            reused = self.reused_model(self.store.model(record.reused_model_id)["model"])
+        learner = self.factory(record, reused)
+        for s in self.store.steps(record.id):
+            learner.observe(s.previous_state, s.action, s.state, signal=s.signal, button=s.button)
+        self.replays += 1
+        self.put(record.id, learner)
+        return learner
+
+    def put(self, session_id: str, learner) -> None:
+        size = learner_nbytes(learner)
+        with self._guard:
+            self._learners[session_id] = learner
+            self._learners.move_to_end(session_id)
+            self._sizes[session_id] = size
+            total = sum(self._sizes.values())
+            while total > self.max_bytes and len(self._learners) > 1:
+                old, _ = self._learners.popitem(last=False)
+                total -= self._sizes.pop(old)
+
+    def touch(self, session_id: str, learner) -> None:
+        """Re-measure a learner after it observed a step (its arrays grew)."""
+        self.put(session_id, learner)
+
+    def forget(self, session_id: str) -> None:
+        with self._guard:
+            self._learners.pop(session_id, None)
+            self._sizes.pop(session_id, None)
+
+
+class SessionLocks:
+    """One lock per existing session, so that its steps are answered one at a time. A lock
+    is made only for a session the store has: asking for an unknown id allocates nothing."""
+
+    def __init__(self, store: SessionStore):
+        self.store = store
+        self._locks: dict[str, threading.Lock] = {}
+        self._guard = threading.Lock()
+
+    def __len__(self) -> int:
+        with self._guard:
+            return len(self._locks)
+
+    def __call__(self, session_id: str) -> threading.Lock:
+        with self._guard:
+            lock = self._locks.get(session_id)
+        if lock is not None:
+            return lock
+        if not self.store.exists(session_id):
+            raise SessionNotFound(session_id)
+        with self._guard:
+            return self._locks.setdefault(session_id, threading.Lock())
+
+    def drop(self, session_id: str) -> None:
+        """After the session is deleted."""
+        with self._guard:
+            self._locks.pop(session_id, None)

@@ -1,0 +1,91 @@
+"""What the API shows of a session: stored records and a learner's belief, as `schemas`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from learner.frames import FRAMES
+from learner.world import ACTIONS, State, World
+from server import schemas
+from server.errors import BadRequest
+from sessions import SessionRecord, StepRecord
+
+TOP_GOALS = 5
+
+
+def inputs(modality: str) -> tuple[bool, bool]:
+    """(accepts words, accepts buttons) for a modality."""
+    return modality in ("words", "both"), modality in ("buttons", "both")
+
+
+def action_selection_of(record: SessionRecord) -> str:
+    """The session's strategy; sessions stored before it was a choice used "egreedy"."""
+    return record.action_selection or "egreedy"
+
+
+class Views:
+    """Turns records and beliefs into the API's shapes (and the API's states into indices)."""
+
+    def __init__(self, world: World):
+        self.world = world
+
+    def state(self, index: int) -> schemas.StateOut:
+        return schemas.StateOut(index=int(index), **self.world.decode(int(index)).to_dict())
+
+    def state_index(self, value: int | schemas.StateIn) -> int:
+        if isinstance(value, int):
+            if not 0 <= value < self.world.n_states:
+                raise BadRequest(f"The secret goal {value} is not a state; states are numbered "
+                                 f"0 to {self.world.n_states - 1}.")
+            return value
+        state = State(arm=value.arm, held=value.held,
+                      stacks=tuple(tuple(s) for s in value.stacks))
+        try:
+            return self.world.encode(state)
+        except ValueError:
+            raise BadRequest("The secret goal is not a possible state: each of the three cubes "
+                             "appears exactly once (held or in a stack) and a stack holds at "
+                             "most two cubes.") from None
+
+    def session(self, record: SessionRecord, q: np.ndarray, unknown: float,
+                history: list[tuple[int, float, float | None]]) -> schemas.Session:
+        """``q``: the (624,) mass of each task; ``unknown``: the mass on no task."""
+        q = np.asarray(q)
+        top = np.argsort(-q, kind="stable")[:TOP_GOALS]
+        uses_words, uses_buttons = inputs(record.modality)
+        secret = record.secret_goal
+        return schemas.Session(
+            id=record.id, name=record.name, frame=record.frame, modality=record.modality,
+            seed=record.seed, step=record.step,
+            previous_state=self.state(record.pending.previous_state),
+            action=ACTIONS[record.pending.action], state=self.state(record.pending.state),
+            belief=schemas.Belief(
+                top=[schemas.GoalProbability(goal=self.state(g), p=float(q[g])) for g in top],
+                confidence=float(q[top[0]]), unknown=float(unknown),
+            ),
+            buttons=list(FRAMES[record.frame].meanings) if uses_buttons else [],
+            words=uses_words, reused_from=record.reused_from,
+            action_selection=action_selection_of(record),
+            secret_goal=None if secret is None else self.state(secret),
+            secret_p=None if secret is None else float(q[secret]),
+            belief_history=[schemas.BeliefPoint(step=n + 1, confidence=c, secret_p=p)
+                            for n, c, p in history],
+            created=record.created, updated=record.updated,
+        )
+
+    def steps(self, record: SessionRecord, steps: list[StepRecord],
+              meanings_p: np.ndarray) -> list[schemas.Step]:
+        """``meanings_p``: (steps, meanings), the learner's p(meaning | step)."""
+        meanings = FRAMES[record.frame].meanings
+        out = []
+        for s, row in zip(steps, meanings_p):
+            out.append(schemas.Step(
+                n=s.n, action=ACTIONS[s.action], previous_state=self.state(s.previous_state),
+                state=self.state(s.state), button=s.button, has_audio=s.has_audio,
+                audio_url=f"/api/sessions/{record.id}/steps/{s.n}/audio" if s.has_audio else None,
+                meaning=meanings[int(np.argmax(row))],
+                meaning_p={m: float(v) for m, v in zip(meanings, row)},
+                confidence=s.confidence, secret_p=s.secret_p, time=s.time,
+            ))
+        return out
+
