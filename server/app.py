@@ -18,6 +18,7 @@ from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from server import routes, scene_routes
+from server.learners import warm_up_learners
 from server.limits import BodyLimit
 from server.service import BadRequest, TeachingService
 from server.settings import Settings
@@ -50,6 +51,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
             extractor = SignalExtractor.default()
             if settings.warm_up:
                 extractor.warm_up()
+                warm_up_learners()
             if settings.scene:
                 from server.scene import SceneServer
 

@@ -70,22 +70,82 @@ def serve_command(args: argparse.Namespace) -> int:
                   "from another computer, words will not record. Start with --ssl-keyfile and "
                   "--ssl-certfile to serve over HTTPS.", file=sys.stderr)
 
-    import uvicorn
-
     from server.app import create_app
     from server.settings import Settings
+    from sessions import SessionError, SessionStore
 
+    try:
+        sock = listen(args.host, args.port)
+    except OSError as exc:
+        print(f"parlance serve: {bind_problem(args.host, args.port, exc)}", file=sys.stderr)
+        return 1
+    try:  # a damaged or unwritable data dir: say so before anything starts
+        SessionStore(args.data_dir).open().close()
+    except SessionError as exc:
+        sock.close()
+        print(f"parlance serve: {exc}", file=sys.stderr)
+        return 1
     settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
                         viser_port=args.viser_port)
-    app = create_app(settings)
     shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host
     scheme = "https" if https else "http"
-    print(f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
-          f"sessions are stored in {args.data_dir.resolve()}", flush=True)
-    uvicorn.run(app, host=args.host, port=args.port, log_level="warning",
-                ssl_keyfile=str(args.ssl_keyfile) if https else None,
-                ssl_certfile=str(args.ssl_certfile) if https else None)
-    return 0
+    ready = (f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
+             f"sessions are stored in {args.data_dir.resolve()}")
+    return run_until_stopped(create_app(settings), sock, ready, args)
+
+
+def listen(host: str, port: int) -> socket.socket:
+    """The server's listening socket, bound now so that a busy port is reported before any
+    start-up work (and no other process can take the port meanwhile)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host, port))
+        sock.listen(2048)
+    except OSError:
+        sock.close()
+        raise
+    sock.set_inheritable(True)
+    return sock
+
+
+def bind_problem(host: str, port: int, exc: OSError) -> str:
+    import errno
+
+    if exc.errno == errno.EADDRINUSE:
+        return (f"port {port} on {host} is already in use (another Parlance, or another "
+                f"program). Stop it, or start on another port: parlance serve --port {port + 1}")
+    if exc.errno == errno.EACCES:
+        return (f"this user may not listen on port {port} (ports below 1024 need privileges); "
+                f"use e.g. --port 8000.")
+    if exc.errno == errno.EADDRNOTAVAIL or isinstance(exc, socket.gaierror):
+        return f"{host} is not an address of this computer; use e.g. --host 127.0.0.1."
+    return f"cannot listen on {host}:{port}: {exc.strerror or exc}."
+
+
+def run_until_stopped(app, sock: socket.socket, ready: str, args: argparse.Namespace) -> int:
+    """Run uvicorn on ``sock``; print ``ready`` only once start-up (store, speech and learner
+    warm-up, the scene) is done and the socket accepts requests."""
+    import uvicorn
+
+    https = args.ssl_keyfile is not None
+    config = uvicorn.Config(app, log_level="warning",
+                            ssl_keyfile=str(args.ssl_keyfile) if https else None,
+                            ssl_certfile=str(args.ssl_certfile) if https else None)
+
+    class Server(uvicorn.Server):
+        async def startup(self, sockets=None):
+            await super().startup(sockets)
+            if self.started:
+                print(ready, flush=True)
+
+    server = Server(config)
+    try:
+        server.run(sockets=[sock])
+    finally:
+        sock.close()
+    return 0 if server.started else 1
 
 
 def free_port() -> int:

@@ -19,6 +19,7 @@ from collections.abc import Callable
 import numpy as np
 
 from sessions import SessionNotFound, SessionRecord, SessionStore
+from speech.params import N_BASE
 
 DEFAULT_MEMORY_BYTES = 256 * 2**20
 """Learners kept in memory, in bytes of their arrays (a 300-step session's learner is ~1 MB)."""
@@ -91,7 +92,11 @@ class LearnerCache:
             reused = self.reused_model(self.store.model(record.reused_model_id)["model"])
         learner = self.factory(record, reused)
         for s in self.store.steps(record.id):
-            learner.observe(s.previous_state, s.action, s.state, signal=s.signal, button=s.button)
+            try:
+                learner.observe(s.previous_state, s.action, s.state, signal=s.signal,
+                                button=s.button)
+            except ValueError as exc:  # a step this learner cannot take: the file is damaged
+                raise self.store.unreadable(record.id, f"step {s.n}: {exc}") from exc
         self.replays += 1
         self.put(record.id, learner)
         return learner
@@ -144,3 +149,23 @@ class SessionLocks:
         """After the session is deleted."""
         with self._guard:
             self._locks.pop(session_id, None)
+
+
+def warm_up_learners() -> None:
+    """Pay the learner's one-off costs (imports, first calls, planning tables) at start-up, so
+    that the first teacher's first answer is as fast as the rest: two steps in each frame."""
+    from learner.frames import FRAMES
+    from server.service import make_learner
+
+    rng = np.random.default_rng(0)
+    for frame in FRAMES:
+        learner = make_learner(frame, "both", None)
+        state = 0
+        for _ in range(2):
+            action = learner.choose_action(state, rng)
+            nxt = int(learner.world.next_state[state, action])
+            learner.observe(state, action, nxt, signal=rng.normal(size=N_BASE),
+                            button=FRAMES[frame].meanings[0])
+            learner.posterior()
+            learner.step_meanings()
+            state = nxt

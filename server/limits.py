@@ -1,7 +1,10 @@
 """A cap on request bodies, enforced while they stream in (ASGI middleware).
 
-A body whose Content-Length is over the cap is refused before a byte of it is read; a body
-without one (chunked) is counted as it arrives and refused as soon as it passes the cap.
+A body whose Content-Length is over the cap is refused without being stored; a body without
+one (chunked) is counted as it arrives and refused as soon as it passes the cap. Either way
+the rest of the body is first read and thrown away, up to `MAX_DRAIN_BYTES`: a client that
+sends its whole body before reading (urllib, httpx, curl) would otherwise see "connection
+reset" instead of the 413's message. A body larger still is cut off (the connection closes).
 """
 
 from __future__ import annotations
@@ -13,6 +16,9 @@ from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from server.settings import MAX_FORM_OVERHEAD, MAX_IMPORT_BYTES, MAX_JSON_BYTES, MAX_UPLOAD_BYTES
+
+MAX_DRAIN_BYTES = 64 * 2**20
+"""The most of a refused body read (and discarded) so that its sender can read the 413."""
 
 _INSTRUCTIONS = re.compile(r"^/api/sessions/[^/]+/instructions/?$")
 
@@ -41,6 +47,8 @@ class BodyLimit:
         cap, message = limit_for(scope["path"])
         length = _content_length(scope)
         if length is not None and length > cap:
+            if length <= MAX_DRAIN_BYTES:
+                await _drain(receive, 0)
             return await _too_large(send, message)
         seen = 0
 
@@ -50,11 +58,24 @@ class BodyLimit:
             if msg["type"] == "http.request":
                 seen += len(msg.get("body", b""))
                 if seen > cap:
+                    if msg.get("more_body", False):
+                        await _drain(receive, seen)
                     # Raised inside body parsing: FastAPI lets HTTPExceptions through as they are.
                     raise HTTPException(status_code=413, detail=message)
             return msg
 
         await self.app(scope, counted, send)
+
+
+async def _drain(receive: Receive, seen: int) -> None:
+    """Read and discard the rest of a request body, at most up to `MAX_DRAIN_BYTES` in all."""
+    while seen <= MAX_DRAIN_BYTES:
+        msg = await receive()
+        if msg["type"] != "http.request":
+            return
+        seen += len(msg.get("body", b""))
+        if not msg.get("more_body", False):
+            return
 
 
 def _content_length(scope: Scope) -> int | None:

@@ -78,7 +78,7 @@ class TeachingService:
                                                   action_selection_of(record)),
             reused_from_dict, max_bytes=learner_memory_bytes)
         self._make_learner = factory
-        self._lock = SessionLocks(store)
+        self.locks = SessionLocks(store)
 
     # --- sessions -------------------------------------------------------------------------
 
@@ -125,20 +125,20 @@ class TeachingService:
         ]
 
     def get(self, session_id: str) -> schemas.Session:
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.get(session_id)
             return self._view(record, self.learners.get(record))
 
     def rename(self, session_id: str, name: str) -> schemas.Session:
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.rename(session_id, name)
             return self._view(record, self.learners.get(record))
 
     def delete(self, session_id: str) -> None:
-        with self._lock(session_id):
+        with self.locks(session_id):
             self.store.delete(session_id)
             self.learners.forget(session_id)
-            self._lock.drop(session_id)
+            self.locks.drop(session_id)
         if self.scene is not None and hasattr(self.scene, "forget"):
             self.scene.forget(session_id)
 
@@ -168,7 +168,7 @@ class TeachingService:
         signal = None if recording is None else self.extractor.signal(recording.data)
         parts = {"decode": time.perf_counter() - clock}
 
-        with self._lock(session_id):
+        with self.locks(session_id):
             clock = time.perf_counter()
             record = self.store.get(session_id)
             if step != record.step:
@@ -209,7 +209,7 @@ class TeachingService:
         """Withdraw the latest answer (``step`` must be the session's current step): the step
         and its recording are deleted, its move is pending again, and the learner is rebuilt
         from the steps that remain, so its belief is that of a session never given the answer."""
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.undo(session_id, step)
             self.learners.forget(session_id)
             learner = self.learners.get(record)
@@ -221,7 +221,7 @@ class TeachingService:
     def show_goal(self, session_id: str) -> schemas.Session:
         """"Show me": the robot plans from where it is to its most likely goal and goes there,
         then chooses its next action from the goal (which the teacher answers as usual)."""
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.get(session_id)
             learner = self.learners.get(record)
             goal = int(learner.best_goal())
@@ -247,7 +247,7 @@ class TeachingService:
         return view
 
     def steps(self, session_id: str) -> list[schemas.Step]:
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.get(session_id)
             steps = self.store.steps(session_id)
             learner = self.learners.get(record)
@@ -263,7 +263,7 @@ class TeachingService:
 
     def export(self, session_id: str) -> tuple[str, bytes]:
         """(file name, zip bytes) of one session."""
-        with self._lock(session_id):
+        with self.locks(session_id):
             record = self.store.get(session_id)
             steps = self.store.steps(session_id)
             recordings = self.store.recordings(session_id)
@@ -289,7 +289,7 @@ class TeachingService:
         return (its id, the frozen model)."""
         if not self.store.exists(source_id):
             raise BadRequest(f"There is no session '{source_id}' to reuse the words of.")
-        with self._lock(source_id):
+        with self.locks(source_id):
             source = self.store.get(source_id)
             if source.frame != frame:
                 raise BadRequest(f"Session '{source_id}' was taught in the {source.frame} frame; "

@@ -145,7 +145,8 @@ class SessionStore:
         if not self.path.exists():
             return
         try:
-            ro = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True)
+            # immutable: read the main file only, creating no -wal or -shm beside it
+            ro = sqlite3.connect(f"file:{self.path}?mode=ro&immutable=1", uri=True)
             try:
                 result = ro.execute("PRAGMA quick_check").fetchone()[0]
             finally:
@@ -336,7 +337,18 @@ class SessionStore:
             rows = self._db.execute(
                 f"SELECT {_STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
             ).fetchall()
-        return [_step(r) for r in rows]
+        try:
+            return [_step(r) for r in rows]
+        except ValueError as exc:
+            raise self.unreadable(session_id, exc) from exc
+
+    def unreadable(self, session_id: str, reason) -> StoreUnusable:
+        """The error for a session whose stored steps no longer read back as steps."""
+        return StoreUnusable(
+            f"Session '{session_id}' in {self.path} cannot be read back ({reason}); nothing was "
+            "changed. Restore the file from a backup, or delete this session to go on teaching "
+            "the others."
+        )
 
     def history(self, session_id: str) -> list[tuple[int, float, float | None]]:
         """``(n, confidence, secret_p)`` after every answered step, in order."""
@@ -460,10 +472,11 @@ def _transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
     conn.execute("BEGIN IMMEDIATE")
     try:
         yield conn
+        conn.execute("COMMIT")
     except BaseException:
-        conn.execute("ROLLBACK")
+        if conn.in_transaction:  # SQLite itself rolls back on some errors (a full disk)
+            conn.execute("ROLLBACK")
         raise
-    conn.execute("COMMIT")
 
 
 def _damaged(path: pathlib.Path, reason: str) -> str:
@@ -526,7 +539,10 @@ def _step_row(session_id: str, s: NewStep) -> tuple:
 
 
 def _step(row) -> StepRecord:
+    """A stored step; ValueError (naming the step) if its signal is not a vector of numbers."""
     n, prev, action, state, button, signal, has_audio, audio_type, t, conf, secret_p = row
+    if signal is not None and (not isinstance(signal, bytes) or len(signal) % 8 or not signal):
+        raise ValueError(f"the signal of step {n} is damaged")
     return StepRecord(
         n=int(n), previous_state=int(prev), action=int(action), state=int(state), button=button,
         signal=None if signal is None else np.frombuffer(signal, dtype="<f8").copy(),

@@ -27,24 +27,34 @@ def test_serve_defaults_to_loopback_port_8000_and_parlance_data():
 
 @pytest.fixture
 def no_uvicorn(monkeypatch):
+    """Serve records what it would run (the app, its bound socket, the ready line) instead."""
     calls = []
-    import uvicorn
 
-    monkeypatch.setattr(uvicorn, "run", lambda app, **kw: calls.append((app, kw)))
+    def record(app, sock, ready, args):
+        calls.append((app, {"address": sock.getsockname(), "ready": ready,
+                            "ssl_keyfile": None if args.ssl_keyfile is None else str(args.ssl_keyfile),
+                            "ssl_certfile": None if args.ssl_certfile is None else str(args.ssl_certfile)}))
+        sock.close()
+        return 0
+
+    monkeypatch.setattr(commands, "run_until_stopped", record)
     return calls
 
 
-def test_serve_runs_the_app_under_uvicorn_on_loopback_quietly(no_uvicorn, tmp_path, capsys):
-    assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--port", "8123"]) == 0
+def test_serve_runs_the_app_on_loopback_and_says_where_once_ready(no_uvicorn, tmp_path, capsys):
+    port = commands.free_port()
+    assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--port", str(port)]) == 0
     (app, kw), = no_uvicorn
-    assert kw["host"] == "127.0.0.1" and kw["port"] == 8123 and kw["ssl_keyfile"] is None
+    assert kw["address"] == ("127.0.0.1", port) and kw["ssl_keyfile"] is None
     assert app.state.settings.scene is False and app.state.settings.data_dir == tmp_path
+    assert f"http://localhost:{port}/" in kw["ready"]
     out = capsys.readouterr()
-    assert "http://localhost:8123/" in out.out and "anyone" not in out.err
+    assert "http://" not in out.out and "anyone" not in out.err  # printed only once it answers
 
 
 def test_serving_on_the_network_warns_about_https_and_strangers(no_uvicorn, tmp_path, capsys):
-    main(["serve", "--no-scene", "--host", "0.0.0.0", "--data-dir", str(tmp_path)])
+    main(["serve", "--no-scene", "--host", "0.0.0.0", "--data-dir", str(tmp_path),
+          "--port", str(commands.free_port())])
     err = capsys.readouterr().err
     assert "anyone" in err and "HTTPS" in err and "--ssl-keyfile" in err
 
@@ -56,10 +66,12 @@ def test_https_needs_both_files(no_uvicorn, tmp_path, capsys):
     assert "both" in capsys.readouterr().err
     cert = tmp_path / "cert.pem"
     cert.write_text("c")
-    main(["serve", "--no-scene", "--host", "192.168.1.5", "--ssl-keyfile", str(key),
-          "--ssl-certfile", str(cert), "--data-dir", str(tmp_path)])
+    main(["serve", "--no-scene", "--host", "0.0.0.0", "--ssl-keyfile", str(key),
+          "--ssl-certfile", str(cert), "--data-dir", str(tmp_path),
+          "--port", str(commands.free_port())])
     (_, kw), = no_uvicorn
     assert kw["ssl_keyfile"] == str(key) and kw["ssl_certfile"] == str(cert)
+    assert kw["ready"].startswith("Parlance: open https://")
     err = capsys.readouterr().err
     assert "anyone" in err and "microphone" not in err
 
