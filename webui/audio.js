@@ -1,6 +1,7 @@
-// Recording one word: the microphone is opened when the speak control is pressed and closed
-// when it is released; PCM arrives through an AudioWorklet, is resampled to 16 kHz mono and
-// encoded as 16-bit WAV, all in the page.
+// Recording: the microphone is opened when the speak control is pressed (or hands-free listening
+// starts) and closed when it is released (or the word has been heard): never before the person
+// chose to speak. PCM arrives through an AudioWorklet, is resampled to 16 kHz mono and encoded as
+// 16-bit WAV, all in the page.
 
 export const RATE = 16000;
 export const MIN_SECONDS = 0.3;
@@ -24,37 +25,36 @@ export function microphoneProblem(error) {
   return `Words are off: the microphone could not be opened (${name || error}). Teach with the buttons.`;
 }
 
-/** Opens the microphone briefly to learn whether words can work; returns a problem or null. */
-export async function probeMicrophone() {
+/** Why words cannot be used, as far as is known without asking for the microphone (an
+ * insecure page, or a permission already refused), or null. */
+export async function knownMicrophoneProblem() {
   const problem = microphoneProblem(null);
   if (problem) return problem;
   try {
     if (navigator.permissions && navigator.permissions.query) {
       const status = await navigator.permissions.query({ name: "microphone" });
-      if (status.state === "granted") return null;
       if (status.state === "denied") return microphoneProblem({ name: "NotAllowedError" });
     }
   } catch (e) {
-    // Some browsers cannot query the microphone permission; fall through to asking.
+    // Some browsers cannot query the microphone permission: the first speak will tell.
   }
-  try {
-    const stream = await navigator.mediaDevices.getUserMedia({ audio: true });
-    stream.getTracks().forEach((t) => t.stop());
-    return null;
-  } catch (e) {
-    return microphoneProblem(e);
-  }
+  return null;
 }
 
 /**
  * One recording. `onLevel({peak, rms, dead})` is called for every chunk: `dead` is true while
  * the microphone has delivered nothing but exact zeros (a muted or dead input), which is not the
- * same thing as a quiet room.
+ * same thing as a quiet room. `onChunk(pcm)` (hands-free listening) sees every chunk too.
  */
 export class Recorder {
-  constructor(onLevel) {
+  constructor(onLevel, onChunk = null) {
     this.onLevel = onLevel;
+    this.onChunk = onChunk;
     this.context = null;
+  }
+
+  get sampleRate() {
+    return this.context ? this.context.sampleRate : null;
   }
 
   async ensureContext() {
@@ -90,8 +90,19 @@ export class Recorder {
       this.peak = Math.max(this.peak, e.data.peak);
       if (e.data.peak > 0) this.sawSound = true;
       this.onLevel({ peak: e.data.peak, rms: e.data.rms, dead: !this.sawSound });
+      if (this.onChunk) this.onChunk(e.data.pcm);
     };
     this.source.connect(this.node);
+  }
+
+  /** Closes the microphone, dropping what has not been delivered yet. */
+  close() {
+    if (!this.stream) return;
+    this.node.port.onmessage = null;
+    this.source.disconnect();
+    this.node.disconnect();
+    this.stream.getTracks().forEach((t) => t.stop());
+    this.stream = null;
   }
 
   /** Stops, closes the microphone and returns {wav: Blob, seconds, peak, samples} at 16 kHz. */
@@ -99,9 +110,7 @@ export class Recorder {
     const done = new Promise((resolve) => (this.flushed = resolve));
     this.node.port.postMessage("flush");
     await Promise.race([done, new Promise((r) => setTimeout(r, 300))]);
-    this.source.disconnect();
-    this.node.disconnect();
-    this.stream.getTracks().forEach((t) => t.stop());
+    this.close();
     const length = this.chunks.reduce((n, c) => n + c.length, 0);
     const pcm = new Float32Array(length);
     let offset = 0;
@@ -113,6 +122,12 @@ export class Recorder {
     const samples = await resample(pcm, this.context.sampleRate, RATE);
     return { wav: encodeWav(samples, RATE), seconds, peak: this.peak, samples };
   }
+}
+
+/** Encodes PCM recorded at the context's rate as a 16 kHz WAV. */
+export async function wavOf(pcm, fromRate) {
+  const samples = await resample(pcm, fromRate, RATE);
+  return encodeWav(samples, RATE);
 }
 
 /** Resamples mono PCM with the browser's own (band-limited) resampler. */

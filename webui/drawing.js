@@ -1,8 +1,9 @@
 // Small SVG drawings: an arrangement of the table (four positions, stacks, the arm) and the
 // plot of the belief over steps.
 
+import { CUBE_FILL, PLOT_COLOURS } from "./colours.js";
+
 const SVG = "http://www.w3.org/2000/svg";
-export const CUBE_FILL = { red: "#d73027", green: "#1a9850", blue: "#316ecd" };
 
 function el(name, attrs = {}, parent = null) {
   const node = document.createElementNS(SVG, name);
@@ -67,7 +68,7 @@ export function drawPlot(points, { width = 300, height = 110, threshold = 0.9 } 
   }
   el("line", {
     x1: pad.l, x2: width - pad.r, y1: Y(threshold), y2: Y(threshold),
-    stroke: "#1a9850", "stroke-dasharray": "3 3",
+    stroke: PLOT_COLOURS.threshold, "stroke-dasharray": "3 3",
   }, svg);
   const label = el("text", { x: width - pad.r, y: height - 6, "text-anchor": "end", "font-size": 9, fill: "#666" }, svg);
   label.textContent = `steps answered: ${points.length}`;
@@ -80,7 +81,7 @@ export function drawPlot(points, { width = 300, height = 110, threshold = 0.9 } 
       "data-series": key,
     }, svg);
   };
-  line("confidence", "#316ecd");
-  line("secret_p", "#e08a1e", "5 3");
+  line("confidence", PLOT_COLOURS.confidence);
+  line("secret_p", PLOT_COLOURS.secret, "5 3");
   return svg;
 }

@@ -196,6 +196,8 @@ def test_buttons_work_when_the_microphone_is_denied_and_the_page_says_why(
     page, log = open_page(browser_without_mic)
     start_session(page, modality="both")
     notice = page.locator("#words-off")
+    assert notice.is_hidden()  # the microphone is asked for at the first speak, not before
+    page.get_by_test_id("speak").click()
     notice.wait_for(state="visible", timeout=15_000)
     assert "Words are off" in notice.inner_text()
     assert "blocked" in notice.inner_text()
