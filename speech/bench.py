@@ -1,8 +1,12 @@
 """`parlance bench speech`: time from a 1.5 s recording to its signal, and the import cost.
 
 cold: the first `signal()` in a fresh process, without `warm_up()` (what a teacher would wait
-for if the server skipped warm-up); warm: later calls; import: `import speech.features`.
-Fresh processes run with OMP_NUM_THREADS=1 (as does the CLI). Figures are medians.
+for if the server skipped warm-up); first after warm-up: the first word after `warm_up()`, and
+whether numba compiled anything for it (it must not); warm: later calls, beside the same calls
+with the paper's front-end (one base voice: a third of the DTW work) as a reference measured in
+the same run, alternating, so the ratio holds whatever the machine's load; import: `import
+speech.features`. Fresh processes run with OMP_NUM_THREADS=1 (as does the CLI). Figures are
+medians.
 """
 
 from __future__ import annotations
@@ -57,22 +61,37 @@ def run(runs: int = 5, warm_runs: int = 50) -> dict:
         imports.append(float(out[0]))
         colds.append(float(out[1]))
 
+    from speech.dtw import _dtw_many
     from speech.features import SignalExtractor
+    from speech.frontend import SETTINGS
 
     start = time.perf_counter()
     extractor = SignalExtractor.default()
     extractor.warm_up()
     warm_up_s = time.perf_counter() - start
-    warms = []
+    signatures = len(_dtw_many.signatures)
+    t = time.perf_counter()
+    extractor.signal(clip)
+    first_ms = 1000 * (time.perf_counter() - t)
+    compiled = len(_dtw_many.signatures) != signatures
+    reference = SignalExtractor.default(SETTINGS["paper"])
+    reference.warm_up()
+    warms, references = [], []
     for _ in range(warm_runs):
-        t = time.perf_counter()
-        extractor.signal(clip)
-        warms.append(time.perf_counter() - t)
+        for timed, times in ((extractor, warms), (reference, references)):
+            t = time.perf_counter()
+            timed.signal(clip)
+            times.append(time.perf_counter() - t)
     return {
         "warm_ms": 1000 * statistics.median(warms),
+        "reference_warm_ms": 1000 * statistics.median(references),
+        "warm_over_reference": statistics.median(warms) / statistics.median(references),
+        "first_after_warm_up_ms": first_ms,
+        "compiled_after_warm_up": compiled,
         "cold_ms": 1000 * statistics.median(colds),
         "import_s": statistics.median(imports),
         "warm_up_s": warm_up_s,
         "runs": runs,
         "warm_runs": warm_runs,
+        "load_average_1min": os.getloadavg()[0],
     }

@@ -11,6 +11,8 @@ import json
 import pathlib
 import sys
 
+from speech.frontend import SETTINGS
+
 
 def register(sub, bench) -> None:
     speech = sub.add_parser("speech", help="turn recordings into signals; check a speech database")
@@ -25,8 +27,13 @@ def register(sub, bench) -> None:
         "check", help="how separable the words of a speech database are (cross-validated)"
     )
     check.add_argument("dir", nargs="?", type=pathlib.Path, metavar="DIR",
-                       help="DIR/<word>/<name>.{wav,flac,ogg}; default: the shipped database")
+                       help="DIR/<word>/<name>.{wav,flac,ogg}, or DIR/<speaker>/<word>/<name> for "
+                            "several speakers (one row each); default: the shipped database")
     _base_dir_option(check)
+    check.add_argument("--frontend", choices=SETTINGS, default="default",
+                       help="front-end setting (speech/frontend.py; default: default)")
+    check.add_argument("--compare", choices=SETTINGS, metavar="SETTING",
+                       help=f"also check with this setting, side by side ({', '.join(SETTINGS)})")
     check.add_argument("--json", type=pathlib.Path, metavar="FILE", help="also write the report")
     check.set_defaults(func=check_command)
 
@@ -41,10 +48,13 @@ def _base_dir_option(parser: argparse.ArgumentParser) -> None:
                         help="your own 20 base-word recordings (default: the shipped ones)")
 
 
-def _extractor(args):
+def _extractor(args, setting: str = "default"):
     from speech.features import SignalExtractor
 
-    return SignalExtractor.from_dir(args.base_dir) if args.base_dir else SignalExtractor.default()
+    frontend = SETTINGS[setting]
+    if args.base_dir:
+        return SignalExtractor.from_dir(args.base_dir, frontend)
+    return SignalExtractor.default(frontend)
 
 
 def features_command(args) -> int:
@@ -76,28 +86,36 @@ def check_command(args) -> int:
     from speech.errors import DatabaseError
 
     root = args.dir or shipped_database_dir()
+    settings = [args.frontend] + ([args.compare] if args.compare and args.compare != args.frontend else [])
     try:
-        extractor = _extractor(args)
-        extractor.warm_up()
         speakers = speaker_dirs(root)
-        reports = {name: check_database(path, extractor) for name, path in speakers.items()}
+        reports = {}  # setting -> speaker -> report
+        for setting in settings:
+            extractor = _extractor(args, setting)
+            extractor.warm_up()
+            reports[setting] = {name: check_database(path, extractor) for name, path in speakers.items()}
     except DatabaseError as exc:
         print(exc, file=sys.stderr)
         return 2
-    if len(reports) == 1:
-        (report,) = reports.values()
-        _print_one(report)
-        output = report
+    first = reports[settings[0]]
+    if len(settings) == 1 and len(first) == 1:
+        (output,) = first.values()
+        _print_one(output)
     else:
-        print(f"{root}: {len(reports)} speakers")
-        print(f"{'speaker':14s} {'words':>5s} {'takes':>5s} {'accuracy':>8s} {'ratio':>6s} {'skipped':>7s}")
-        for name, r in reports.items():
-            print(f"{name:14s} {r['words']:5d} {r['recordings']:5d} {r['accuracy']:8.3f} "
-                  f"{r['within_between_ratio']:6.2f} {len(r['skipped']):7d}")
-        for name, r in reports.items():
+        print(f"{root}: {len(first)} speaker{'s' if len(first) != 1 else ''}, "
+              f"front-end {' vs '.join(settings)}")
+        print(f"{'speaker':14s} {'takes':>5s} {'skipped':>7s}   " + "   ".join(
+            f"{'accuracy':>8s} {'ratio':>5s} ({s})" for s in settings))
+        for name in first:
+            row = [reports[s][name] for s in settings]
+            print(f"{name:14s} {row[0]['recordings']:5d} {len(row[0]['skipped']):7d}   " + "   ".join(
+                f"{r['accuracy']:8.3f} {r['within_between_ratio']:5.2f} {'':{len(s) + 2}s}"
+                for r, s in zip(row, settings)).rstrip())
+        for name, r in first.items():
             if r["skipped"]:
                 print(f"{name}: " + format_skipped(_skipped(r)))
-        output = {"database": str(root), "speakers": reports}
+        output = {"database": str(root), "settings": settings,
+                  "speakers": {name: {s: reports[s][name] for s in settings} for name in first}}
     if args.json:
         args.json.write_text(json.dumps(output, indent=2) + "\n")
     return 0
@@ -135,8 +153,14 @@ def bench_command(args) -> int:
     print(f"cold, first signal in a process (loads base words, numba kernel): "
           f"{figures['cold_ms']:.0f} ms (median of {args.runs} processes)")
     print(f"warm_up() at start-up: {figures['warm_up_s']:.2f} s")
-    print(f"warm, 1.5 s recording -> signal (decode, trim, MFCC, 20 DTW): "
-          f"{figures['warm_ms']:.2f} ms (median of {figures['warm_runs']} calls)")
+    print(f"first word after warm_up(): {figures['first_after_warm_up_ms']:.1f} ms, numba compiled "
+          f"{'SOMETHING (a bug)' if figures['compiled_after_warm_up'] else 'nothing'}")
+    print(f"warm, 1.5 s recording -> signal (decode, trim, MFCC, DTW to 20 base words x "
+          f"{len(SETTINGS['default'].voices)} voices): {figures['warm_ms']:.2f} ms "
+          f"(median of {figures['warm_runs']} calls)")
+    print(f"  reference in the same run, the paper's front-end (1 voice): "
+          f"{figures['reference_warm_ms']:.2f} ms; ratio {figures['warm_over_reference']:.2f} "
+          f"(load average {figures['load_average_1min']:.1f})")
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 0

@@ -61,15 +61,23 @@ MFCC_HOP = 160
 """10 ms hop: librosa's default (512 samples = 32 ms) leaves a short word with ~10 frames."""
 N_MELS = 40
 """40 mel bands, the usual choice for 16 kHz speech."""
-FMIN = 20.0
-FMAX = 8000.0
-"""Mel bands span 20 Hz to the Nyquist frequency."""
-CEPSTRAL_MEAN_NORMALISATION = False
-"""Per-utterance cepstral mean subtraction: off. Measured with `parlance speech check` on the
-shipped database: accuracy over 24 words 0.941 without, 0.944 with, yes/no 1.00 without, 0.96
-with: no gain. A word is only ~50 frames, so its cepstral mean carries word identity as well as
-channel; and the base words and the teacher share the pipeline's level normalisation anyway.
-Worth revisiting for a user base set recorded on a different microphone."""
+FMIN = 100.0
+FMAX = 4000.0
+"""Mel bands span 100 Hz to 4 kHz, the band every microphone and telephone line carries. Measured
+with `parlance speech check --compare` on the development set of real people (7 speakers,
+telephone recordings; docs/speech.md): with the full 20-8000 Hz band, the base words' energy
+above 4 kHz, absent from a telephone recording, dominates the distance, and accuracy was
+0.64-0.79; with 20-4000 Hz it was 0.73-0.92 (and 0.955 instead of 0.927 on the shipped
+espeak database); raising the lower edge to 100 Hz (mains hum, telephone high-pass) added
+about 0.01 more on the people."""
+CEPSTRAL_MEAN_NORMALISATION = True
+"""Per-utterance cepstral mean subtraction: on. It removes the channel (microphone, line) that
+the base words and the teacher do not share. With the 4 kHz band and one base voice, mean
+accuracy over the 7 real speakers went 0.829 -> 0.873 and the espeak database 0.955 -> 0.944;
+with three base voices (below) the espeak loss disappears (0.941). Mean-and-variance
+normalisation was worse (espeak 0.885) and delta features did not help (espeak 0.931, people
++0.004): both left out. Before issue 12 (one espeak speaker only) it was off: on the shipped
+database alone it made no difference."""
 LOG_SIGNAL = True
 """The signal is log(1 + DTW distance). DTW distances are positive and their spread grows with
 their size (a far word varies more in absolute terms than a near one); the log evens that out
@@ -86,10 +94,19 @@ BASE_WORDS = (
 )
 """The paper's 20 base words, in the paper's order (= the order of the signal's dimensions)."""
 N_BASE = len(BASE_WORDS)
+BASE_VOICES = ("en-gb", "en-us", "en+f3")
+"""The base words are spoken by three espeak-ng voices (British male, American male, a female
+variant); the distance to a base word is the mean of the distances to its three takes, so the
+signal depends less on one synthetic voice's quirks. Measured (4 kHz band, mean normalisation):
+one voice, people 0.873 mean / 0.797 worst, espeak 0.944; three voices 0.908 / 0.854, espeak
+0.941; seven voices 0.912 / 0.854, espeak 0.951, at 2.3x the DTW time of three. The minimum
+over voices instead of the mean was worse (0.880 mean). Per-base-word standardisation of the
+distances (by the base words' distances to each other) changed nothing: the per-word Gaussian
+is invariant to a shift and scale per dimension."""
 
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg")
 
-_VERSION = 1
+_VERSION = 2
 """Bump when the algorithm changes in a way the values above do not capture."""
 
 FINGERPRINT = hashlib.sha256(
@@ -97,6 +114,6 @@ FINGERPRINT = hashlib.sha256(
         _VERSION, SAMPLE_RATE, MAX_SECONDS, MIN_SPEECH_SECONDS, SILENCE_DBFS, RESAMPLE_TYPE,
         FRAME_LENGTH, HOP_LENGTH, NOISE_PERCENTILE, FLOOR_MARGIN_DB, LOW_MARGIN_DB, MAX_RANGE_DB, MIN_DROP_DB,
         SMOOTH_FRAMES, PAD_SECONDS, TARGET_RMS, N_MFCC, N_FFT, WIN_LENGTH, MFCC_HOP, N_MELS,
-        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL,
+        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL, BASE_VOICES,
     )).encode()
 ).hexdigest()[:16]

@@ -12,7 +12,7 @@ import soundfile as sf
 import speech
 from speech.params import SAMPLE_RATE
 
-BASE_DIR = pathlib.Path(speech.__file__).parent / "data" / "base"
+BASE_DIR = pathlib.Path(speech.__file__).parent / "data" / "base" / "en-gb"
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -62,3 +62,49 @@ def test_bench_prints_and_writes_its_figures(capsys, tmp_path):
     assert {"warm_ms", "cold_ms", "import_s"} <= set(figures)
     assert all(figures[k] > 0 for k in ("warm_ms", "cold_ms", "import_s"))
     assert "warm" in capsys.readouterr().out
+
+
+def copy_speaker(root, words=("yes", "no", "left"), takes=4):
+    import shutil
+
+    for word in words:
+        (root / word).mkdir(parents=True)
+        for src in sorted((shipped_database_dir() / word).glob("*.flac"))[:takes]:
+            shutil.copy(src, root / word / src.name)
+    return root
+
+
+def test_check_of_a_folder_of_speakers_reports_each_speaker_with_its_skipped_takes(capsys, tmp_path):
+    copy_speaker(tmp_path / "set" / "anna")
+    copy_speaker(tmp_path / "set" / "ben")
+    (tmp_path / "set" / "ben" / "no" / "broken.wav").write_bytes(b"RIFF....WAVE")
+    out = tmp_path / "check.json"
+    assert run(["speech", "check", str(tmp_path / "set"), "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["settings"] == ["default"] and set(report["speakers"]) == {"anna", "ben"}
+    anna, ben = report["speakers"]["anna"]["default"], report["speakers"]["ben"]["default"]
+    assert anna["recordings"] == ben["recordings"] == 12 and anna["words"] == 3
+    assert anna["skipped"] == [] and [s["path"] for s in ben["skipped"]] == [
+        str(tmp_path / "set" / "ben" / "no" / "broken.wav")]
+    assert anna["accuracy"] == ben["accuracy"]  # same takes once the broken one is left out
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("anna ") for line in lines) and any(line.startswith("ben ") for line in lines)
+    assert any("broken.wav" in line for line in lines)
+
+
+def test_check_compares_two_front_end_settings_side_by_side(capsys, tmp_path):
+    from speech.check import check_database
+    from speech.features import SignalExtractor
+    from speech.frontend import SETTINGS
+
+    db = copy_speaker(tmp_path / "one")
+    out = tmp_path / "check.json"
+    assert run(["speech", "check", str(db), "--compare", "paper", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["settings"] == ["default", "paper"]
+    both = report["speakers"]["one"]
+    for setting in ("default", "paper"):
+        alone = check_database(db, SignalExtractor.default(SETTINGS[setting]))
+        assert both[setting]["within_between_ratio"] == pytest.approx(alone["within_between_ratio"])
+    assert both["default"]["within_between_ratio"] != both["paper"]["within_between_ratio"]
+    assert "default vs paper" in capsys.readouterr().out

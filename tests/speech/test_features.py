@@ -12,7 +12,8 @@ import soundfile as sf
 from speech.database import shipped_database_dir
 from speech.errors import AudioError, DatabaseError
 from speech.features import N_BASE, SAMPLE_RATE, SignalExtractor, mfcc, signal_of
-from speech.params import BASE_WORDS
+from speech.frontend import SETTINGS
+from speech.params import BASE_VOICES, BASE_WORDS
 
 from .conftest import base_word, encode
 
@@ -23,15 +24,26 @@ word typically differ by ~0.05 and two words by ~0.2): the resampler's filter an
 rounding change the samples slightly, nothing more."""
 
 
-def test_mfcc_is_librosa_mfcc_without_c0():
+@pytest.mark.parametrize("frontend", [SETTINGS["default"], SETTINGS["paper"]], ids=["default", "paper"])
+def test_mfcc_is_librosa_mfcc_without_c0_minus_its_mean_if_normalised(frontend):
     y = np.random.default_rng(0).standard_normal(SAMPLE_RATE).astype(np.float32) * 0.1
     expected = librosa.feature.mfcc(
         y=y, sr=SAMPLE_RATE, n_mfcc=13, n_fft=400, hop_length=160, win_length=400, n_mels=40,
-        fmin=20, fmax=8000,
+        fmin=frontend.fmin, fmax=frontend.fmax,
     )[1:].T
-    got = mfcc(y)
+    if frontend.cmn:
+        expected = expected - expected.mean(axis=0)
+    got = mfcc(y, frontend)
     assert got.shape == (101, 12)
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=1e-3)
+
+
+def test_the_default_base_set_has_every_voice_and_a_20_dim_signal():
+    extractor = SignalExtractor.default()
+    assert extractor.voices == len(BASE_VOICES) == 3
+    assert extractor.signal(encode(base_word("vision"))).shape == (N_BASE,)
+    paper = SignalExtractor.default(SETTINGS["paper"])
+    assert paper.voices == 1 and paper.fingerprint != extractor.fingerprint
 
 
 def test_signal_is_20_finite_log_distances():
@@ -40,12 +52,12 @@ def test_signal_is_20_finite_log_distances():
     assert np.all(np.isfinite(signal))
 
 
-def test_a_base_word_is_nearest_to_itself():
-    extractor = SignalExtractor.default()
+def test_a_base_word_is_nearest_to_itself_and_at_distance_zero_with_its_own_voice_alone():
+    extractor, one_voice = SignalExtractor.default(), SignalExtractor.default(SETTINGS["one-voice"])
     for i, name in enumerate(["error", "track", "nature"]):
-        signal = extractor.signal(encode(base_word(name)))
-        assert np.argmin(signal) == BASE_WORDS.index(name)
-        assert signal[BASE_WORDS.index(name)] == pytest.approx(0.0, abs=1e-9)
+        clip = encode(base_word(name))
+        assert np.argmin(extractor.signal(clip)) == BASE_WORDS.index(name)
+        assert one_voice.signal(clip)[BASE_WORDS.index(name)] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_signal_from_bytes_path_and_samples_agree(tmp_path):
@@ -82,7 +94,7 @@ def test_default_extractor_is_built_once_per_process():
 
 
 def test_a_user_base_set_is_a_folder_of_20_recordings(tmp_path):
-    shipped = SignalExtractor.default()
+    shipped = SignalExtractor.default(SETTINGS["one-voice"])  # the shipped en-gb voice alone
     folder = tmp_path / "mine"
     folder.mkdir()
     # Named after the paper's base words, in another format: same signal, paper order.

@@ -25,11 +25,16 @@ def load(name):
     return module
 
 
-def test_base_words_are_reproducible(tmp_path):
+def test_base_words_of_every_voice_are_reproducible(tmp_path):
+    from speech.params import BASE_VOICES
+
     script = load("make_base_words")
-    for word in ("error", "axons"):
-        script.synthesise(word, tmp_path / f"{word}.flac")
-        assert (tmp_path / f"{word}.flac").read_bytes() == (DATA / "base" / f"{word}.flac").read_bytes()
+    assert sorted(p.name for p in (DATA / "base").iterdir()) == sorted(BASE_VOICES)
+    for voice in BASE_VOICES:
+        for word in ("error", "axons"):
+            script.synthesise(word, tmp_path / f"{word}.flac", voice)
+            shipped = DATA / "base" / voice / f"{word}.flac"
+            assert (tmp_path / f"{word}.flac").read_bytes() == shipped.read_bytes()
 
 
 def test_speech_database_is_reproducible(tmp_path):

@@ -1,0 +1,36 @@
+"""The front-end's settings that a measurement may vary, as one value: `FrontEnd`.
+
+`DEFAULT` is what every signal is made with (its values and the measurements that chose them
+are in `speech.params`); `SETTINGS` names the alternatives `parlance speech check --compare`
+can put beside it. The signal's shape never changes: 20 log DTW distances, one per base word.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from speech.params import BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, FMAX, FMIN
+
+
+@dataclasses.dataclass(frozen=True)
+class FrontEnd:
+    """fmin, fmax: the mel filterbank's band (Hz); cmn: per-utterance cepstral mean
+    subtraction; voices: the espeak-ng voices of the shipped base words (a recording's distance
+    to a base word is the mean of its distances to that word in each voice)."""
+
+    fmin: float = FMIN
+    fmax: float = FMAX
+    cmn: bool = CEPSTRAL_MEAN_NORMALISATION
+    voices: tuple[str, ...] = BASE_VOICES
+
+
+DEFAULT = FrontEnd()
+SETTINGS = {
+    "default": DEFAULT,
+    "paper": FrontEnd(fmin=20.0, fmax=8000.0, cmn=False, voices=("en-gb",)),
+    "telephone-band": FrontEnd(cmn=False, voices=("en-gb",)),
+    "one-voice": FrontEnd(voices=("en-gb",)),
+}
+"""default: this release; paper: the front-end before issue 12 (full band, no mean
+normalisation, one base voice); telephone-band and one-voice: the default with one of its
+changes undone, to show what each adds (docs/speech.md)."""
