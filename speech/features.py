@@ -123,7 +123,8 @@ class SignalExtractor:
         return self._signal_checked(prepare(samples, sample_rate))
 
     def _signal_checked(self, mono16k: np.ndarray) -> np.ndarray:
-        d = dtw_distances(word_mfcc(mono16k, self.frontend), self._bases, self._offsets)
+        d = dtw_distances(word_mfcc(mono16k, self.frontend), self._bases, self._offsets,
+                          self.frontend.dtw_band, self.frontend.dtw_symmetric2)
         d = d.reshape(self.voices, N_BASE).mean(axis=0)
         return np.log1p(d) if LOG_SIGNAL else d
 

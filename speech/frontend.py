@@ -9,28 +9,32 @@ from __future__ import annotations
 
 import dataclasses
 
-from speech.params import BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, FMAX, FMIN
+from speech.params import BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, DTW_BAND, DTW_SYMMETRIC2, FMAX, FMIN
 
 
 @dataclasses.dataclass(frozen=True)
 class FrontEnd:
     """fmin, fmax: the mel filterbank's band (Hz); cmn: per-utterance cepstral mean
     subtraction; voices: the espeak-ng voices of the shipped base words (a recording's distance
-    to a base word is the mean of its distances to that word in each voice)."""
+    to a base word is the mean of its distances to that word in each voice); dtw_band,
+    dtw_symmetric2: the slope constraint and step pattern (speech/dtw.py)."""
 
     fmin: float = FMIN
     fmax: float = FMAX
     cmn: bool = CEPSTRAL_MEAN_NORMALISATION
     voices: tuple[str, ...] = BASE_VOICES
+    dtw_band: float = DTW_BAND
+    dtw_symmetric2: bool = DTW_SYMMETRIC2
 
 
 DEFAULT = FrontEnd()
 SETTINGS = {
     "default": DEFAULT,
-    "paper": FrontEnd(fmin=20.0, fmax=8000.0, cmn=False, voices=("en-gb",)),
-    "telephone-band": FrontEnd(cmn=False, voices=("en-gb",)),
+    "paper": FrontEnd(fmin=20.0, fmax=8000.0, cmn=False, voices=("en-gb",), dtw_band=0.0,
+                      dtw_symmetric2=False),
     "one-voice": FrontEnd(voices=("en-gb",)),
+    "no-slope": FrontEnd(dtw_band=0.0, dtw_symmetric2=False),
 }
 """default: this release; paper: the front-end before issue 12 (full band, no mean
-normalisation, one base voice); telephone-band and one-voice: the default with one of its
-changes undone, to show what each adds (docs/speech.md)."""
+normalisation, one base voice, unconstrained symmetric1 DTW); one-voice and no-slope: the
+default with one of its changes undone, to show what each adds (docs/speech.md)."""

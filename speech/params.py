@@ -78,6 +78,19 @@ with three base voices (below) the espeak loss disappears (0.941). Mean-and-vari
 normalisation was worse (espeak 0.885) and delta features did not help (espeak 0.931, people
 +0.004): both left out. Before issue 12 (one espeak speaker only) it was off: on the shipped
 database alone it made no difference."""
+DTW_SYMMETRIC2 = True
+DTW_BAND = 0.1
+"""DTW (speech/dtw.py) with the symmetric2 step pattern (a diagonal step weighs 2, the
+distance is divided by n + m) and a slope constraint: cells within 0.1 x the longer word's
+length of the diagonal. Measured on the development set and the espeak database (4 kHz band,
+mean normalisation, three base voices; the unconstrained symmetric1 pattern before): people
+0.908 mean / 0.854 worst accuracy, worst ratio 0.549, espeak 0.941 / ratio 0.515 ->
+band 0.2 alone 0.920 / 0.870, ratio 0.508, espeak 0.965; band 0.1 alone 0.920 / 0.859, ratio
+0.509, espeak 0.958 / 0.537; symmetric2 alone 0.895 / 0.839, espeak 0.979; band 0.1 with
+symmetric2 0.915 / 0.875, worst ratio 0.475, espeak 0.976 / 0.481 (band 0.07 and 0.15 with
+symmetric2: within 0.005 of it). Without a constraint, the warping folds long stretches of a
+recording onto a few frames of a base word whatever their content, which makes all distances
+alike; the band also skips ~70 % of the cells, paying for the three voices."""
 LOG_SIGNAL = True
 """The signal is log(1 + DTW distance). DTW distances are positive and their spread grows with
 their size (a far word varies more in absolute terms than a near one); the log evens that out
@@ -114,6 +127,6 @@ FINGERPRINT = hashlib.sha256(
         _VERSION, SAMPLE_RATE, MAX_SECONDS, MIN_SPEECH_SECONDS, SILENCE_DBFS, RESAMPLE_TYPE,
         FRAME_LENGTH, HOP_LENGTH, NOISE_PERCENTILE, FLOOR_MARGIN_DB, LOW_MARGIN_DB, MAX_RANGE_DB, MIN_DROP_DB,
         SMOOTH_FRAMES, PAD_SECONDS, TARGET_RMS, N_MFCC, N_FFT, WIN_LENGTH, MFCC_HOP, N_MELS,
-        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL, BASE_VOICES,
+        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL, BASE_VOICES, DTW_SYMMETRIC2, DTW_BAND,
     )).encode()
 ).hexdigest()[:16]

@@ -43,7 +43,7 @@ def test_check_on_the_shipped_database_separates_the_words(capsys, tmp_path):
     report = json.loads(out.read_text())
     assert report["subsets"]["yes/no"] >= 0.9
     assert report["subsets"]["left/right/grasp/release"] >= 0.9
-    assert report["accuracy"] >= 0.85
+    assert report["accuracy"] >= 0.93  # issue 12: no loss on the espeak database
     assert set(report["per_word"]) >= {"yes", "no", "left", "right", "grasp", "release"}
     printed = capsys.readouterr().out
     assert "yes/no" in printed and "ms per recording" in printed

@@ -67,8 +67,13 @@ def test_the_default_front_end_separates_every_real_speaker_better_than_the_pape
         assert default["accuracy"] >= 0.85, speaker
 
 
-@pytest.mark.xfail(strict=True, reason="issue 12's target is not reached: 3 of 7 speakers reach "
-                   "accuracy 0.93 and 6 of 7 a ratio of 0.5 (docs/speech.md)")
-def test_every_real_speaker_reaches_accuracy_093_and_ratio_05(reports):
+def test_every_real_speaker_has_a_same_over_different_word_distance_ratio_of_at_most_05(reports):
     for speaker, r in reports["default"].items():
-        assert r["accuracy"] >= 0.93 and r["within_between_ratio"] <= 0.5, speaker
+        assert r["within_between_ratio"] <= 0.5, speaker
+
+
+@pytest.mark.xfail(strict=True, reason="issue 12's accuracy target is not reached: 3 of 7 "
+                   "speakers reach 0.93, the others 0.875-0.922 (docs/speech.md)")
+def test_every_real_speaker_reaches_a_cross_validated_accuracy_of_093(reports):
+    for speaker, r in reports["default"].items():
+        assert r["accuracy"] >= 0.93, speaker
