@@ -42,6 +42,34 @@ def register(sub, bench) -> None:
     b.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
     b.set_defaults(func=bench_command)
 
+    load = bench.add_parser(
+        "load", help="many teachers at once against a real `parlance serve`",
+        description="Start `parlance serve` on a free loopback port and let N simulated "
+        "teachers teach it at once (words from the shipped speech database, a think time "
+        "between answers); print latency percentiles, errors, offered and achieved rates and "
+        "where a step's time goes, then a saturation run (clients answering without pause). "
+        "Each run is repeated and the median of each figure is printed.",
+    )
+    load.add_argument("--teachers", type=int, default=40, help="teachers at once (default: 40)")
+    load.add_argument("--think", type=float, default=2.0,
+                      help="mean seconds between a response and the next answer (default: 2)")
+    load.add_argument("--seconds", type=float, default=20.0, help="length of a run (default: 20)")
+    load.add_argument("--saturation-clients", type=int, default=8,
+                      help="clients answering without pause in the saturation run (default: 8)")
+    load.add_argument("--saturation-seconds", type=float, default=10.0,
+                      help="length of a saturation run (default: 10)")
+    load.add_argument("--repeat", type=int, default=3, help="runs of each kind (default: 3)")
+    load.add_argument("--stored", type=int, default=0,
+                      help="first fill the server with this many taught sessions, then "
+                      "repeat the load run and compare (e.g. 200)")
+    load.add_argument("--stored-steps", type=int, default=10,
+                      help="answers in each stored session (default: 10)")
+    load.add_argument("--startup", action="store_true",
+                      help="also time two start-ups: the first with an empty numba cache (as "
+                      "after an install), then a later one")
+    load.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
+    load.set_defaults(func=load_command)
+
 
 def is_loopback(host: str) -> bool:
     if host == "localhost":
@@ -155,7 +183,8 @@ def free_port() -> int:
 
 
 def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
-                 extra: tuple[str, ...] = ("--no-scene",)) -> tuple[subprocess.Popen, float]:
+                 extra: tuple[str, ...] = ("--no-scene",),
+                 env: dict | None = None) -> tuple[subprocess.Popen, float]:
     """Start ``parlance serve`` as a child process; return it and the seconds until
     /api/config answered. Raises RuntimeError if it dies or does not answer in time."""
     import httpx
@@ -163,7 +192,8 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
     command = [sys.executable, "-m", "server.cli", "serve", "--port", str(port),
                "--data-dir", str(data_dir), *extra]
     t0 = time.perf_counter()
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env=None if env is None else {**os.environ, **env})
     url = f"http://127.0.0.1:{port}/api/config"
     while True:
         if proc.poll() is not None:
@@ -233,3 +263,96 @@ def bench_command(args: argparse.Namespace) -> int:
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 0
+
+
+def load_command(args: argparse.Namespace) -> int:
+    """`parlance bench load`: see `server.loadbench`."""
+    from server.loadbench import load_average, memory_of, run_load, store_sessions
+    from speech.database import SpeechDatabase, shipped_database_dir
+
+    if min(args.teachers, args.saturation_clients, args.repeat) < 1 or args.seconds <= 0 \
+            or args.saturation_seconds <= 0 or args.think < 0 or args.stored < 0:
+        print("parlance bench load: counts must be at least 1 and times positive",
+              file=sys.stderr)
+        return 2
+    database = SpeechDatabase(shipped_database_dir())
+    figures: dict = {"cpus": os.cpu_count(), "load_before": load_average()}
+    with tempfile.TemporaryDirectory(prefix="parlance-load-") as tmp:
+        port = free_port()
+        if args.startup:  # a first start with an empty numba cache (as after an install)
+            cache = {"NUMBA_CACHE_DIR": str(pathlib.Path(tmp) / "numba-cache")}
+            startups = []
+            for _ in range(2):
+                proc, seconds = start_server(pathlib.Path(tmp) / "data", port, env=cache)
+                startups.append(seconds)
+                stop_server(proc)
+            figures["startup_s"] = {"first": round(startups[0], 2), "later": round(startups[1], 2)}
+        proc, figures["ready_s"] = start_server(pathlib.Path(tmp) / "data", port)
+        base = f"http://127.0.0.1:{port}"
+        try:
+            figures["load"] = _median_runs([
+                run_load(base, database, teachers=args.teachers, think=args.think,
+                         seconds=args.seconds, seed=r) for r in range(args.repeat)])
+            figures["saturation"] = _median_runs([
+                run_load(base, database, teachers=args.saturation_clients, think=0.0,
+                         seconds=args.saturation_seconds, seed=100 + r)
+                for r in range(args.repeat)])
+            figures["memory"] = memory_of(proc.pid)
+            if args.stored:
+                store_sessions(base, database, sessions=args.stored, steps=args.stored_steps,
+                               seed=7)
+                figures["stored"] = {"sessions": args.stored, "steps": args.stored_steps}
+                figures["load_with_stored"] = _median_runs([
+                    run_load(base, database, teachers=args.teachers, think=args.think,
+                             seconds=args.seconds, seed=200 + r) for r in range(args.repeat)])
+                figures["memory_with_stored"] = memory_of(proc.pid)
+        finally:
+            stop_server(proc)
+    figures["load_after"] = load_average()
+    _print_load(figures, args)
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2) + "\n")
+    return 0
+
+
+def _median_runs(runs: list[dict]) -> dict:
+    """The median over repeated runs of every number (nested), and the runs themselves."""
+    import numpy as np
+
+    def merge(values):
+        first = values[0]
+        if isinstance(first, dict):
+            return {k: merge([v[k] for v in values]) for k in first}
+        if isinstance(first, (int, float)) and not isinstance(first, bool):
+            return round(float(np.median(values)), 2)
+        return first
+
+    return {**merge(runs), "runs": runs}
+
+
+def _print_load(f: dict, args: argparse.Namespace) -> None:
+    def line(name: str, run: dict) -> None:
+        print(f"  {name}: p50 {run.get('p50_ms', 0):.0f} ms, p95 {run.get('p95_ms', 0):.0f} ms, "
+              f"p99 {run.get('p99_ms', 0):.0f} ms, errors {run['errors']:.0f}, "
+              f"offered {run['offered_per_s'] or 0:.1f}/s, achieved {run['achieved_per_s']:.1f}/s "
+              f"({run['answers']:.0f} answers in {run['wall_s']:.0f} s)")
+
+    print(f"parlance bench load: {args.teachers} teachers, words, think {args.think:g} s, "
+          f"{args.seconds:g} s runs, median of {args.repeat} (load average before "
+          f"{f['load_before']}, after {f['load_after']}, {f['cpus']} CPUs)")
+    line("teachers", f["load"])
+    where = f["load"].get("where", {})
+    if where:
+        print("  where a step's time goes (median ms): " + ", ".join(
+            f"{k} {v['median_ms']:.1f}" for k, v in where.items()))
+    sat = f["saturation"]
+    print(f"  saturation, {args.saturation_clients} clients without pause: "
+          f"{sat['achieved_per_s']:.1f} answers/s (p50 {sat.get('p50_ms', 0):.0f} ms, "
+          f"errors {sat['errors']:.0f})")
+    print(f"  server memory: {f['memory']}")
+    if "load_with_stored" in f:
+        line(f"with {args.stored} stored sessions", f["load_with_stored"])
+        print(f"  server memory with them: {f['memory_with_stored']}")
+    if "startup_s" in f:
+        print(f"  start-up until /api/config answers: first {f['startup_s']['first']:.1f} s "
+              f"(empty numba cache), later {f['startup_s']['later']:.1f} s")

@@ -127,3 +127,21 @@ def test_bench_server_prints_and_writes_the_figures(tmp_path, capsys):
     figures = json.loads(out.read_text())
     assert {"p50_ms", "p95_ms", "startup_s"} <= set(figures) and figures["steps"] == 5
     assert "median" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_bench_load_teaches_a_real_server_with_several_teachers_and_writes_the_figures(tmp_path, capsys):
+    out = tmp_path / "load.json"
+    assert main(["bench", "load", "--teachers", "3", "--think", "0.2", "--seconds", "2",
+                 "--repeat", "1", "--saturation-clients", "2", "--saturation-seconds", "1",
+                 "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    load, saturation = figures["load"], figures["saturation"]
+    assert load["teachers"] == 3 and load["errors"] == 0 and load["answers"] >= 3
+    assert load["p50_ms"] <= load["p95_ms"] <= load["p99_ms"]
+    assert set(load["where"]) == {"decode", "learner", "commit", "view", "http_and_client"}
+    assert load["where"]["decode"]["median_ms"] > 0  # the server's Server-Timing was read
+    assert saturation["think_s"] == 0 and saturation["answers"] > 0
+    assert figures["memory"]["rss_mb"] > 0 and len(figures["load_before"]) == 3
+    printed = capsys.readouterr().out
+    assert "p95" in printed and "saturation" in printed

@@ -1,0 +1,181 @@
+"""`parlance bench load`: many simulated teachers at once against a real `parlance serve`.
+
+Each teacher is a thread with its own HTTP connection and session (feedback frame, words: a
+recording of its word from the shipped speech database, as `server.scripted` chooses it). It
+answers, thinks for ``think`` seconds (uniform in [0.5, 1.5] x think, seeded), and answers
+again, until the run's time is up. The figures: latency percentiles of the instruction POST,
+errors, the offered rate (teachers / think time) and the achieved one, and where a step's time
+went on the server (its ``Server-Timing`` header: decode+features, learner, SQLite commit,
+view; the rest is HTTP, multipart parsing and the client). A saturation run then has a few
+clients answer without pause: the most answers per second the server gives.
+
+Everything runs on loopback, and every loop is bounded by a duration.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import threading
+import time
+from dataclasses import dataclass, field
+
+import httpx
+import numpy as np
+
+from server.scripted import ScriptedTeacher
+
+PARTS = ("decode", "learner", "commit", "view")
+
+
+@dataclass
+class Sample:
+    """One answer as the client saw it."""
+
+    seconds: float
+    ok: bool
+    parts: dict[str, float] = field(default_factory=dict)
+
+
+def server_timing(header: str | None) -> dict[str, float]:
+    """``decode;dur=12.3, learner;dur=4.5`` -> {"decode": 0.0123, "learner": 0.0045}."""
+    out = {}
+    for item in (header or "").split(","):
+        name, _, rest = item.strip().partition(";dur=")
+        if name and rest:
+            try:
+                out[name] = float(rest) / 1000.0
+            except ValueError:
+                pass
+    return out
+
+
+def teach_for(base: str, database, *, seconds: float, think: float, seed: int,
+              ready: threading.Barrier, samples: list[Sample], lock: threading.Lock,
+              frame: str = "feedback") -> None:
+    """One teacher: create a session, wait for the others (``ready``), then answer and think
+    for ``seconds``."""
+    rng = np.random.default_rng([seed, 1])
+    goal = int(rng.integers(624))
+    with httpx.Client(base_url=base, timeout=60.0) as client:
+        try:
+            session = client.post("/api/sessions", json={
+                "frame": frame, "modality": "words", "seed": seed, "secret_goal": goal,
+            }).raise_for_status().json()
+            teacher = ScriptedTeacher(client, frame, goal, database=database, seed=seed)
+        except httpx.HTTPError:
+            session = None
+        ready.wait()
+        stop_at = time.perf_counter() + seconds
+        if session is None:
+            with lock:
+                samples.append(Sample(0.0, False))
+            return
+        if think > 0:  # start spread over one think time, not all at once
+            time.sleep(float(rng.uniform(0, think)))
+        while time.perf_counter() < stop_at:
+            try:
+                response, took = teacher.answer(session)
+                ok = response.status_code == 200
+            except httpx.HTTPError:
+                response, took, ok = None, 0.0, False
+            sample = Sample(took, ok, server_timing(response.headers.get("server-timing"))
+                            if ok else {})
+            with lock:
+                samples.append(sample)
+            if ok:
+                session = response.json()
+            elif response is not None and response.status_code == 409:
+                session = client.get(f"/api/sessions/{session['id']}").json()
+            if think > 0:
+                pause = float(rng.uniform(0.5, 1.5)) * think
+                time.sleep(max(0.0, min(pause, stop_at - time.perf_counter())))
+
+
+def run_load(base: str, database, *, teachers: int, think: float, seconds: float,
+             seed: int = 0) -> dict:
+    """``teachers`` threads for ``seconds`` (after all have their session); the figures of
+    their answers."""
+    from learner.planning import optimal_actions
+    from learner.world import default_world
+
+    optimal_actions(default_world())  # the teachers' planning, once, before the clock starts
+    samples: list[Sample] = []
+    lock = threading.Lock()
+    ready = threading.Barrier(teachers + 1)
+    threads = [threading.Thread(target=teach_for, args=(base, database), kwargs=dict(
+        seconds=seconds, think=think, seed=seed * 10_000 + i, ready=ready, samples=samples,
+        lock=lock)) for i in range(teachers)]
+    for t in threads:
+        t.start()
+    ready.wait()
+    start = time.perf_counter()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - start  # the run's seconds, plus the answers then in flight
+    return summarise(samples, teachers=teachers, think=think, wall=wall)
+
+
+def summarise(samples: list[Sample], *, teachers: int, think: float, wall: float) -> dict:
+    ok = [s for s in samples if s.ok]
+    ms = np.array([s.seconds for s in ok]) * 1000.0
+    figures = {
+        "teachers": teachers, "think_s": think, "wall_s": round(wall, 2),
+        "answers": len(ok), "errors": len(samples) - len(ok),
+        "offered_per_s": round(teachers / think, 2) if think > 0 else None,
+        "achieved_per_s": round(len(ok) / wall, 2),
+    }
+    if len(ms):
+        figures.update({f"p{q}_ms": round(float(np.percentile(ms, q)), 1) for q in (50, 95, 99)})
+        figures["max_ms"] = round(float(ms.max()), 1)
+        where = {}
+        for part in PARTS:
+            values = np.array([s.parts.get(part, 0.0) for s in ok]) * 1000.0
+            where[part] = {"median_ms": round(float(np.median(values)), 2),
+                           "mean_ms": round(float(values.mean()), 2)}
+        server = np.array([sum(s.parts.values()) for s in ok]) * 1000.0
+        rest = ms - server
+        where["http_and_client"] = {"median_ms": round(float(np.median(rest)), 2),
+                                    "mean_ms": round(float(rest.mean()), 2)}
+        figures["where"] = where
+    return figures
+
+
+def store_sessions(base: str, database, *, sessions: int, steps: int, seed: int,
+                   clients: int = 2) -> None:
+    """Fill the server with ``sessions`` taught sessions of ``steps`` answers (words and
+    buttons), before the measured runs (their learners stay in the server's cache)."""
+    def work(indices):
+        with httpx.Client(base_url=base, timeout=60.0) as client:
+            for i in indices:
+                goal = int(np.random.default_rng([seed, 2, i]).integers(624))
+                s = client.post("/api/sessions", json={
+                    "frame": "feedback", "modality": "both", "seed": 50_000 + i,
+                    "secret_goal": goal}).raise_for_status().json()
+                ScriptedTeacher(client, "feedback", goal, database=database, press=True,
+                                seed=i).teach(s, until=None, max_steps=steps)
+
+    threads = [threading.Thread(target=work, args=(range(c, sessions, clients),))
+               for c in range(clients)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
+def memory_of(pid: int) -> dict[str, float]:
+    """The process's resident memory now and at its peak, in MB (Linux /proc)."""
+    out = {}
+    try:
+        for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "VmHWM"):
+                out[{"VmRSS": "rss_mb", "VmHWM": "peak_rss_mb"}[key]] = round(
+                    int(value.split()[0]) / 1024.0, 1)
+    except OSError:
+        pass
+    return out
+
+
+def load_average() -> list[float]:
+    return [round(v, 2) for v in os.getloadavg()]
