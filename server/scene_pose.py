@@ -179,36 +179,32 @@ def arm_points(pose: Pose) -> dict[str, np.ndarray]:
 # What the default camera sees.
 
 
-def _segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
-    """Shortest distance between segments p0-p1 and q0-q1."""
-    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a, e, f = d1 @ d1, d2 @ d2, d2 @ r
-    c, b = d1 @ r, d1 @ d2
-    denom = a * e - b * b
-    s = float(np.clip((b * f - c * e) / denom, 0.0, 1.0)) if denom > 1e-12 else 0.0
-    t = (b * s + f) / e
-    if t < 0.0:
-        t, s = 0.0, float(np.clip(-c / a, 0.0, 1.0))
-    elif t > 1.0:
-        t, s = 1.0, float(np.clip((b - c) / a, 0.0, 1.0))
-    return float(np.linalg.norm((p0 + s * d1) - (q0 + t * d2)))
+def _segment_distances(origin: np.ndarray, targets: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Shortest distance between each segment origin-targets[i] and the segment a-b, shape (n,)."""
+    d1 = targets - origin  # (n, 3)
+    d2 = b - a
+    r = origin - a
+    aa = np.einsum("ij,ij->i", d1, d1)
+    e, f = d2 @ d2, d2 @ r
+    c, bb = d1 @ r, d1 @ d2
+    denom = aa * e - bb * bb
+    s = np.where(denom > 1e-12, np.clip((bb * f - c * e) / np.where(denom > 1e-12, denom, 1.0), 0, 1), 0.0)
+    t = (bb * s + f) / e
+    s = np.where(t < 0, np.clip(-c / aa, 0, 1), np.where(t > 1, np.clip((bb - c) / aa, 0, 1), s))
+    t = np.clip(t, 0, 1)
+    gap = (origin + s[:, None] * d1) - (a + t[:, None] * d2)
+    return np.linalg.norm(gap, axis=1)
 
 
-def _ray_hits_box(origin: np.ndarray, target: np.ndarray, centre, half: float) -> bool:
-    """Whether the segment origin-target passes through the axis-aligned cube (slab test)."""
-    d = target - origin
+def _rays_hit_box(origin: np.ndarray, targets: np.ndarray, centre, half: float) -> np.ndarray:
+    """Whether each segment origin-targets[i] passes through the axis-aligned cube (slab test)."""
+    d = targets - origin
     lo, hi = np.asarray(centre) - half, np.asarray(centre) + half
-    t0, t1 = 0.0, 1.0 - 1e-6
-    for k in range(3):
-        if abs(d[k]) < 1e-12:
-            if origin[k] < lo[k] or origin[k] > hi[k]:
-                return False
-            continue
-        a, b = (lo[k] - origin[k]) / d[k], (hi[k] - origin[k]) / d[k]
-        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
-        if t0 > t1:
-            return False
-    return True
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta, tb = (lo - origin) / d, (hi - origin) / d
+    near = np.where(np.isnan(ta), -np.inf, np.minimum(ta, tb)).max(axis=1)
+    far = np.where(np.isnan(tb), np.inf, np.maximum(ta, tb)).min(axis=1)
+    return np.maximum(near, 0.0) <= np.minimum(far, 1.0 - 1e-6)
 
 
 def _face_points(centre, camera: np.ndarray, half: float) -> list[np.ndarray]:
@@ -247,12 +243,12 @@ def cube_visibility(pose: Pose, camera=CAMERA_POSITION) -> dict[str, float]:
     half = CUBE / 2
     out = {}
     for colour, centre in centres.items():
-        points = _face_points(centre, cam, half)
-        seen = 0
-        for p in points:
-            hidden = any(_segment_distance(cam, p, a, b) < r for a, b, r in links) or any(
-                _ray_hits_box(cam, p, other, half) for c, other in centres.items() if c != colour
-            )
-            seen += not hidden
-        out[colour] = seen / len(points)
+        points = np.array(_face_points(centre, cam, half))
+        hidden = np.zeros(len(points), dtype=bool)
+        for a, b, radius in links:
+            hidden |= _segment_distances(cam, points, a, b) < radius
+        for other_colour, other in centres.items():
+            if other_colour != colour:
+                hidden |= _rays_hit_box(cam, points, other, half)
+        out[colour] = float(1.0 - hidden.mean())
     return out

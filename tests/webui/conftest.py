@@ -4,6 +4,7 @@ a WAV file the test chooses."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import socket
 import subprocess
@@ -171,8 +172,18 @@ class PageLog:
 def open_page(live_server):
     pages = []
 
-    def _open(browser, path: str = "/"):
-        context = browser.new_context(viewport={"width": 1280, "height": 800})
+    def _open(browser, path: str = "/", viewport=(1280, 800), touch: bool = False, init_script=None,
+              scene: bool = True):
+        """A new tab at ``path``; ``touch`` makes it a phone (touch events, mobile viewport);
+        ``scene=False`` leaves the 3D scene's frame empty (software WebGL is the slow part)."""
+        context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]},
+                                      has_touch=touch, is_mobile=touch)
+        if init_script:
+            context.add_init_script(init_script)
+        if not scene:
+            context.route(re.compile(r"/scene/\?"), lambda route: route.fulfill(
+                body="<!doctype html><html lang=en><title>3D scene</title></html>",
+                content_type="text/html"))
         context.set_default_timeout(60_000)  # generous: CI machines with 2 cores share them
         page = context.new_page()
         log = PageLog(page)

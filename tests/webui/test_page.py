@@ -13,81 +13,20 @@ import pytest
 from learner.planning import optimal_actions
 from learner.world import ACTIONS, default_world
 from tests.webui.conftest import read_wav, similarity
+from tests.webui.pages import (
+    GOAL,
+    feedback_word,
+    hold_speak,
+    session_of,
+    start_session,
+    step_count,
+    wait_step,
+    wav_seconds,
+)
 
 pytestmark = pytest.mark.browser
 
 LOCAL_HOSTS = {"127.0.0.1", "localhost"}
-GOAL = 100  # the task the simulated teacher has in mind
-
-
-def start_session(page, frame="feedback", modality="both", reuse_from=None, scene=None):
-    """Through the page: open the dialog, choose, start; returns the new session's id once the
-    3D scene has drawn (software WebGL shares the page's main thread: until its first frames are
-    compiled the page reacts slowly, which would stretch a recording)."""
-    if not page.locator("#sessions-dialog[open]").count():
-        page.get_by_role("button", name="Sessions…").click()
-    page.locator(f"input[name=frame][value={frame}]").check()
-    page.locator(f"input[name=modality][value={modality}]").check()
-    if reuse_from:
-        page.locator("#reuse-from").select_option(reuse_from)
-    before = page.evaluate("location.hash")
-    page.get_by_role("button", name="Start teaching").click()
-    page.wait_for_function(
-        "h => (location.hash.startsWith('#session=') && location.hash !== h)"
-        " || !document.getElementById('error').hidden", arg=before)
-    assert page.locator("#error").is_hidden(), page.locator("#error-text").inner_text()
-    page.wait_for_selector("#teach:not([hidden])")
-    session_id = page.evaluate("new URLSearchParams(location.hash.slice(1)).get('session')")
-    wait_scene(page)
-    return session_id
-
-
-def wait_scene(page) -> None:
-    """Until the embedded viser client has drawn a few frames."""
-    frame = page.frame_locator("#scene")
-    frame.locator("canvas").first.wait_for(timeout=30_000)
-    page.frame(url=re.compile(r"/\?websocket=")).evaluate(
-        "new Promise(r => { let n = 0; const f = () => (++n > 10 ? r() : requestAnimationFrame(f)); f(); })"
-    )
-
-
-def step_count(page) -> int:
-    return int(page.get_by_test_id("step-count").inner_text())
-
-
-def wait_step(page, n: int) -> None:
-    page.wait_for_function(
-        f"document.querySelector('[data-testid=step-count]').textContent === '{n}'"
-        " || !document.getElementById('error').hidden"
-    )
-    assert page.locator("#error").is_hidden(), page.locator("#error-text").inner_text()
-
-
-def hold_speak(page, seconds: float) -> float:
-    """Press and hold the speak control for ``seconds`` once recording; returns the release time."""
-    box = page.get_by_test_id("speak").bounding_box()
-    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
-    page.mouse.down()
-    page.wait_for_selector("[data-testid=speak][aria-pressed=true]", timeout=10_000)
-    time.sleep(seconds)
-    page.mouse.up()
-    return time.time()
-
-
-def feedback_word(session: dict) -> str:
-    """The simulated teacher says "yes" when the robot's move was optimal for GOAL, else "no"."""
-    optimal = optimal_actions(default_world())
-    a = ACTIONS.index(session["action"])
-    return "yes" if optimal[GOAL, session["previous_state"]["index"], a] else "no"
-
-
-def session_of(live_server, session_id: str) -> dict:
-    return httpx.get(f"{live_server.url}/api/sessions/{session_id}").json()
-
-
-def wav_seconds(path) -> float:
-    x, rate = read_wav(path.read_bytes())
-    return len(x) / rate
 
 
 def test_page_loads_with_no_request_leaving_the_machine_and_the_scene_renders(
@@ -193,8 +132,8 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
 def test_buttons_work_when_the_microphone_is_denied_and_the_page_says_why(
     live_server, browser_without_mic, open_page
 ):
-    page, log = open_page(browser_without_mic)
-    start_session(page, modality="both")
+    page, log = open_page(browser_without_mic, scene=False)
+    start_session(page, modality="both", scene=False)
     notice = page.locator("#words-off")
     assert notice.is_hidden()  # the microphone is asked for at the first speak, not before
     page.get_by_test_id("speak").click()
@@ -218,8 +157,8 @@ def test_buttons_work_when_the_microphone_is_denied_and_the_page_says_why(
 def test_a_too_short_recording_is_refused_with_a_message_and_the_step_does_not_advance(
     live_server, browser_with_mic, open_page, microphone, words
 ):
-    page, log = open_page(browser_with_mic)
-    start_session(page, modality="both")
+    page, log = open_page(browser_with_mic, scene=False)
+    start_session(page, modality="both", scene=False)
     microphone.play(words["yes"])
     hold_speak(page, 0.05)
     error = page.get_by_role("alert")
@@ -239,8 +178,8 @@ def test_a_recording_the_server_refuses_shows_its_message_and_changes_nothing(
     rng = np.random.default_rng(0)
     soundfile.write(quiet, (rng.standard_normal(16000) * 1e-4).astype("float32"), 16000,
                     subtype="PCM_16")
-    page, log = open_page(browser_with_mic)
-    session_id = start_session(page, modality="both")
+    page, log = open_page(browser_with_mic, scene=False)
+    session_id = start_session(page, modality="both", scene=False)
     microphone.play(quiet)
     hold_speak(page, 0.8)
     error = page.get_by_role("alert")

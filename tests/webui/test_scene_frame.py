@@ -1,0 +1,58 @@
+"""webui/scene-frame.js and server/scene_routes.py: the embedded scene is served on the page's own
+origin (so https gives wss and postMessage stays in one origin), viser's developer panel is not
+shown over it, and "Reset view" puts the camera back."""
+
+from __future__ import annotations
+
+import re
+import time
+
+import numpy as np
+import pytest
+
+from server.scene_pose import CAMERA_POSITION
+from tests.webui.pages import start_session
+
+pytestmark = pytest.mark.browser
+
+URL_OF = """async (where) => {
+  const { sceneUrl } = await import('/scene-frame.js');
+  return sceneUrl({ page: '/scene/', path: '/scene/session/abc' }, where);
+}"""
+
+
+def test_the_scene_address_follows_the_pages_scheme_and_host(browser_without_mic, open_page):
+    page, _ = open_page(browser_without_mic, scene=False)
+    https = page.evaluate(URL_OF, {"protocol": "https:", "host": "teach.example:8443",
+                                   "origin": "https://teach.example:8443"})
+    assert https == ("https://teach.example:8443/scene/?websocket="
+                     "wss%3A%2F%2Fteach.example%3A8443%2Fscene%2Fsession%2Fabc")
+    http = page.evaluate(URL_OF, {"protocol": "http:", "host": "[::1]:8000", "origin": "http://[::1]:8000"})
+    assert http.startswith("http://[::1]:8000/scene/?websocket=ws%3A%2F%2F%5B%3A%3A1%5D%3A8000")
+
+
+def test_the_embedded_scene_hides_visers_panel_and_reset_view_puts_the_camera_back(
+    live_server, browser_with_mic, open_page
+):
+    page, log = open_page(browser_with_mic)
+    messages = []
+    page.on("console", lambda m: messages.append(m.text))
+    session_id = start_session(page, modality="buttons")
+    frame = page.frame(url=re.compile(r"/scene/\?websocket="))
+    assert frame.url.startswith(live_server.url + "/scene/")  # the page's own origin
+    for text in ("Save Canvas", "Dev Settings", "Connected"):
+        assert frame.get_by_text(text).count() == 0 or not frame.get_by_text(text).first.is_visible(), text
+
+    session = live_server.scene._sessions[session_id]
+    (view,) = session.clients.values()
+    view.client.camera.position = (0.2, 0.9, 0.3)  # as if the person had dragged the view away
+    deadline = time.time() + 10
+    while np.allclose(view.client.camera.position, CAMERA_POSITION, atol=1e-3) and time.time() < deadline:
+        time.sleep(0.05)
+    page.get_by_role("button", name="Reset view").click()
+    deadline = time.time() + 10
+    while not np.allclose(view.client.camera.position, CAMERA_POSITION, atol=1e-3) and time.time() < deadline:
+        time.sleep(0.05)
+    assert np.allclose(view.client.camera.position, CAMERA_POSITION, atol=1e-3)
+    assert not [m for m in messages if "postMessage" in m]
+    assert log.errors == []
