@@ -26,7 +26,10 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="base seed (0)")
     p.add_argument("--out", type=Path, default=None,
                    help="output directory (default results/NAME/; with all, OUT/NAME/ for each)")
-    p.add_argument("--backend", default=None, help=argparse.SUPPRESS)     # a joblib backend, e.g. dask
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the runs on a dask.distributed cluster: the scheduler's address, "
+                        "e.g. tcp://10.0.0.1:8786 (needs pip install \"parlance[cluster]\")")
+    p.add_argument("--backend", default=None, help=argparse.SUPPRESS)     # a joblib backend, e.g. ray
     p.add_argument("--iterations", type=int, default=None, help=argparse.SUPPRESS)  # smoke runs
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=main)
@@ -73,8 +76,16 @@ def main(args: argparse.Namespace) -> int:
                 out = (args.out or Path("results")) / name
             else:
                 out = args.out or Path("results") / name
-            result = run_experiment(exp, source, runs=args.runs, seed=args.seed, jobs=args.jobs,
-                                    progress=not args.no_progress, cache=cache)
+            try:
+                result = run_experiment(exp, source, runs=args.runs, seed=args.seed,
+                                        jobs=args.jobs, progress=not args.no_progress,
+                                        cache=cache, scheduler=args.scheduler)
+            except (OSError, RuntimeError) as exc:  # no scheduler there, or no dask installed
+                if args.scheduler is None:
+                    raise
+                print(f"parlance experiment: cannot run on the cluster at {args.scheduler}: "
+                      f"{exc}", file=sys.stderr)
+                return 1
             write_all(result, out, command, source_name)
             timings.append((name, result.wall, sum(result.cpu.values())))
             print(f"{name}: {result.wall:.0f} s -> {out}/")
@@ -113,7 +124,8 @@ def _command(args: argparse.Namespace) -> str:
 
 
 def _backend(name: str | None):
-    """A joblib backend for the runs (dask, ray, threading, ...) or the default (loky)."""
+    """A joblib backend for the runs (ray, threading, ...) or the default (loky); for Dask use
+    --scheduler."""
     import contextlib
 
     if name is None:
@@ -124,8 +136,4 @@ def _backend(name: str | None):
         from ray.util.joblib import register_ray
 
         register_ray()
-    elif name == "dask":
-        import distributed  # noqa: F401  (registers the backend; connect with DASK_SCHEDULER_ADDRESS)
-
-        distributed.Client()
     return joblib.parallel_config(backend=name)

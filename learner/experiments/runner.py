@@ -9,17 +9,14 @@ configuration gives the same runs wherever it appears (Table I's one-word column
 iteration 100; Fig. 5's ε-greedy curve is Fig. 4's Gaussian one), and a ``cache`` shared
 between experiments computes them once: a run of n iterations is the prefix of a longer one.
 
-Parallelism. The runs are independent tasks given to ``joblib.Parallel(n_jobs=jobs)`` without
-naming a backend, so the caller's joblib configuration decides where they run: loky processes
-by default, or a cluster, e.g.::
-
-    from dask.distributed import Client; client = Client("scheduler:8786")
-    with joblib.parallel_config(backend="dask"):
-        run_experiment(get_experiment("fig4"), source, runs=20)
-
-(Ray: ``from ray.util.joblib import register_ray; register_ray()`` then ``backend="ray"``;
-the CLI's ``--backend dask|ray`` does this.) A task carries its own signal source, which is
-small and picklable. Workers use one BLAS thread each.
+Parallelism. The runs are independent tasks. Locally they go to
+``joblib.Parallel(n_jobs=jobs)`` without naming a backend, so the caller's joblib
+configuration decides where they run (loky processes by default; ``--backend ray`` registers
+Ray's). On a cluster, ``scheduler="tcp://host:8786"`` (``parlance experiment NAME --scheduler
+ADDRESS``) submits them to a ``dask.distributed`` scheduler: the signal source is sent to the
+workers once, each run is one task, and the results are gathered as they finish. A run is a
+pure function of its task and the source, so the results are identical to the local ones for
+the same seed. Workers use one BLAS thread each (start them with ``--nthreads 1``).
 """
 
 from __future__ import annotations
@@ -136,9 +133,11 @@ def limit_threads() -> None:
 
 
 def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0, jobs: int = -1,
-                   progress: bool = True, cache: dict | None = None) -> ExperimentResult:
+                   progress: bool = True, cache: dict | None = None,
+                   scheduler: str | None = None) -> ExperimentResult:
     """Every run of every curve of ``experiment``. ``cache`` (a dict, kept by the caller across
-    experiments) holds finished runs by (seed, run, configuration): those are not rerun."""
+    experiments) holds finished runs by (seed, run, configuration): those are not rerun.
+    ``scheduler``: the address of a dask.distributed scheduler to run them on."""
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
@@ -157,7 +156,9 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
     todo.sort(key=lambda t: -t.cost)
     clock = time.perf_counter()
     bar = tqdm(total=len(todo), desc=experiment.name, unit="run", disable=not progress, leave=True)
-    if jobs == 1 or len(todo) <= 1:
+    if scheduler is not None:
+        results = on_dask(scheduler, todo, source)
+    elif jobs == 1 or len(todo) <= 1:
         results = (simulate(t, source) for t in todo)
     else:
         results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
@@ -172,3 +173,24 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
     bar.close()
     return ExperimentResult(experiment, q, cpu, time.perf_counter() - clock, runs, seed,
                             jobs if jobs > 0 else (os.cpu_count() or 1), reused)
+
+
+CONNECT_TIMEOUT = "30s"
+"""How long to wait for the dask scheduler before giving up."""
+
+
+def on_dask(address: str, todo: list[Task], source):
+    """Run the tasks on the dask.distributed cluster at ``address``, yielding results as they
+    finish (longest tasks submitted first). Needs ``pip install "parlance[cluster]"``."""
+    try:
+        from distributed import Client, as_completed
+    except ImportError as exc:
+        raise RuntimeError('running on a cluster needs dask.distributed: pip install '
+                           '"parlance[cluster]"') from exc
+    with Client(address, timeout=CONNECT_TIMEOUT) as client:
+        shared = client.scatter(source, broadcast=True)
+        futures = [client.submit(simulate, t, shared, pure=False, priority=-i)
+                   for i, t in enumerate(todo)]
+        for future in as_completed(futures):
+            yield future.result()
+            future.release()
