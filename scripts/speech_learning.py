@@ -1,0 +1,65 @@
+"""How many answers the learner needs with each front-end, per speaker of the development set.
+
+    python scripts/speech_learning.py [--runs 10] [--iterations 150] [--out docs/speech/learning.json]
+
+For each speaker (and the shipped espeak database) and each front-end setting (default,
+paper), `learner.simulation.simulate_runs` with the default learner (feedback frame, Gaussian
+model, one word per meaning, a teacher who never errs) on signals made with that setting; the
+measure is the paper's: the first iteration after which q(taught task) > 0.9, per run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+sys.path.insert(0, str(ROOT))
+from make_dev_set import default_out  # noqa: E402
+
+
+def main() -> int:
+    from learner.simulation import RunConfig, simulate_runs, summarise
+    from speech.database import SpeechDatabase, shipped_database_dir
+    from speech.features import SignalExtractor
+    from speech.frontend import SETTINGS
+    from speech.source import DatabaseSource
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--settings", default="default,paper")
+    parser.add_argument("--out", type=pathlib.Path)
+    args = parser.parse_args()
+    speakers = {p.name: p for p in sorted(default_out().iterdir()) if p.is_dir()}
+    speakers["espeak"] = shipped_database_dir()
+    config = RunConfig(iterations=args.iterations)
+    results = {"command": " ".join(["python", "scripts/speech_learning.py", *sys.argv[1:]]),
+               "runs": args.runs, "iterations": args.iterations, "speakers": {}}
+    settings = args.settings.split(",")
+    print(f"{'speaker':12s} " + " ".join(f"{s + ': median to q>0.9 (reached)':>36s}" for s in settings))
+    for name, path in speakers.items():
+        row = {}
+        for setting in settings:
+            extractor = SignalExtractor.default(SETTINGS[setting])
+            source = DatabaseSource(SpeechDatabase(path, extractor))
+            summary = summarise(simulate_runs(config, source, runs=args.runs, seed=0, jobs=1))
+            row[setting] = summary["first_above"]["0.9"]
+        results["speakers"][name] = row
+        print(f"{name:12s} " + " ".join(
+            f"{str(row[s]['median']):>28s} ({row[s]['reached']:2d}/{args.runs})" for s in settings), flush=True)
+    for setting in settings:
+        medians = [r[setting]["median"] for r in results["speakers"].values()]
+        print(f"{setting}: median over speakers {np.median([m if m is not None else np.inf for m in medians])}")
+    if args.out:
+        args.out.write_text(json.dumps(results, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
