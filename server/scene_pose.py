@@ -33,8 +33,8 @@ GRIP_OPEN, GRIP_CLOSED = 0.0, 1.0
 # Link radii for the visibility check (the drawn boxes are 0.05 and 0.04 wide, joints 0.045).
 UPPER_RADIUS, FORE_RADIUS, WRIST_RADIUS = 0.035, 0.03, 0.045
 # The camera looks at the table from across it, a little above (framed on the four positions).
-CAMERA_POSITION = (1.12, 0.0, 0.72)
-CAMERA_LOOK_AT = (0.22, 0.0, 0.06)
+CAMERA_POSITION = (0.88, 0.0, 0.6)
+CAMERA_LOOK_AT = (0.2, 0.0, 0.05)
 
 # Timing of the animations (seconds).
 FPS = 30
