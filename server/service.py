@@ -1,9 +1,9 @@
 """The teaching service: what the routes call. It joins `sessions` (storage), `learner`
 (the algorithm) and `speech` (recording -> signal), and owns the threads' locks.
 
-One learner per session lives in memory (`server.learners`) and is rebuilt by replaying the
-stored steps when it is missing (after a restart, an undo, or evicted), so a session's belief
-is a pure function of its stored steps. The robot's randomness is seeded per step
+One learner per session lives in memory, in this process or in a worker process
+(`server.host`), and is rebuilt by replaying the stored steps when it is missing (after a
+restart, an undo, or evicted), so a session's belief is a pure function of its stored steps. The robot's randomness is seeded per step
 (``default_rng([seed, n])``), so the replayed robot chose exactly what the original did.
 
 Answering step n (paper Fig. 2, Alg. 2): validate, turn the recording into a signal, then under
@@ -27,7 +27,8 @@ from learner.world import ACTIONS, default_world
 from server import schemas
 from server.errors import BadRequest
 from server.imports import MODALITIES, check_archive, replay_archive
-from server.learners import DEFAULT_MEMORY_BYTES, LearnerCache, SessionLocks
+from server.host import LocalHost
+from server.learners import DEFAULT_MEMORY_BYTES, SessionLocks
 from server.settings import DEFAULT_ACTION_SELECTION
 from server.views import Views, action_selection_of, inputs
 from sessions import NewStep, Pending, SessionRecord, SessionStore, StepConflict
@@ -60,24 +61,22 @@ class TeachingService:
 
     ``extractor`` turns recording bytes into a (20,) signal (``speech``'s SignalExtractor);
     ``scene`` (optional) is told about every move of the robot; ``learner_factory(frame,
-    modality, reused, action_selection)`` builds a session's empty learner.
-    ``timings``, when given a dict, gets the seconds each part of the last answer took.
+    modality, reused, action_selection)`` builds a session's empty learner. These make the
+    in-process `LocalHost`; ``host`` (a `server.workers.WorkerPool`) replaces it.
     """
 
-    def __init__(self, store: SessionStore, extractor, scene=None,
+    def __init__(self, store: SessionStore, extractor=None, scene=None,
                  learner_factory: Callable | None = None,
-                 learner_memory_bytes: int = DEFAULT_MEMORY_BYTES):
+                 learner_memory_bytes: int = DEFAULT_MEMORY_BYTES, host=None):
         self.store = store
-        self.extractor = extractor
         self.scene = scene
         self.world = default_world()
         self.views = Views(self.world)
-        factory = learner_factory or make_learner
-        self.learners = LearnerCache(
-            store, lambda record, reused: factory(record.frame, record.modality, reused,
-                                                  action_selection_of(record)),
-            reused_from_dict, max_bytes=learner_memory_bytes)
-        self._make_learner = factory
+        self._make_learner = learner_factory or make_learner
+        self.host = host or LocalHost(store, extractor, self._make_learner, reused_from_dict,
+                                      learner_memory_bytes)
+        self.learners = getattr(self.host, "learners", None)
+        """The learner cache when learners run in this process (None with worker processes)."""
         self.locks = SessionLocks(store)
 
     # --- sessions -------------------------------------------------------------------------
@@ -91,7 +90,7 @@ class TeachingService:
         secret = None if req.secret_goal is None else self.views.state_index(req.secret_goal)
         seed = int(req.seed) if req.seed is not None else int(np.random.SeedSequence().entropy % 2**63)
         reused_model_id = None
-        reused = None
+        reused = None  # the frozen instruction model, as a dict
         if req.reuse_from is not None:
             if req.modality == "buttons":
                 raise BadRequest("A buttons-only session has no words to reuse; choose the "
@@ -101,17 +100,15 @@ class TeachingService:
         start = int(rng.integers(self.world.n_states))
         while secret is not None and start == secret:
             start = int(rng.integers(self.world.n_states))
-        learner = self._make_learner(frame.name, req.modality, reused, selection)
-        action = int(learner.choose_action(start, rng))
+        action = self.host.first_action(frame.name, req.modality, reused, selection, start, rng)
         pending = Pending(start, action, int(self.world.next_state[start, action]))
         record = self.store.create(
             frame=frame.name, modality=req.modality, seed=seed, start_state=start,
             pending=pending, name=req.name, secret_goal=secret, reused_from=req.reuse_from,
             reused_model_id=reused_model_id, action_selection=selection,
         )
-        self.learners.put(record.id, learner)
         self._show(record, pending)
-        return self._view(record, learner)
+        return self._view(record)
 
     def list(self) -> list[schemas.SessionSummary]:
         confidences = self.store.last_confidences()
@@ -126,18 +123,16 @@ class TeachingService:
 
     def get(self, session_id: str) -> schemas.Session:
         with self.locks(session_id):
-            record = self.store.get(session_id)
-            return self._view(record, self.learners.get(record))
+            return self._view(self.store.get(session_id))
 
     def rename(self, session_id: str, name: str) -> schemas.Session:
         with self.locks(session_id):
-            record = self.store.rename(session_id, name)
-            return self._view(record, self.learners.get(record))
+            return self._view(self.store.rename(session_id, name))
 
     def delete(self, session_id: str) -> None:
         with self.locks(session_id):
             self.store.delete(session_id)
-            self.learners.forget(session_id)
+            self.host.forget(session_id)
             self.locks.drop(session_id)
         if self.scene is not None and hasattr(self.scene, "forget"):
             self.scene.forget(session_id)
@@ -165,7 +160,7 @@ class TeachingService:
                              f"{_or(frame.meanings)} instead of sending a recording.")
         if step != record.step:  # cheap early answer; checked again under the lock
             raise StepConflict(session_id, expected=record.step, given=step)
-        signal = None if recording is None else self.extractor.signal(recording.data)
+        signal = None if recording is None else self.host.signal(recording.data)
         parts = {"decode": time.perf_counter() - clock}
 
         with self.locks(session_id):
@@ -173,13 +168,10 @@ class TeachingService:
             record = self.store.get(session_id)
             if step != record.step:
                 raise StepConflict(session_id, expected=record.step, given=step)
-            learner = self.learners.get(record)
             p = record.pending
+            rng = np.random.default_rng([record.seed, step + 1])
+            q, unknown, action = self.host.answer(record, signal, button, rng)
             try:
-                learner.observe(p.previous_state, p.action, p.state, signal=signal, button=button)
-                q = learner.posterior()
-                rng = np.random.default_rng([record.seed, step + 1])
-                action = int(learner.choose_action(p.state, rng))
                 pending = Pending(p.state, action, int(self.world.next_state[p.state, action]))
                 new = NewStep(
                     n=step, previous_state=p.previous_state, action=p.action, state=p.state,
@@ -194,11 +186,10 @@ class TeachingService:
                 record = self.store.record_step(session_id, new, pending)
                 parts["commit"] = time.perf_counter() - clock
             except BaseException:
-                self.learners.forget(session_id)  # the learner may be ahead of the store
+                self.host.forget(session_id)  # the learner is ahead of the store
                 raise
-            self.learners.touch(session_id, learner)
             clock = time.perf_counter()
-            view = self._view(record, learner, q)
+            view = self._view(record, q, unknown)
         self._show(record, pending, int(np.argmax(q)))
         parts["view"] = time.perf_counter() - clock
         if timings is not None:
@@ -211,11 +202,10 @@ class TeachingService:
         from the steps that remain, so its belief is that of a session never given the answer."""
         with self.locks(session_id):
             record = self.store.undo(session_id, step)
-            self.learners.forget(session_id)
-            learner = self.learners.get(record)
-            view = self._view(record, learner)
-        self._show(record, record.pending,
-                   int(np.argmax(learner.posterior())) if record.step else None)
+            self.host.forget(session_id)
+            q, unknown = self.host.belief(record)
+            view = self._view(record, q, unknown)
+        self._show(record, record.pending, int(np.argmax(q)) if record.step else None)
         return view
 
     def show_goal(self, session_id: str) -> schemas.Session:
@@ -223,15 +213,13 @@ class TeachingService:
         then chooses its next action from the goal (which the teacher answers as usual)."""
         with self.locks(session_id):
             record = self.store.get(session_id)
-            learner = self.learners.get(record)
-            goal = int(learner.best_goal())
+            rng = np.random.default_rng([record.seed, record.step, record.shows + 1])
+            goal, action = self.host.show(record, rng)
             start = record.pending.state
             actions = plan(self.world, start, goal)
-            rng = np.random.default_rng([record.seed, record.step, record.shows + 1])
-            action = int(learner.choose_action(goal, rng))
             pending = Pending(goal, action, int(self.world.next_state[goal, action]))
             record = self.store.move(session_id, record.step, pending)
-            view = self._view(record, learner)
+            view = self._view(record)
         ghost = goal if record.step > 0 else None
         if self.scene is not None:
             state = start
@@ -250,9 +238,8 @@ class TeachingService:
         with self.locks(session_id):
             record = self.store.get(session_id)
             steps = self.store.steps(session_id)
-            learner = self.learners.get(record)
             meanings = FRAMES[record.frame].meanings
-            z = np.asarray(learner.step_meanings()) if steps else np.zeros((0, len(meanings)))
+            z = self.host.meanings(record) if steps else np.zeros((0, len(meanings)))
         return self.views.steps(record, steps, z)
 
     def audio(self, session_id: str, n: int) -> Recording:
@@ -278,15 +265,14 @@ class TeachingService:
                                      action_selection_of(record))
         steps = replay_archive(archive, record, learner)
         stored = self.store.insert_imported(record=record, steps=steps, model=archive.model)
-        self.learners.put(stored.id, learner)
         self._show(stored, stored.pending, learner.best_goal() if stored.step else None)
-        return self._view(stored, learner)
+        return self._view(stored, learner.posterior(), learner.unknown_probability())
 
     # --- learners -------------------------------------------------------------------------
 
-    def _reuse(self, source_id: str, frame: str) -> tuple[int, object]:
+    def _reuse(self, source_id: str, frame: str) -> tuple[int, dict]:
         """Save the instruction model of the source session's most likely hypothesis and
-        return (its id, the frozen model)."""
+        return (its id, the model as a dict)."""
         if not self.store.exists(source_id):
             raise BadRequest(f"There is no session '{source_id}' to reuse the words of.")
         with self.locks(source_id):
@@ -300,18 +286,16 @@ class TeachingService:
             if not any(s.signal is not None for s in self.store.steps(source_id)):
                 raise BadRequest(f"Session '{source_id}' has no recorded words yet; teach it "
                                  "some steps with words before reusing it.")
-            learner = self.learners.get(source)
-            goal = int(learner.best_goal())
-            model = learner.reusable_model()
-        model_dict = model.to_dict()
+            goal, model_dict = self.host.reusable(source)
         model_id = self.store.save_model(frame=frame, model=model_dict, source_session=source_id,
                                          goal=goal)
-        return model_id, reused_from_dict(model_dict)
+        return model_id, model_dict
 
-    def _view(self, record: SessionRecord, learner, q: np.ndarray | None = None) -> schemas.Session:
-        q = np.asarray(learner.posterior() if q is None else q)
-        return self.views.session(record, q, learner.unknown_probability(),
-                                  self.store.history(record.id))
+    def _view(self, record: SessionRecord, q: np.ndarray | None = None,
+              unknown: float | None = None) -> schemas.Session:
+        if q is None:
+            q, unknown = self.host.belief(record)
+        return self.views.session(record, np.asarray(q), unknown, self.store.history(record.id))
 
     def _show(self, record: SessionRecord, pending: Pending, ghost: int | None = None) -> None:
         """Animate the robot's move; the ghost is the robot's most likely goal (none before the

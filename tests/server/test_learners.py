@@ -53,21 +53,24 @@ def test_a_replay_after_eviction_evaluates_the_posterior_once_not_once_per_step(
     service = TeachingService(store, extractor=None, learner_factory=counting_factory)
     (taught,) = teach(service, 1, 20)
     service.learners.forget(taught.id)
+    replays = service.learners.replays
     again = service.get(taught.id)
     learner = service.learners.get(store.get(taught.id))
     assert learner.evaluated_at == [20]  # 20 steps observed, one EM at the end
-    assert again.belief == taught.belief and service.learners.replays == 1
+    assert again.belief == taught.belief and service.learners.replays == replays + 1
 
 
 def test_learners_are_evicted_by_memory_least_recently_taught_first_and_replay_the_same(store):
-    big = TeachingService(store, extractor=None)
-    sessions = teach(big, 4, 12)
-    one = learner_nbytes(big.learners.get(store.get(sessions[0].id)))
-    assert one > 0 and big.learners.nbytes >= 4 * one * 0.9
-    small = TeachingService(store, extractor=None, learner_memory_bytes=int(2.5 * one))
+    sessions = teach(TeachingService(store, extractor=None), 4, 12)
+    measure = TeachingService(store, extractor=None)  # replayed learners, as the small one has
+    sizes = [learner_nbytes(measure.learners.get(store.get(s.id))) for s in sessions]
+    assert min(sizes) > 0
+    budget = int((sizes[2] + sizes[3]) * 1.02)  # the last two fit, not the last three
+    assert budget < sizes[1] + sizes[2] + sizes[3]
+    small = TeachingService(store, extractor=None, learner_memory_bytes=budget)
     for s in sessions:
         assert small.get(s.id).belief == s.belief
-    assert 2 <= len(small.learners) < 4 and small.learners.nbytes <= 2.5 * one
+    assert len(small.learners) == 2 and small.learners.nbytes <= budget
     small.get(sessions[3].id)  # the most recent is still there: no replay
     assert small.learners.replays == 4
     small.get(sessions[0].id)  # the oldest was evicted: replayed, same belief
@@ -78,8 +81,9 @@ def test_the_learner_in_use_is_kept_even_over_the_budget(store):
     service = TeachingService(store, extractor=None, learner_memory_bytes=1)
     (s,) = teach(service, 1, 5)
     assert len(service.learners) == 1
+    replays = service.learners.replays
     v = service.answer(s.id, s.step, None, "correct")
-    assert v.step == 6 and service.learners.replays == 0
+    assert v.step == 6 and service.learners.replays == replays
 
 
 def test_a_learners_bytes_grow_with_its_history_and_leave_out_what_learners_share(store):

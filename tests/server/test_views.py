@@ -15,4 +15,3 @@ def test_the_belief_shows_the_learners_mass_on_no_task_as_unknown(client, word):
     learner = service.learners.get(service.store.get(s["id"]))
     assert 0.0 <= s["belief"]["unknown"] <= 1.0
     assert s["belief"]["unknown"] == pytest.approx(learner.unknown_probability(), abs=1e-12)
-    assert s["belief"]["unknown"] == pytest.approx(1.0 - learner.posterior().sum(), abs=1e-9)

@@ -1,0 +1,91 @@
+"""Where the sessions' learners and the speech front-end run: the CPU-heavy part of teaching.
+
+`LocalHost` runs them in this process (`server.learners.LearnerCache`); `server.workers.WorkerPool`
+runs one `LocalHost` in each of several worker processes, each session pinned to one of them.
+The service talks to either through the same calls, each about one session's stored record
+(the store stays the source of truth: a host that has no learner, or an outdated one, replays
+it from the store). Every call is deterministic given its arguments: the robot's randomness
+arrives as a seeded Generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from server.learners import DEFAULT_MEMORY_BYTES, LearnerCache
+from server.views import action_selection_of
+from sessions import SessionRecord, SessionStore
+
+
+class LocalHost:
+    """Learners and speech in this process. ``factory(frame, modality, reused, action_selection)``
+    builds a session's empty learner; ``reused_model(dict)`` a frozen instruction model."""
+
+    def __init__(self, store: SessionStore, extractor, factory: Callable, reused_model: Callable,
+                 memory_bytes: int = DEFAULT_MEMORY_BYTES):
+        self.extractor = extractor
+        self.factory = factory
+        self.reused_model = reused_model
+        self.learners = LearnerCache(
+            store, lambda record, reused: factory(record.frame, record.modality, reused,
+                                                  action_selection_of(record)),
+            reused_model, max_bytes=memory_bytes)
+
+    def signal(self, data: bytes) -> np.ndarray:
+        """The (20,) signal of a recording (speech's front-end)."""
+        return self.extractor.signal(data)
+
+    def first_action(self, frame: str, modality: str, reused: dict | None, selection: str,
+                     start: int, rng: np.random.Generator) -> int:
+        learner = self.factory(frame, modality, None if reused is None else self.reused_model(reused),
+                               selection)
+        return int(learner.choose_action(start, rng))
+
+    def belief(self, record: SessionRecord) -> tuple[np.ndarray, float]:
+        """(the (624,) mass of each task, the mass on no task) after the stored steps."""
+        learner = self.learners.get(record)
+        return np.asarray(learner.posterior()), float(learner.unknown_probability())
+
+    def answer(self, record: SessionRecord, signal, button,
+               rng: np.random.Generator) -> tuple[np.ndarray, float, int]:
+        """Observe the answer to the pending step and choose the next action from where it
+        led: (belief, unknown, next action). The caller stores the step, or calls `forget`."""
+        learner = self.learners.get(record)
+        p = record.pending
+        try:
+            learner.observe(p.previous_state, p.action, p.state, signal=signal, button=button)
+            q = np.asarray(learner.posterior())
+            action = int(learner.choose_action(p.state, rng))
+        except BaseException:
+            self.learners.forget(record.id)  # the learner may be ahead of the store
+            raise
+        self.learners.touch(record.id, learner)
+        return q, float(learner.unknown_probability()), action
+
+    def show(self, record: SessionRecord, rng: np.random.Generator) -> tuple[int, int]:
+        """(the most likely goal, the action chosen from it)."""
+        learner = self.learners.get(record)
+        goal = int(learner.best_goal())
+        return goal, int(learner.choose_action(goal, rng))
+
+    def meanings(self, record: SessionRecord) -> np.ndarray:
+        """p(meaning | step), (steps, meanings)."""
+        return np.asarray(self.learners.get(record).step_meanings())
+
+    def reusable(self, record: SessionRecord) -> tuple[int, dict]:
+        """(the most likely goal, its instruction model as a dict) for reuse."""
+        learner = self.learners.get(record)
+        return int(learner.best_goal()), learner.reusable_model().to_dict()
+
+    def forget(self, session_id: str) -> None:
+        self.learners.forget(session_id)
+
+    def stats(self) -> dict:
+        return {"learners": len(self.learners), "learner_bytes": self.learners.nbytes,
+                "replays": self.learners.replays}
+
+    def close(self) -> None:
+        pass
+
