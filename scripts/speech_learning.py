@@ -1,11 +1,13 @@
 """How many answers the learner needs with each front-end, per speaker of the development set.
 
-    python scripts/speech_learning.py [--runs 10] [--iterations 150] [--out docs/speech/learning.json]
+    python scripts/speech_learning.py [--frame guidance] [--runs 8] [--iterations 150] [--out FILE]
 
 For each speaker (and the shipped espeak database) and each front-end setting (default,
-paper), `learner.simulation.simulate_runs` with the default learner (feedback frame, Gaussian
-model, one word per meaning, a teacher who never errs) on signals made with that setting; the
-measure is the paper's: the first iteration after which q(taught task) > 0.9, per run.
+paper), `learner.simulation.simulate_runs` with the default learner (Gaussian model, one word
+per meaning, a teacher who never errs) on signals made with that setting; the measure is the
+paper's: the first iteration after which q(taught task) > 0.9, per run. Guidance by default:
+its four meanings need four words told apart, where feedback's two words are easy for any
+front-end.
 """
 
 from __future__ import annotations
@@ -31,16 +33,19 @@ def main() -> int:
     from speech.source import DatabaseSource
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--frame", choices=("feedback", "guidance"), default="guidance")
+    parser.add_argument("--runs", type=int, default=8)
     parser.add_argument("--iterations", type=int, default=150)
     parser.add_argument("--settings", default="default,paper")
     parser.add_argument("--out", type=pathlib.Path)
     args = parser.parse_args()
     speakers = {p.name: p for p in sorted(default_out().iterdir()) if p.is_dir()}
     speakers["espeak"] = shipped_database_dir()
-    config = RunConfig(iterations=args.iterations)
+    from learner.agent import LearnerConfig
+
+    config = RunConfig(LearnerConfig(frame=args.frame), iterations=args.iterations)
     results = {"command": " ".join(["python", "scripts/speech_learning.py", *sys.argv[1:]]),
-               "runs": args.runs, "iterations": args.iterations, "speakers": {}}
+               "frame": args.frame, "runs": args.runs, "iterations": args.iterations, "speakers": {}}
     settings = args.settings.split(",")
     print(f"{'speaker':12s} " + " ".join(f"{s + ': median to q>0.9 (reached)':>36s}" for s in settings))
     for name, path in speakers.items():

@@ -73,11 +73,13 @@ about 0.01 more on the people."""
 CEPSTRAL_MEAN_NORMALISATION = True
 """Per-utterance cepstral mean subtraction: on. It removes the channel (microphone, line) that
 the base words and the teacher do not share. With the 4 kHz band and one base voice, mean
-accuracy over the 7 real speakers went 0.829 -> 0.873 and the espeak database 0.955 -> 0.944;
-with three base voices (below) the espeak loss disappears (0.941). Mean-and-variance
-normalisation was worse (espeak 0.885) and delta features did not help (espeak 0.931, people
-+0.004): both left out. Before issue 12 (one espeak speaker only) it was off: on the shipped
-database alone it made no difference."""
+accuracy over the 7 real speakers went 0.829 -> 0.873 (espeak database 0.955 -> 0.944). With
+everything else kept (three voices, DTW band), it is worth 0.823 -> 0.875 on the worst speaker,
+0.909 -> 0.914 on the mean and 0.555 -> 0.476 on the worst ratio, for 0.972 -> 0.969 on espeak
+(scripts/explore_frontend.py). Mean-and-variance normalisation has the best mean (0.935) but
+the worst speaker falls to 0.844, the worst ratio rises to 0.55 and espeak to 0.941; delta
+features changed nothing (within a take): both left out. Before issue 12 (one espeak speaker
+only) it was off: on the shipped database alone it made no difference."""
 DTW_SYMMETRIC2 = True
 DTW_BAND = 0.1
 """DTW (speech/dtw.py) with the symmetric2 step pattern (a diagonal step weighs 2, the
@@ -88,7 +90,9 @@ mean normalisation, three base voices; the unconstrained symmetric1 pattern befo
 band 0.2 alone 0.920 / 0.870, ratio 0.508, espeak 0.965; band 0.1 alone 0.920 / 0.859, ratio
 0.509, espeak 0.958 / 0.537; symmetric2 alone 0.895 / 0.839, espeak 0.979; band 0.1 with
 symmetric2 0.915 / 0.875, worst ratio 0.475, espeak 0.976 / 0.481 (band 0.07 and 0.15 with
-symmetric2: within 0.005 of it). Without a constraint, the warping folds long stretches of a
+symmetric2: within 0.005 of it); with the product's kernel (`--frontend no-slope` against
+the default): 0.908 / 0.854, worst ratio 0.55, espeak 0.941 -> 0.914 / 0.875, worst ratio
+0.48, espeak 0.969 / 0.48. Without a constraint, the warping folds long stretches of a
 recording onto a few frames of a base word whatever their content, which makes all distances
 alike; the band also skips ~70 % of the cells, paying for the three voices."""
 LOG_SIGNAL = True
@@ -110,12 +114,14 @@ N_BASE = len(BASE_WORDS)
 BASE_VOICES = ("en-gb", "en-us", "en+f3")
 """The base words are spoken by three espeak-ng voices (British male, American male, a female
 variant); the distance to a base word is the mean of the distances to its three takes, so the
-signal depends less on one synthetic voice's quirks. Measured (4 kHz band, mean normalisation):
-one voice, people 0.873 mean / 0.797 worst, espeak 0.944; three voices 0.908 / 0.854, espeak
-0.941; seven voices 0.912 / 0.854, espeak 0.951, at 2.3x the DTW time of three. The minimum
-over voices instead of the mean was worse (0.880 mean). Per-base-word standardisation of the
-distances (by the base words' distances to each other) changed nothing: the per-word Gaussian
-is invariant to a shift and scale per dimension."""
+signal depends less on one synthetic voice's quirks. Measured with the product (`parlance speech
+check --frontend one-voice`, docs/speech.md): one voice, people 0.907 mean / 0.865 worst,
+espeak 0.972; three voices 0.914 / 0.875, espeak 0.969: small, but 5 of 7 speakers gain and
+one loses a take. Seven voices (scripts/explore_frontend.py) added nothing (0.914 / 0.870);
+the minimum over voices instead of the mean scored the same on people (0.865 vs 0.863 mean,
+before the DTW band) but lost on espeak (0.934 vs 0.962). Per-base-word standardisation of the distances
+(by the base words' distances to each other) changed nothing: the per-word Gaussian is
+invariant to a shift and scale per dimension."""
 
 AUDIO_SUFFIXES = (".wav", ".flac", ".ogg")
 
