@@ -4,7 +4,8 @@ cold: the first `signal()` in a fresh process, without `warm_up()` (what a teach
 for if the server skipped warm-up); first after warm-up: the first word after `warm_up()`, and
 whether numba compiled anything for it (it must not); warm: later calls, beside the same calls
 with the paper's front-end (one base voice: a third of the DTW work) as a reference measured in
-the same run, alternating, so the ratio holds whatever the machine's load; import: `import
+the same run, alternating, so the ratio holds whatever the machine's load, and the CPU time
+of the warm calls (what waiting for another process on a busy machine does not inflate); import: `import
 speech.features`. Fresh processes run with OMP_NUM_THREADS=1 (as does the CLI). Figures are
 medians.
 """
@@ -76,14 +77,17 @@ def run(runs: int = 5, warm_runs: int = 50) -> dict:
     compiled = len(_dtw_many.signatures) != signatures
     reference = SignalExtractor.default(SETTINGS["paper"])
     reference.warm_up()
-    warms, references = [], []
+    warms, references, cpu, reference_cpu = [], [], [], []
     for _ in range(warm_runs):
         for timed, times in ((extractor, warms), (reference, references)):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             timed.signal(clip)
             times.append(time.perf_counter() - t)
+            (cpu if timed is extractor else reference_cpu).append(time.process_time() - c)
     return {
         "warm_ms": 1000 * statistics.median(warms),
+        "warm_cpu_ms": 1000 * statistics.median(cpu),
+        "reference_cpu_ms": 1000 * statistics.median(reference_cpu),
         "reference_warm_ms": 1000 * statistics.median(references),
         "warm_over_reference": statistics.median(warms) / statistics.median(references),
         "first_after_warm_up_ms": first_ms,

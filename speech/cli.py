@@ -157,9 +157,9 @@ def bench_command(args) -> int:
           f"{'SOMETHING (a bug)' if figures['compiled_after_warm_up'] else 'nothing'}")
     print(f"warm, 1.5 s recording -> signal (decode, trim, MFCC, DTW to 20 base words x "
           f"{len(SETTINGS['default'].voices)} voices): {figures['warm_ms']:.2f} ms "
-          f"(median of {figures['warm_runs']} calls)")
+          f"(median of {figures['warm_runs']} calls; CPU time {figures['warm_cpu_ms']:.2f} ms)")
     print(f"  reference in the same run, the paper's front-end (1 voice): "
-          f"{figures['reference_warm_ms']:.2f} ms; ratio {figures['warm_over_reference']:.2f} "
+          f"{figures['reference_warm_ms']:.2f} ms (CPU {figures['reference_cpu_ms']:.2f} ms); ratio {figures['warm_over_reference']:.2f} "
           f"(load average {figures['load_average_1min']:.1f})")
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n")

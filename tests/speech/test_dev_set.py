@@ -49,9 +49,11 @@ def test_the_set_has_seven_speakers_of_24_words_with_8_takes_at_16k():
 def test_a_take_is_reproduced_from_its_source_and_seed():
     import zlib
 
-    cache = DEV_SET.parent
     package, folder = make_dev_set.SPEAKERS["fr-june"]
-    source = make_dev_set.source_file(make_dev_set.fetch(package, cache) / folder, "7")
+    extracted = DEV_SET.parent / "extract" / package  # where make_dev_set.fetch left it
+    if not extracted.is_dir():
+        pytest.skip(f"the extracted sources are not at {extracted} (built with another --cache)")
+    source = make_dev_set.source_file(extracted / folder, "7")
     rng = np.random.default_rng([make_dev_set.SEED, zlib.crc32(b"fr-june"), zlib.crc32(b"7"), 3])
     made = make_dev_set.take(source, rng).astype(np.float32)
     shipped = sf.read(DEV_SET / "fr-june" / "7" / "7-03.wav", dtype="float32")[0]
