@@ -1,11 +1,12 @@
 // The secret goal picker: a drawing of the table with cubes you place. Choose a cube, then a
-// position (or the hand); then where the arm ends. The line below says the goal in words.
+// position (or the hand); then where the arm ends. Each click says what it did, and the line
+// below says the whole goal in words.
 
 import { CUBE_FILL } from "./colours.js";
 import { $ } from "./dom.js";
 import { describeState } from "./drawing.js";
 
-const picker = { selected: "red", arm: 0, held: null, stacks: [["red"], ["green"], ["blue"], []] };
+const picker = { selected: "red", arm: 0, held: null, stacks: [["red"], ["green"], ["blue"], []], said: "" };
 let colours = [];
 
 export function setUpPicker(cubeColours) {
@@ -36,13 +37,18 @@ function renderPicker() {
     arm.className = `parm ${picker.arm === p ? "here" : ""}`;
     arm.textContent = picker.arm === p ? (picker.held ? `arm, holding ${picker.held}` : "arm here") : "arm";
     arm.setAttribute("aria-label", `Put the arm at position ${p + 1}`);
-    arm.addEventListener("click", () => { picker.arm = p; renderPicker(); });
+    arm.addEventListener("click", () => { picker.arm = p; picker.said = `The arm ends over position ${p + 1}.`; renderPicker(); });
     const hand = document.createElement("button");
     hand.type = "button";
     hand.className = "phand";
     hand.textContent = "in the hand";
     hand.setAttribute("aria-label", `Put the ${picker.selected} cube in the hand, over position ${p + 1}`);
-    hand.addEventListener("click", () => { place(picker.selected, "hand"); picker.arm = p; renderPicker(); });
+    hand.addEventListener("click", () => {
+      place(picker.selected, "hand");
+      picker.arm = p;
+      picker.said = `The arm holds ${picker.selected}, over position ${p + 1}.`;
+      renderPicker();
+    });
     const stack = document.createElement("button");
     stack.type = "button";
     stack.className = "pstack";
@@ -57,13 +63,15 @@ function renderPicker() {
     label.className = "plabel";
     label.textContent = String(p + 1);
     stack.appendChild(label);
-    stack.addEventListener("click", () => { place(picker.selected, p); renderPicker(); });
+    stack.addEventListener("click", () => { picker.said = place(picker.selected, p); renderPicker(); });
     col.append(arm, hand, stack);
     grid.appendChild(col);
   }
   $("picker-preview").replaceChildren(document.createTextNode(`Your goal: ${describeState(pickerState())}`));
+  $("picker-said").textContent = picker.said;
 }
 
+/** Moves a cube; returns what happened, in a sentence (a full stack pushes its top cube on). */
 function place(colour, where) {
   for (const s of picker.stacks) {
     const i = s.indexOf(colour);
@@ -73,15 +81,22 @@ function place(colour, where) {
   if (where === "hand") {
     if (picker.held) picker.stacks.find((s) => s.length < 2).push(picker.held);
     picker.held = colour;
-  } else if (picker.stacks[where].length < 2) {
-    picker.stacks[where].push(colour);
-  } else {
-    // Full: the new cube goes on the bottom cube, the top one moves to the first free place.
-    const top = picker.stacks[where].pop();
-    picker.stacks[where].push(colour);
-    picker.stacks.find((s) => s.length < 2).push(top);
+    return "";
   }
+  const stack = picker.stacks[where];
+  if (stack.length < 2) {
+    stack.push(colour);
+    return `${cap(colour)} is now on position ${where + 1}${stack.length === 2 ? `, on ${stack[0]}` : ""}.`;
+  }
+  // Full: the new cube goes on the bottom cube, the top one moves to the first free place.
+  const top = stack.pop();
+  stack.push(colour);
+  const free = picker.stacks.findIndex((s) => s.length < 2);
+  picker.stacks[free].push(top);
+  return `${cap(colour)} is now on position ${where + 1}, on ${stack[0]}; ${top} moved to position ${free + 1}.`;
 }
+
+const cap = (word) => word.charAt(0).toUpperCase() + word.slice(1);
 
 export function pickerState() {
   return { arm: picker.arm, held: picker.held, stacks: picker.stacks.map((s) => [...s]) };

@@ -9,6 +9,7 @@ import { app } from "./state.js";
 
 const HANDS_FREE_KEY = "parlance.handsFree";
 export const MOVE_PAUSE_MS = 1300; // the robot's move animates for at most ~1.2 s: listen after it
+const REOPEN_MS = 12000; // heard nothing for this long: reopen the microphone (a device that stalled)
 
 const mic = {
   problem: null,
@@ -17,7 +18,7 @@ const mic = {
   pressing: false,
   releasedEarly: false,
   handsFree: localStorage.getItem(HANDS_FREE_KEY) === "1",
-  listener: null,   // hands-free: {recorder, detector}
+  listener: null,   // hands-free: {recorder, detector, quiet: timer}
   listening: false,
   pausedUntil: 0,
   resumeTimer: null,
@@ -168,7 +169,7 @@ export function resumeListening(delayMs = MOVE_PAUSE_MS) {
 
 export function stopListening() {
   clearTimeout(mic.resumeTimer);
-  if (mic.listener) mic.listener.recorder.close();
+  if (mic.listener) closeListener(mic.listener);
   mic.listener = null;
   if (mic.listening) {
     mic.listening = false;
@@ -177,11 +178,16 @@ export function stopListening() {
   }
 }
 
+function closeListener(listener) {
+  clearTimeout(listener.quiet);
+  listener.recorder.close();
+}
+
 async function startListening() {
   if (!mic.handsFree || mic.listening || mic.recording || mic.pressing || app.busy || !wordsUsable()) return;
   if (performance.now() < mic.pausedUntil) return;
   const session = app.session;
-  const listener = { recorder: null, detector: null };
+  const listener = { recorder: null, detector: null, quiet: null };
   listener.recorder = new Recorder(setLevel, (pcm) => heard(listener, pcm));
   mic.listener = listener;
   mic.listening = true;
@@ -197,10 +203,23 @@ async function startListening() {
     return;
   }
   if (mic.listener !== listener || app.session !== session) {
-    listener.recorder.close();
+    closeListener(listener);
     return;
   }
   listener.detector = new VoiceDetector(listener.recorder.sampleRate, MIN_SECONDS);
+  listener.quiet = setTimeout(() => reopen(listener), REOPEN_MS);
+}
+
+/** Nobody has spoken for a while: open the microphone afresh (cheap, and it unsticks a device
+ * that stopped delivering sound); never while a word is being heard. */
+function reopen(listener) {
+  if (mic.listener !== listener) return;
+  if (listener.detector && listener.detector.speaking) {
+    listener.quiet = setTimeout(() => reopen(listener), REOPEN_MS);
+    return;
+  }
+  stopListening();
+  resumeListening(0);
 }
 
 function heard(listener, pcm) {
@@ -212,7 +231,7 @@ function heard(listener, pcm) {
   } else if (event.type === "short") {
     setMicState(`Listening… (that sound was too short for a word: ${event.seconds.toFixed(2)} s)`);
   } else if (event.type === "word") {
-    listener.recorder.close();
+    closeListener(listener);
     mic.listener = null;
     mic.listening = false;
     updateSpeak();

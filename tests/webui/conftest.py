@@ -4,6 +4,7 @@ a WAV file the test chooses."""
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import socket
@@ -46,22 +47,26 @@ def _free_port() -> int:
 class LiveServer:
     """`create_app` served by uvicorn in a thread, the 3D scene enabled."""
 
-    def __init__(self, data_dir: Path) -> None:
+    def __init__(self, data_dir: Path, tls: tuple[Path, Path] | None = None) -> None:
+        """``tls``: (key, certificate) to serve over https, as `serve --ssl-*` does."""
         import uvicorn
 
         from server.app import create_app
         from server.settings import Settings
 
         self.port = _free_port()
+        self.scheme = "https" if tls else "http"
         self.app = create_app(Settings(data_dir=data_dir, scene=True, viser_port=_free_port(),
                                        warm_up=True))
-        self.server = uvicorn.Server(uvicorn.Config(self.app, host="127.0.0.1", port=self.port,
-                                                    log_level="warning", lifespan="on"))
+        key, cert = tls or (None, None)
+        self.server = uvicorn.Server(uvicorn.Config(
+            self.app, host="127.0.0.1", port=self.port, log_level="warning", lifespan="on",
+            ssl_keyfile=key and str(key), ssl_certfile=cert and str(cert)))
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
+        return f"{self.scheme}://127.0.0.1:{self.port}"
 
     @property
     def scene(self):
@@ -122,7 +127,10 @@ class FakeMicrophone:
         self.path = path
 
     def play(self, wav: Path) -> None:
-        shutil.copyfile(wav, self.path)
+        """Atomically: chromium never opens a half-copied file."""
+        part = self.path.with_suffix(".part")
+        shutil.copyfile(wav, part)
+        os.replace(part, self.path)
 
 
 @pytest.fixture(scope="session")

@@ -56,3 +56,40 @@ def test_the_embedded_scene_hides_visers_panel_and_reset_view_puts_the_camera_ba
     assert np.allclose(view.client.camera.position, CAMERA_POSITION, atol=1e-3)
     assert not [m for m in messages if "postMessage" in m]
     assert log.errors == []
+
+
+def test_over_https_the_scene_comes_over_https_and_wss_from_the_same_server(
+    playwright_instance, tmp_path
+):
+    import shutil
+    import subprocess
+
+    from tests.webui.conftest import BASE_ARGS, CHROMIUM, LiveServer
+
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is needed to make a test certificate")
+    key, cert = tmp_path / "key.pem", tmp_path / "cert.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "1",
+                    "-subj", "/CN=127.0.0.1", "-keyout", str(key), "-out", str(cert)],
+                   check=True, capture_output=True)
+    browser = playwright_instance.chromium.launch(
+        executable_path=CHROMIUM, args=BASE_ARGS + ["--ignore-certificate-errors"])
+    with LiveServer(tmp_path / "data", tls=(key, cert)) as server:
+        import httpx
+
+        session = httpx.post(f"{server.url}/api/sessions", verify=False,
+                             json={"frame": "feedback", "modality": "buttons"}).json()
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        sockets, insecure = [], []
+        page.on("websocket", lambda ws: sockets.append(ws.url))
+        page.on("request", lambda r: r.url.startswith(("http:", "ws:")) and insecure.append(r.url))
+        page.goto(f"{server.url}/#session={session['id']}")
+        page.wait_for_selector("body[data-ready=true]", timeout=30_000)
+        deadline = time.time() + 60
+        while server.scene.viewers(session["id"]) < 1 and time.time() < deadline:
+            time.sleep(0.1)
+        assert server.scene.viewers(session["id"]) == 1, "the scene did not connect over wss"
+        assert page.locator("#scene").get_attribute("src").startswith(server.url + "/scene/?")
+        assert sockets and all(url.startswith("wss://127.0.0.1") for url in sockets), sockets
+        assert insecure == []
+    browser.close()
