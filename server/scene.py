@@ -1,4 +1,4 @@
-"""The 3D scene (viser): each page's session robot, drawn from the poses of :mod:`server.scene_pose`.
+"""The 3D scene (viser): each session's robot, drawn from the poses of :mod:`server.scene_pose`.
 
 Each page shows its own session's robot. The page embeds viser's client (served by
 ``server/scene_routes.py`` on the page's own origin) whose websocket address names the session
@@ -83,50 +83,51 @@ class _ClientScene:
     """The scene of one browser tab: built once, then moved by :meth:`draw`."""
 
     def __init__(self, client: viser.ClientHandle, pose: Pose, ghost: State | None) -> None:
-        s = client.scene
+        s, rgb = client.scene, COLOURS_RGB
         self.client = client
-        s.add_box("/table", color=COLOURS_RGB["table"], dimensions=(0.78, 0.95, 0.04), position=(0.27, 0, -0.02))
+        s.add_box("/table", color=rgb["table"], dimensions=(0.78, 0.95, 0.04), position=(0.27, 0, -0.02))
         for p in range(4):
             x, y = spot(p)
             s.add_cylinder(
-                f"/marks/spot{p}", radius=CUBE * 0.85, height=0.004, color=COLOURS_RGB["spot"],
+                f"/marks/spot{p}", radius=CUBE * 0.85, height=0.004, color=rgb["spot"],
                 position=(x, y, 0.002), cast_shadow=False,
             )
             s.add_label(
                 f"/marks/label{p}", str(p + 1), position=(x * 1.3, y * 1.3, 0.01),
                 anchor="center-center", font_size_mode="scene", font_scene_height=0.05,
             )
-        s.add_cylinder("/robot/base", radius=0.09, height=0.06, color=COLOURS_RGB["dark"], position=(0, 0, 0.03))
+        s.add_cylinder("/robot/base", radius=0.09, height=0.06, color=rgb["dark"], position=(0, 0, 0.03))
         self.turret = s.add_frame("/robot/turret", show_axes=False)
         s.add_cylinder(
-            "/robot/turret/column", radius=0.05, height=SHOULDER_Z, color=COLOURS_RGB["metal"],
+            "/robot/turret/column", radius=0.05, height=SHOULDER_Z, color=rgb["metal"],
             position=(0, 0, SHOULDER_Z / 2),
         )
         self.shoulder = s.add_frame("/robot/turret/shoulder", show_axes=False, position=(0, 0, SHOULDER_Z))
-        s.add_icosphere("/robot/turret/shoulder/joint", radius=0.045, color=COLOURS_RGB["dark"])
-        s.add_box("/robot/turret/shoulder/upper", color=COLOURS_RGB["arm"], dimensions=(UPPER, 0.05, 0.05),
+        s.add_icosphere("/robot/turret/shoulder/joint", radius=0.045, color=rgb["dark"])
+        s.add_box("/robot/turret/shoulder/upper", color=rgb["arm"], dimensions=(UPPER, 0.05, 0.05),
                   position=(UPPER / 2, 0, 0))
         self.elbow = s.add_frame("/robot/turret/shoulder/elbow", show_axes=False, position=(UPPER, 0, 0))
-        s.add_icosphere("/robot/turret/shoulder/elbow/joint", radius=0.035, color=COLOURS_RGB["dark"])
-        s.add_box("/robot/turret/shoulder/elbow/fore", color=COLOURS_RGB["arm"], dimensions=(FORE, 0.04, 0.04),
+        s.add_icosphere("/robot/turret/shoulder/elbow/joint", radius=0.035, color=rgb["dark"])
+        s.add_box("/robot/turret/shoulder/elbow/fore", color=rgb["arm"], dimensions=(FORE, 0.04, 0.04),
                   position=(FORE / 2, 0, 0))
         wrist = "/robot/turret/shoulder/elbow/wrist"
         self.wrist = s.add_frame(wrist, show_axes=False, position=(FORE, 0, 0))
         # In the wrist frame +x points down towards the cube.
-        s.add_icosphere(f"{wrist}/joint", radius=0.028, color=COLOURS_RGB["dark"])
-        s.add_box(f"{wrist}/palm", color=COLOURS_RGB["dark"], dimensions=(0.025, CUBE + 0.06, 0.035),
+        s.add_icosphere(f"{wrist}/joint", radius=0.028, color=rgb["dark"])
+        s.add_box(f"{wrist}/palm", color=rgb["dark"], dimensions=(0.025, CUBE + 0.06, 0.035),
                   position=(HAND - CUBE / 2 - 0.02, 0, 0))
-        s.add_box(f"{wrist}/stem", color=COLOURS_RGB["metal"], dimensions=(HAND - CUBE / 2 - 0.02, 0.02, 0.02),
+        s.add_box(f"{wrist}/stem", color=rgb["metal"], dimensions=(HAND - CUBE / 2 - 0.02, 0.02, 0.02),
                   position=((HAND - CUBE / 2 - 0.02) / 2, 0, 0))
         self.fingers = [
-            s.add_box(f"{wrist}/finger{i}", color=COLOURS_RGB["metal"], dimensions=(CUBE * 0.9, 0.012, 0.03))
+            s.add_box(f"{wrist}/finger{i}", color=rgb["metal"], dimensions=(CUBE * 0.9, 0.012, 0.03))
             for i in range(2)
         ]
         self.cubes = {
-            c: s.add_box(f"/cubes/{c}", color=COLOURS_RGB["cubes"][c], dimensions=(CUBE,) * 3) for c in COLOURS
+            c: s.add_box(f"/cubes/{c}", color=rgb["cubes"][c], dimensions=(CUBE,) * 3) for c in COLOURS
         }
         self.ghosts = {
-            c: s.add_box(f"/ghost/{c}", color=COLOURS_RGB["cubes"][c], dimensions=(CUBE * 1.06,) * 3, opacity=COLOURS_RGB["ghost_opacity"],
+            c: s.add_box(f"/ghost/{c}", color=rgb["cubes"][c], dimensions=(CUBE * 1.06,) * 3,
+                         opacity=rgb["ghost_opacity"],
                          cast_shadow=False, receive_shadow=False, visible=False)
             for c in COLOURS
         }

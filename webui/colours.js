@@ -6,6 +6,7 @@ const data = await (await fetch(new URL("colours.json", import.meta.url))).json(
 export const CUBE_FILL = data.cubes;
 export const MEANING_COLOURS = data.meanings;
 export const PLOT_COLOURS = data.plot;
+export const SCENE_COLOURS = data.scene;
 
 /** Sets --accent, --green, ... and --meaning-<name>, --cube-<name> on the document. */
 export function applyColours(root = document.documentElement) {

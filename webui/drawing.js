@@ -1,7 +1,7 @@
 // Small SVG drawings: an arrangement of the table (four positions, stacks, the arm) and the
 // plot of the belief over steps.
 
-import { CUBE_FILL, PLOT_COLOURS } from "./colours.js";
+import { CUBE_FILL, PLOT_COLOURS, SCENE_COLOURS } from "./colours.js";
 
 const SVG = "http://www.w3.org/2000/svg";
 
@@ -30,10 +30,10 @@ export function drawState(state, { width = 96 } = {}) {
   const svg = el("svg", { viewBox: `0 0 ${W} ${H}`, width, height: (width * H) / W, role: "img" });
   el("title", {}, svg).textContent = describeState(state);
   const floor = H - 6;
-  el("rect", { x: 0, y: floor, width: W, height: 4, fill: "#b89a72", rx: 1 }, svg);
+  el("rect", { x: 0, y: floor, width: W, height: 4, fill: SCENE_COLOURS.table, rx: 1 }, svg);
   state.stacks.forEach((stack, p) => {
     const x = 2 + p * gap + (gap - cube) / 2;
-    el("rect", { x: x - 2, y: floor - 1, width: cube + 4, height: 1.5, fill: "#eee2cc" }, svg);
+    el("rect", { x: x - 2, y: floor - 1, width: cube + 4, height: 1.5, fill: SCENE_COLOURS.spot }, svg);
     stack.forEach((colour, level) => {
       el("rect", {
         x, y: floor - (level + 1) * cube, width: cube, height: cube - 1,
@@ -45,7 +45,7 @@ export function drawState(state, { width = 96 } = {}) {
   const ax = 2 + state.arm * gap + gap / 2;
   el("path", {
     d: `M${ax - 9} 14 V8 H${ax + 9} V14 M${ax} 8 V1`,
-    stroke: "#3c4048", "stroke-width": 2, fill: "none",
+    stroke: SCENE_COLOURS.dark, "stroke-width": 2, fill: "none",
   }, svg);
   if (state.held) {
     el("rect", { x: ax - cube / 2, y: 9, width: cube, height: cube - 1, fill: CUBE_FILL[state.held], rx: 2, "data-cube": state.held }, svg);
