@@ -44,21 +44,16 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
     async def lifespan(app: FastAPI):
         scene = None
         store = None
+        host = None
         if service is None:
-            from speech.features import SignalExtractor
-
             store = SessionStore(settings.data_dir).open()
-            extractor = SignalExtractor.default()
-            if settings.warm_up:
-                extractor.warm_up()
-                warm_up_learners()
+            host = _learner_host(settings, store)
             if settings.scene:
                 from server.scene import SceneServer
 
                 scene = SceneServer(port=settings.viser_port, host=settings.host)
                 app.state.viser_port = scene.start()
-            app.state.service = TeachingService(
-                store, extractor, scene=scene, learner_memory_bytes=settings.learner_memory_bytes)
+            app.state.service = TeachingService(store, scene=scene, host=host)
         else:
             app.state.service = service
         app.state.scene = scene
@@ -67,6 +62,8 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
         finally:
             if scene is not None:
                 scene.stop()
+            if host is not None:
+                host.close()
             if store is not None:
                 store.close()
 
@@ -81,6 +78,26 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
     # Last: everything the API does not answer is the page.
     app.mount("/", StaticFiles(directory=_webui_dir(), html=True), name="webui")
     return app
+
+
+def _learner_host(settings: Settings, store: SessionStore):
+    """Learners and speech in ``settings.workers`` worker processes, or (0) in this one,
+    warmed up (compiled, first calls paid) before the server says it is ready."""
+    if settings.workers > 0:
+        from server.workers import WorkerPool
+
+        return WorkerPool(settings.workers, settings.data_dir, settings.learner_memory_bytes,
+                          warm_up=settings.warm_up)
+    from server.host import LocalHost
+    from server.service import make_learner, reused_from_dict
+    from speech.features import SignalExtractor
+
+    extractor = SignalExtractor.default()
+    if settings.warm_up:
+        extractor.warm_up()
+        warm_up_learners()
+    return LocalHost(store, extractor, make_learner, reused_from_dict,
+                     settings.learner_memory_bytes)
 
 
 def _webui_dir() -> str:

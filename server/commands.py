@@ -14,6 +14,10 @@ import tempfile
 import time
 
 
+DEFAULT_WORKERS = 0
+"""Learners in the server process by default: see the measurements in docs/load/README.md."""
+
+
 def register(sub, bench) -> None:
     serve = sub.add_parser(
         "serve", help="start the teaching server (web page, API and 3D scene)",
@@ -30,6 +34,11 @@ def register(sub, bench) -> None:
     serve.add_argument("--viser-port", type=int, default=8080,
                        help="port of the 3D scene (default: 8080; the next free one if busy)")
     serve.add_argument("--no-scene", action="store_true", help="do not start the 3D scene")
+    serve.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
+                       help="worker processes for the learners and speech (default: "
+                       f"{DEFAULT_WORKERS}; 0 runs them in the server process)")
+    serve.add_argument("--learner-memory-mb", type=int, default=256,
+                       help="memory for the learners kept between answers (default: 256)")
     serve.set_defaults(func=serve_command)
 
     b = bench.add_parser(
@@ -64,6 +73,8 @@ def register(sub, bench) -> None:
                       "repeat the load run and compare (e.g. 200)")
     load.add_argument("--stored-steps", type=int, default=10,
                       help="answers in each stored session (default: 10)")
+    load.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
+                      help="the server's --workers (default: its default)")
     load.add_argument("--startup", action="store_true",
                       help="also time two start-ups: the first with an empty numba cache (as "
                       "after an install), then a later one")
@@ -113,8 +124,14 @@ def serve_command(args: argparse.Namespace) -> int:
         sock.close()
         print(f"parlance serve: {exc}", file=sys.stderr)
         return 1
+    if args.workers < 0 or args.learner_memory_mb < 1:
+        sock.close()
+        print("parlance serve: --workers must be 0 or more and --learner-memory-mb at least 1.",
+              file=sys.stderr)
+        return 2
     settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
-                        viser_port=args.viser_port)
+                        viser_port=args.viser_port, workers=args.workers,
+                        learner_memory_bytes=args.learner_memory_mb * 2**20)
     shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host
     scheme = "https" if https else "http"
     ready = (f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
@@ -276,18 +293,21 @@ def load_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     database = SpeechDatabase(shipped_database_dir())
-    figures: dict = {"cpus": os.cpu_count(), "load_before": load_average()}
+    figures: dict = {"cpus": os.cpu_count(), "workers": args.workers,
+                     "load_before": load_average()}
+    extra = ("--no-scene", "--workers", str(args.workers))
     with tempfile.TemporaryDirectory(prefix="parlance-load-") as tmp:
         port = free_port()
         if args.startup:  # a first start with an empty numba cache (as after an install)
             cache = {"NUMBA_CACHE_DIR": str(pathlib.Path(tmp) / "numba-cache")}
             startups = []
             for _ in range(2):
-                proc, seconds = start_server(pathlib.Path(tmp) / "data", port, env=cache)
+                proc, seconds = start_server(pathlib.Path(tmp) / "data", port, env=cache,
+                                             extra=extra)
                 startups.append(seconds)
                 stop_server(proc)
             figures["startup_s"] = {"first": round(startups[0], 2), "later": round(startups[1], 2)}
-        proc, figures["ready_s"] = start_server(pathlib.Path(tmp) / "data", port)
+        proc, figures["ready_s"] = start_server(pathlib.Path(tmp) / "data", port, extra=extra)
         base = f"http://127.0.0.1:{port}"
         try:
             figures["load"] = _median_runs([
@@ -338,7 +358,7 @@ def _print_load(f: dict, args: argparse.Namespace) -> None:
               f"({run['answers']:.0f} answers in {run['wall_s']:.0f} s)")
 
     print(f"parlance bench load: {args.teachers} teachers, words, think {args.think:g} s, "
-          f"{args.seconds:g} s runs, median of {args.repeat} (load average before "
+          f"{args.seconds:g} s runs, --workers {args.workers}, median of {args.repeat} (load average before "
           f"{f['load_before']}, after {f['load_after']}, {f['cpus']} CPUs)")
     line("teachers", f["load"])
     where = f["load"].get("where", {})
@@ -349,7 +369,7 @@ def _print_load(f: dict, args: argparse.Namespace) -> None:
     print(f"  saturation, {args.saturation_clients} clients without pause: "
           f"{sat['achieved_per_s']:.1f} answers/s (p50 {sat.get('p50_ms', 0):.0f} ms, "
           f"errors {sat['errors']:.0f})")
-    print(f"  server memory: {f['memory']}")
+    print(f"  server memory (with its worker processes): {f['memory']}")
     if "load_with_stored" in f:
         line(f"with {args.stored} stored sessions", f["load_with_stored"])
         print(f"  server memory with them: {f['memory_with_stored']}")

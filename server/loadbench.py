@@ -164,16 +164,33 @@ def store_sessions(base: str, database, *, sessions: int, steps: int, seed: int,
 
 
 def memory_of(pid: int) -> dict[str, float]:
-    """The process's resident memory now and at its peak, in MB (Linux /proc)."""
-    out = {}
-    try:
-        for line in pathlib.Path(f"/proc/{pid}/status").read_text().splitlines():
-            key, _, value = line.partition(":")
-            if key in ("VmRSS", "VmHWM"):
-                out[{"VmRSS": "rss_mb", "VmHWM": "peak_rss_mb"}[key]] = round(
-                    int(value.split()[0]) / 1024.0, 1)
-    except OSError:
-        pass
+    """Resident memory of a process and its descendants (worker processes), now and the sum
+    of their peaks, in MB (Linux /proc)."""
+    rss = peak = 0
+    for p in _tree(pid):
+        try:
+            for line in pathlib.Path(f"/proc/{p}/status").read_text().splitlines():
+                key, _, value = line.partition(":")
+                if key == "VmRSS":
+                    rss += int(value.split()[0])
+                elif key == "VmHWM":
+                    peak += int(value.split()[0])
+        except OSError:
+            pass
+    return {"rss_mb": round(rss / 1024.0, 1), "peak_rss_mb": round(peak / 1024.0, 1),
+            "processes": len(_tree(pid))}
+
+
+def _tree(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        try:
+            for task in pathlib.Path(f"/proc/{p}/task").iterdir():
+                todo.extend(int(c) for c in (task / "children").read_text().split())
+        except OSError:
+            pass
     return out
 
 

@@ -26,6 +26,8 @@ class Settings:
     viser_port: int = 8080
     warm_up: bool = True
     """Compile the speech kernels before answering (the first word is then as fast as the rest)."""
+    workers: int = 0
+    """Worker processes for the learners and speech (0: in the HTTP process itself)."""
     learner_memory_bytes: int = 256 * 2**20
     """Learners kept in memory (their arrays); beyond it the least recently taught are dropped
     and replayed from the store when needed."""

@@ -47,9 +47,21 @@ def test_serve_runs_the_app_on_loopback_and_says_where_once_ready(no_uvicorn, tm
     (app, kw), = no_uvicorn
     assert kw["address"] == ("127.0.0.1", port) and kw["ssl_keyfile"] is None
     assert app.state.settings.scene is False and app.state.settings.data_dir == tmp_path
+    assert app.state.settings.workers == commands.DEFAULT_WORKERS
     assert f"http://localhost:{port}/" in kw["ready"]
     out = capsys.readouterr()
     assert "http://" not in out.out and "anyone" not in out.err  # printed only once it answers
+
+
+def test_serve_passes_the_workers_and_the_learners_memory_and_refuses_negative_ones(
+        no_uvicorn, tmp_path, capsys):
+    assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--workers", "3",
+                 "--learner-memory-mb", "64", "--port", str(commands.free_port())]) == 0
+    settings = no_uvicorn[0][0].state.settings
+    assert settings.workers == 3 and settings.learner_memory_bytes == 64 * 2**20
+    assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--workers", "-1",
+                 "--port", str(commands.free_port())]) == 2
+    assert "--workers" in capsys.readouterr().err
 
 
 def test_serving_on_the_network_warns_about_https_and_strangers(no_uvicorn, tmp_path, capsys):

@@ -1,0 +1,100 @@
+"""Learners and speech in worker processes (server/workers.py): the same answers as in one
+process, sessions pinned to workers, errors as the same types, a dead worker restarted."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+
+import pytest
+
+from server import schemas
+from server.service import TeachingService
+from server.workers import WorkerDied, WorkerPool
+from sessions import SessionNotFound, SessionStore, StepConflict
+
+pytestmark = pytest.mark.slow
+
+BUTTONS = ["correct", "wrong", "wrong", "correct", "wrong", "correct"]
+
+
+@pytest.fixture(scope="module")
+def stores(tmp_path_factory):
+    local = SessionStore(tmp_path_factory.mktemp("local")).open()
+    pooled = SessionStore(tmp_path_factory.mktemp("pooled")).open()
+    pool = WorkerPool(2, pooled.data_dir, 64 * 2**20, warm_up=False)
+    yield TeachingService(local, extractor=None), TeachingService(pooled, host=pool), pool
+    pool.close()
+    local.close()
+    pooled.close()
+
+
+def teach(service, seed, word=None, buttons=BUTTONS):
+    from server.service import Recording
+
+    v = service.create(schemas.SessionCreate(frame="feedback", modality="both", seed=seed))
+    for b in buttons:
+        v = service.answer(v.id, v.step, None if word is None else Recording(word, "audio/flac"), b)
+    return v
+
+
+def test_workers_answer_exactly_as_the_server_process_does(stores, word):
+    from speech.features import SignalExtractor
+
+    local, pooled, pool = stores
+    local.host.extractor = SignalExtractor.default()
+    for seed in range(4):
+        a, b = teach(local, seed, word), teach(pooled, seed, word)
+        assert (a.belief, a.action, a.state, a.belief_history) == (
+            b.belief, b.action, b.state, b.belief_history)
+        assert [s.meaning_p for s in local.steps(a.id)] == [s.meaning_p for s in pooled.steps(b.id)]
+    stats = pool.stats()
+    assert all(s["learners"] >= 1 for s in stats)  # the sessions were spread over both
+
+
+def test_errors_in_a_worker_arrive_as_the_same_types(stores):
+    _, pooled, _ = stores
+    with pytest.raises(SessionNotFound, match="no session"):
+        pooled.get("nope")
+    v = teach(pooled, 9, buttons=["correct"])
+    with pytest.raises(StepConflict):
+        pooled.answer(v.id, 0, None, "wrong")
+
+
+def test_two_answers_to_one_step_across_threads_have_one_winner(stores):
+    _, pooled, _ = stores
+    v = teach(pooled, 11, buttons=["correct"])
+    barrier, outcomes = threading.Barrier(4), []
+
+    def answer(button):
+        barrier.wait()
+        try:
+            pooled.answer(v.id, v.step, None, button)
+            outcomes.append("stored")
+        except StepConflict:
+            outcomes.append("conflict")
+
+    threads = [threading.Thread(target=answer, args=(b,)) for b in BUTTONS[:4]]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(outcomes) == ["conflict"] * 3 + ["stored"]
+    assert pooled.get(v.id).step == v.step + 1
+
+
+def test_a_killed_worker_is_started_again_and_its_sessions_replay_to_the_same_belief(stores):
+    _, pooled, pool = stores
+    v = teach(pooled, 12)
+    for pid in pool.pids():
+        os.kill(pid, signal.SIGKILL)
+    with pytest.raises(WorkerDied, match="Try again"):
+        pooled.get(v.id)
+    for _ in range(len(pool)):  # each worker restarts on its next call
+        try:
+            again = pooled.get(v.id)
+            break
+        except WorkerDied:
+            continue
+    assert again.belief == v.belief and again.step == v.step
