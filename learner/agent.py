@@ -23,7 +23,7 @@ class LearnerConfig:
     score: str = "batch"               # "batch" (the paper's) | "prequential"
     alpha: float = 0.1                 # assumed teacher error rate in the frames
     button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
-    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy"
+    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty"
     epsilon: float = 0.1
     use_words: bool = True             # False: the learner ignores words (buttons only)
     use_buttons: bool = True           # False: the learner ignores buttons (words only)
@@ -92,7 +92,8 @@ class Learner:
         return int(np.argmax(self.posterior()))
 
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
-        return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon)
+        return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+                              belief=self.posterior_)
 
     def step_meanings(self, goal: int | None = None) -> np.ndarray:
         """p(meaning | step) under one hypothesis (default: the most likely), (steps, meanings)."""

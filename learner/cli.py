@@ -18,7 +18,7 @@ def register(sub, bench) -> None:
     p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     p.add_argument("--buttons", type=float, default=0.0,
                    help="probability the teacher presses the known button instead of speaking")
-    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy"], default="egreedy")
+    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy", "uncertainty"], default="egreedy")
     p.add_argument("--alpha", type=float, default=0.1, help="the learner's assumed teacher error rate")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)

@@ -229,7 +229,26 @@ class TaskPosterior:
         """The learnt signals, (n, D)."""
         return self._X[: self.n_learnt]
 
-    # -- equivalence classes --------------------------------------------------------------------
+    def meaning_agreement(self, reference: int) -> np.ndarray:
+        """(hypotheses, M, M), for active teaching (:mod:`learner.active`): row j of hypothesis
+        k is how hypothesis ``reference`` reads the learnt signals that k takes to mean j (the
+        share of them it gives each meaning), by the EM weights of the last update.
+
+        It says which word, in the reference's reading, each hypothesis expects for each meaning
+        (two hypotheses that swap the meanings of the same two words expect the same words), and
+        how well its model tells the meanings apart (identity rows: fully; even rows: not at
+        all). Even rows where no signal has been learnt from. A query: it changes nothing.
+        """
+        K, M = self.n_hypotheses, self.n_meanings
+        if not self.n_learnt:
+            return np.full((K, M, M), 1.0 / M)
+        self.log_likelihood()
+        weights = self._weights.view                                   # (C, M, n)
+        counts = weights @ weights[self.class_of[reference]].T        # (C, M, M)
+        total = counts.sum(axis=2, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            agreement = np.where(total > 1e-12, counts / total, 1.0 / M)
+        return agreement[self.class_of]    # -- equivalence classes --------------------------------------------------------------------
 
     def _split_classes(self, codes: np.ndarray) -> None:
         key = self.class_of * self.frame.n_codes + codes

@@ -1,5 +1,7 @@
 """Action selection (III-A.2). A strategy maps (belief, state) to an action; add new ones to
-STRATEGIES (an uncertainty-driven one can come later)."""
+STRATEGIES. A strategy gets the task masses, the planner's optimal actions, the current state, a
+Generator and epsilon, and (``belief``) the :class:`learner.posterior.TaskPosterior` itself, which
+only ``uncertainty`` reads."""
 
 from __future__ import annotations
 
@@ -7,7 +9,12 @@ from typing import Callable
 
 import numpy as np
 
-Strategy = Callable[[np.ndarray, np.ndarray, int, np.random.Generator, float], int]
+from learner import active
+from learner.world import default_world
+
+Strategy = Callable[..., int]
+
+CONFIDENT = 0.9  # above this mass on one task, show it: move towards it (docs/design.md)
 
 
 def most_likely_goals(posterior: np.ndarray) -> np.ndarray:
@@ -15,23 +22,36 @@ def most_likely_goals(posterior: np.ndarray) -> np.ndarray:
     return np.flatnonzero(posterior >= posterior.max() * (1 - 1e-9))
 
 
-def greedy(posterior, optimal, state, rng, epsilon=0.0) -> int:
+def greedy(posterior, optimal, state, rng, epsilon=0.0, belief=None) -> int:
     """Follow the policy of the most likely hypothesis; ties broken at random."""
     goal = rng.choice(most_likely_goals(posterior))
     return int(rng.choice(np.flatnonzero(optimal[goal, state])))
 
 
-def random_action(posterior, optimal, state, rng, epsilon=0.0) -> int:
+def random_action(posterior, optimal, state, rng, epsilon=0.0, belief=None) -> int:
     return int(rng.integers(optimal.shape[2]))
 
 
-def epsilon_greedy(posterior, optimal, state, rng, epsilon=0.1) -> int:
+def epsilon_greedy(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
     if rng.random() < epsilon:
         return random_action(posterior, optimal, state, rng)
     return greedy(posterior, optimal, state, rng)
 
 
-STRATEGIES: dict[str, Strategy] = {"egreedy": epsilon_greedy, "random": random_action, "greedy": greedy}
+def uncertainty(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
+    """Ask where the answer tells the most (:mod:`learner.active`); once one task holds more
+    than CONFIDENT of the mass, move towards it as greedy does, so the teacher sees it done.
+    With probability epsilon, a random move. Without ``belief``, ε-greedy."""
+    if rng.random() < epsilon:
+        return random_action(posterior, optimal, state, rng)
+    if belief is None or posterior.max() > CONFIDENT:
+        return greedy(posterior, optimal, state, rng)
+    values = active.move_values(posterior, belief, default_world().next_state)[state]
+    return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - 1e-9))))
+
+
+STRATEGIES: dict[str, Strategy] = {"egreedy": epsilon_greedy, "random": random_action, "greedy": greedy,
+                                   "uncertainty": uncertainty}
 
 
 def get_strategy(name: str) -> Strategy:

@@ -115,12 +115,41 @@ def _fig9() -> Experiment:
         "classifier of the best hypothesis, a new task is learnt in about 30.", reuse=True)
 
 
+STRATEGY_LABELS = {"random": "random", "egreedy": "ε-greedy", "uncertainty": "uncertainty"}
+
+
+def _active() -> Experiment:
+    """Active teaching (issue 10): the three strategies on the same runs, per teaching case,
+    and the 6-word case of Table I."""
+    cases = (("feedback words", {}), ("guidance words", {"frame": "guidance"}),
+             ("buttons only", {"buttons": 1.0, "use_words": False}))
+    curves = tuple(Curve(f"{case}, {STRATEGY_LABELS[s]}", _cfg(100, action_selection=s, **options), panel=p)
+                   for p, (case, options) in enumerate(cases) for s in STRATEGY_LABELS)
+    curves += tuple(Curve(f"feedback, 6 words, {STRATEGY_LABELS[s]}", _cfg(100, words=6, action_selection=s),
+                          panel=3) for s in ("egreedy", "uncertainty"))
+    return Experiment(
+        "active", "Active teaching: random, ε-greedy and uncertainty action selection", curves,
+        "(not in the paper) A robot that chooses moves whose answers tell it the most learns "
+        "from fewer answers.", panels=tuple(c for c, _ in cases) + ("feedback, 6 words per meaning",))
+
+
+def _active_reuse() -> Experiment:
+    """The second task with the reused (frozen) word model, by strategy; the first task is
+    taught with ε-greedy. The runner draws each second-task curve its own new task."""
+    curves = (Curve("first task, ε-greedy", _cfg(100), phase=0),) + tuple(
+        Curve(f"second task, reused words, {STRATEGY_LABELS[s]}", _cfg(100, action_selection=s), phase=1)
+        for s in STRATEGY_LABELS)
+    return Experiment(
+        "active-reuse", "Active teaching: a second task with the reused word model, by strategy", curves,
+        "(not in the paper) With words already known, informative moves should pay most.", reuse=True)
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     _table1(), _fig4(),
     _selection("fig5", "feedback", 200, "ε-greedy learns faster, with less variance, than random."),
     _selection("fig6", "guidance", 300, "Guidance is learnt too, in more iterations than feedback; "
                "ε-greedy learns faster than random."),
-    _fig7(), _fig8(), _fig9())}
+    _fig7(), _fig8(), _fig9(), _active(), _active_reuse())}
 
 NAMES = tuple(EXPERIMENTS)
 
