@@ -15,8 +15,23 @@ pytestmark = pytest.mark.browser
 
 COUNT_MICROPHONE_OPENS = """
 window.__microphoneOpens = 0;
-const open = navigator.mediaDevices.getUserMedia.bind(navigator.mediaDevices);
-navigator.mediaDevices.getUserMedia = (c) => { window.__microphoneOpens += 1; return open(c); };
+window.__opened = [];   // performance.now() of each getUserMedia
+window.__answered = []; // ... and of each change of the step count
+const open = navigator.mediaDevices && navigator.mediaDevices.getUserMedia.bind(navigator.mediaDevices);
+navigator.mediaDevices.getUserMedia = (c) => {
+  window.__microphoneOpens += 1;
+  window.__opened.push(performance.now());
+  return open(c);
+};
+document.addEventListener("DOMContentLoaded", () => {
+  const count = document.getElementById("step-count");
+  if (!count) return; // the scene's frame
+  let last = count.textContent;
+  new MutationObserver(() => {
+    if (count.textContent !== last) window.__answered.push(performance.now());
+    last = count.textContent;
+  }).observe(count, { childList: true, characterData: true, subtree: true });
+});
 """
 
 
@@ -54,6 +69,11 @@ def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
         other = similarity(rec, read_wav(words["no" if played[n] == "yes" else "yes"].read_bytes())[0])
         assert same > 0.7 and same > other, f"step {n}: not the word played"
     assert page.evaluate("window.__microphoneOpens") >= 3
+    # It listens again only once the robot's move is over (not while the arm moves).
+    opened, answered = page.evaluate("[window.__opened, window.__answered]")
+    for t in opened[1:]:
+        before = [a for a in answered if a <= t]
+        assert before and t - before[-1] >= 1000, (t, answered)
     assert log.errors == []
 
 
