@@ -13,6 +13,7 @@ import sys
 import tempfile
 import time
 
+from server.settings import LEARNER_MEMORY_BYTES
 
 DEFAULT_WORKERS = 0
 """Learners in the server process by default: see the measurements in docs/load/README.md."""
@@ -37,8 +38,9 @@ def register(sub, bench) -> None:
     serve.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                        help="worker processes for the learners and speech (default: "
                        f"{DEFAULT_WORKERS}; 0 runs them in the server process)")
-    serve.add_argument("--learner-memory-mb", type=int, default=256,
-                       help="memory for the learners kept between answers (default: 256)")
+    serve.add_argument("--learner-memory-mb", type=int, default=LEARNER_MEMORY_BYTES // 2**20,
+                       help="memory for the learners kept between answers (default: "
+                       f"{LEARNER_MEMORY_BYTES // 2**20})")
     serve.set_defaults(func=serve_command)
 
     b = bench.add_parser(

@@ -18,11 +18,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from server.settings import LEARNER_MEMORY_BYTES
 from sessions import SessionNotFound, SessionRecord, SessionStore
 from speech.params import N_BASE
 
-DEFAULT_MEMORY_BYTES = 256 * 2**20
-"""Learners kept in memory, in bytes of their arrays (a 300-step session's learner is ~1 MB)."""
+DEFAULT_MEMORY_BYTES = LEARNER_MEMORY_BYTES
 
 
 def learner_nbytes(learner) -> int:

@@ -12,6 +12,9 @@ MAX_IMPORT_BYTES = 200 * 2**20
 MAX_FORM_OVERHEAD = 64 * 2**10
 """Room for the multipart boundaries and the small fields next to the recording."""
 MAX_JSON_BYTES = 1 * 2**20
+LEARNER_MEMORY_BYTES = 512 * 2**20
+"""Learners kept in memory, in bytes of their arrays: a 300-step session's learner holds ~6 MB,
+so 40 such sessions at once fit twice over, and the server stays well under 1.5 GB."""
 DEFAULT_ACTION_SELECTION = "egreedy"
 """How the robot of a new session chooses its actions when the request does not say (one of
 `learner.selection.STRATEGIES`)."""
@@ -28,6 +31,6 @@ class Settings:
     """Compile the speech kernels before answering (the first word is then as fast as the rest)."""
     workers: int = 0
     """Worker processes for the learners and speech (0: in the HTTP process itself)."""
-    learner_memory_bytes: int = 256 * 2**20
+    learner_memory_bytes: int = LEARNER_MEMORY_BYTES
     """Learners kept in memory (their arrays); beyond it the least recently taught are dropped
     and replayed from the store when needed."""
