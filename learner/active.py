@@ -34,7 +34,6 @@ from learner.frames import Frame
 PLAN_GAMMA = 0.95   # discount per step on the way to an informative move (docs/design.md)
 PLAN_SWEEPS = 200   # an upper bound: the values stop changing after the longest shortest path
 PROGRESS = 0.3      # weight of the belief that a move is optimal, beside its information (docs/design.md)
-NEGLIGIBLE = 1e-6   # hypotheses below this share of the top one's mass are left out of I
 
 
 def _entropy(p: np.ndarray) -> np.ndarray:
@@ -65,50 +64,50 @@ def answer_reading(task_posterior, posterior: np.ndarray) -> np.ndarray:
 
 
 class _Questions:
-    """What every hypothesis implies at every move, tabulated once per (optimal, frame, alpha).
+    """What every hypothesis implies at every move, tabulated once per (optimal, frame, alpha),
+    laid out (hypotheses, moves) in float32 so that every sum over hypotheses is one product.
 
-    Feedback: ``optimal`` as (hypotheses, states x actions) floats. Guidance (the word is about
-    the state after the move): each hypothesis's code there, and z as ``slope * optimal + base``
-    per code, which makes the mixture over hypotheses a few matrix products."""
+    Feedback: whether each move is optimal. Guidance (the word is about the state after the
+    move): each hypothesis's code there, and z written as ``slope * optimal + base`` per code."""
 
     def __init__(self, optimal: np.ndarray, frame: Frame, alpha: float):
         self.optimal, self.frame = optimal, frame
         self.table = frame.code_table(alpha)                          # (codes, M)
         K, S, A = optimal.shape
-        self.flat = optimal.reshape(K, S * A).astype(float)
+        self.flat = optimal.reshape(K, S * A).astype(np.float32)
         if frame.name == "feedback":
             return
         self.codes = optimal.astype(np.int64) @ (1 << np.arange(A))   # (K, S)
+        self.flat_codes = self.codes + np.arange(K)[:, None] * frame.n_codes
         base = self.table.min(axis=1)                                 # z of a non-optimal action
         slope = self.table.max(axis=1) - base                         # ... less that of an optimal one
-        self.slope_bits = [slope[self.codes] * optimal[:, :, j] for j in range(A)]   # (K, S) each
-        self.base = base[self.codes]
+        slope_bits = [slope[self.codes] * optimal[:, :, j] for j in range(A)]
+        self.slope_bits = np.concatenate(slope_bits).astype(np.float32)   # (A K, S)
+        self.base = base[self.codes].astype(np.float32)                    # (K, S)
 
     def information(self, weights: np.ndarray, reading: np.ndarray) -> np.ndarray:
         """I(s, a) in bits for beliefs ``weights`` (K,) and ``reading`` (K, M, M): (states,
-        actions) for feedback, (states,) of the state after the move for guidance. Hypotheses
-        with a negligible share are left out (they change I by less than their mass)."""
-        keep = np.flatnonzero(weights >= NEGLIGIBLE * weights.max())
-        weights, reading = weights[keep], reading[keep]
+        actions) for feedback, (states,) of the state after the move for guidance."""
         expected = np.einsum("cj,kjm->kcm", self.table, reading)       # (K, codes, M)
         spread = _entropy(expected)                                    # (K, codes)
         S, A = self.optimal.shape[1:]
         if self.frame.name == "feedback":   # code 1: the action is optimal
-            optimal = self.flat[keep].T                                # (S A, K)
-            mixture = weights @ expected[:, 0] + optimal @ (weights[:, None] * (expected[:, 1] - expected[:, 0]))
-            mean = weights @ spread[:, 0] + optimal @ (weights * (spread[:, 1] - spread[:, 0]))
+            gain = np.column_stack([weights[:, None] * (expected[:, 1] - expected[:, 0]),
+                                    weights * (spread[:, 1] - spread[:, 0])])        # (K, M + 1)
+            moves = (gain.T.astype(np.float32) @ self.flat).T                         # (S A, M + 1)
+            mixture = weights @ expected[:, 0] + moves[:, :-1]
+            mean = weights @ spread[:, 0] + moves[:, -1]
             return np.maximum(_entropy(mixture) - mean, 0.0).reshape(S, A)
         weighted = weights[:, None, None] * reading                     # (K, M, M)
-        mixture = self.base[keep].T @ weighted.sum(axis=1)             # (S, M)
-        for j, bits in enumerate(self.slope_bits):
-            mixture += bits[keep].T @ weighted[:, j]
-        mean = weights @ spread.reshape(-1)[self.codes[keep] + np.arange(len(keep))[:, None] * self.frame.n_codes]
-        return np.maximum(_entropy(mixture) - mean, 0.0)
+        mixture = (weighted.sum(axis=1).T.astype(np.float32) @ self.base
+                   + weighted.transpose(2, 1, 0).reshape(weighted.shape[2], -1).astype(np.float32)
+                   @ self.slope_bits).T                                # (S, M)
+        mean = weights @ spread.reshape(-1)[self.flat_codes]           # (S,)
+        return np.maximum(_entropy(mixture.astype(float)) - mean, 0.0)
 
     def progress(self, weights: np.ndarray) -> np.ndarray:
         """(states, actions) the belief's mass on the tasks for which each move is optimal."""
-        keep = np.flatnonzero(weights >= NEGLIGIBLE * weights.max())
-        return (weights[keep] @ self.flat[keep]).reshape(self.optimal.shape[1:])
+        return (weights.astype(np.float32) @ self.flat).reshape(self.optimal.shape[1:])
 
 
 _QUESTIONS: dict[tuple, _Questions] = {}

@@ -33,7 +33,7 @@ def register(sub, bench) -> None:
 
     b = bench.add_parser("learner", help="time one learner update against the plain reference")
     b.add_argument("--json", default=None, metavar="FILE")
-    b.add_argument("--sizes", default="50,100,200,400", help="history lengths m")
+    b.add_argument("--sizes", default="50,100,200,400,1000", help="history lengths m")
     b.add_argument("--repeats", type=int, default=5)
     b.set_defaults(func=_bench)
 
