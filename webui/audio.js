@@ -41,6 +41,24 @@ export async function knownMicrophoneProblem() {
   return null;
 }
 
+// One AudioContext for the page: a browser allows only a few dozen at once, and hands-free
+// listening opens the microphone again after every move.
+let shared = null;
+
+async function sharedContext() {
+  if (!shared) {
+    shared = (async () => {
+      const context = new AudioContext();
+      await context.audioWorklet.addModule(new URL("recorder-worklet.js", import.meta.url));
+      return context;
+    })();
+    shared.catch(() => { shared = null; }); // a later speak tries again
+  }
+  const context = await shared;
+  if (context.state === "suspended") await context.resume();
+  return context;
+}
+
 /**
  * One recording. `onLevel({peak, rms, dead})` is called for every chunk: `dead` is true while
  * the microphone has delivered nothing but exact zeros (a muted or dead input), which is not the
@@ -58,12 +76,7 @@ export class Recorder {
   }
 
   async ensureContext() {
-    if (!this.context) {
-      this.context = new AudioContext();
-      const url = new URL("recorder-worklet.js", import.meta.url);
-      await this.context.audioWorklet.addModule(url);
-    }
-    if (this.context.state === "suspended") await this.context.resume();
+    this.context = await sharedContext();
     return this.context;
   }
 

@@ -15,6 +15,11 @@ pytestmark = pytest.mark.browser
 
 COUNT_MICROPHONE_OPENS = """
 window.__microphoneOpens = 0;
+window.__audioContexts = 0;
+const Context = window.AudioContext;
+window.AudioContext = class extends Context {
+  constructor(...args) { super(...args); window.__audioContexts += 1; }
+};
 window.__opened = [];   // performance.now() of each getUserMedia
 window.__answered = []; // ... and of each change of the step count
 const open = navigator.mediaDevices && navigator.mediaDevices.getUserMedia.bind(navigator.mediaDevices);
@@ -69,6 +74,8 @@ def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
         other = similarity(rec, read_wav(words["no" if played[n] == "yes" else "yes"].read_bytes())[0])
         assert same > 0.7 and same > other, f"step {n}: not the word played"
     assert page.evaluate("window.__microphoneOpens") >= 3
+    # One AudioContext however often it listens (a browser allows only a few dozen at once).
+    assert page.evaluate("window.__audioContexts") == 1
     # It listens again only once the robot's move is over (not while the arm moves).
     opened, answered = page.evaluate("[window.__opened, window.__answered]")
     for t in opened[1:]:
