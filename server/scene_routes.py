@@ -96,8 +96,13 @@ async def relay(socket: WebSocket, session_id: str) -> None:
     host = "127.0.0.1" if scene.host in ("", "0.0.0.0", "::") else scene.host
     host = f"[{host}]" if ":" in host else host
     url = f"ws://{host}:{socket.app.state.viser_port}{scene_path(session_id)}"
-    async with websockets.connect(url, subprotocols=protocols or None, max_size=None,
-                                  compression=None) as upstream:
+    try:
+        upstream = await websockets.connect(url, subprotocols=protocols or None, max_size=None,
+                                            compression=None)
+    except (OSError, websockets.InvalidHandshake):
+        await socket.close(code=1011, reason="The 3D scene does not answer.")
+        return
+    async with upstream:
         await socket.accept(subprotocol=upstream.subprotocol)
 
         async def page_to_viser() -> None:
