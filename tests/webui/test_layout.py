@@ -47,5 +47,7 @@ def test_on_a_phone_the_scene_the_move_speak_and_the_buttons_fit_the_first_scree
     buttons_bottom = page.evaluate(BOX, "#buttons")[3]
     assert page.evaluate(BOX, "section.right")[1] >= buttons_bottom  # the belief comes after
     # The belief heading reads on one or two lines, not a word a line.
-    heading = page.evaluate("(e => [e.getBoundingClientRect().height, parseFloat(getComputedStyle(e).lineHeight) || 20])(document.querySelector('.belief-head h2'))")
+    heading = page.evaluate(
+        "(e => [e.getBoundingClientRect().height, parseFloat(getComputedStyle(e).lineHeight) || 20])"
+        "(document.querySelector('.belief-head h2'))")
     assert heading[0] <= 2.2 * heading[1]
