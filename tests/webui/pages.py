@@ -85,3 +85,31 @@ def session_of(live_server, session_id: str) -> dict:
 def wav_seconds(path) -> float:
     x, rate = read_wav(path.read_bytes())
     return len(x) / rate
+
+
+class SpokenTeacher:
+    """The simulated teacher, speaking into Chromium's fake microphone: the word for each move
+    goes into the microphone while the server's answer to the previous word is held back (a
+    playwright route), so the page, which opens the microphone only after that answer and the
+    robot's move, always hears the word meant for the move it shows, however loaded the
+    machine. After ``answers`` words it stays ``quiet``. ``played[n]`` is the word of step n."""
+
+    def __init__(self, page, microphone, words: dict, answers: int | None = None, quiet=None):
+        self.microphone, self.words, self.answers, self.quiet = microphone, words, answers, quiet
+        self.played: list[str] = []
+        self.sessions: list[dict] = []
+        page.route(re.compile(r"/api/sessions/[^/]+/instructions$"), self._answered)
+
+    def speak_for(self, session: dict) -> None:
+        if self.answers is not None and len(self.played) >= self.answers:
+            self.microphone.play(self.quiet)
+            return
+        self.played.append(feedback_word(session))
+        self.microphone.play(self.words[self.played[-1]])
+
+    def _answered(self, route) -> None:
+        response = route.fetch()
+        if response.ok:
+            self.sessions.append(response.json())
+            self.speak_for(self.sessions[-1])
+        route.fulfill(response=response)

@@ -6,10 +6,18 @@ from __future__ import annotations
 import time
 
 import httpx
+import numpy as np
 import pytest
 
 from tests.webui.conftest import read_wav, similarity
-from tests.webui.pages import feedback_word, session_of, start_session, step_count, wait_step
+from tests.webui.pages import (
+    SpokenTeacher,
+    feedback_word,
+    session_of,
+    start_session,
+    step_count,
+    wait_step,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -47,31 +55,31 @@ def recorded(live_server, session_id: str, n: int):
 
 
 def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
-    live_server, browser_with_mic, open_page, microphone, words
+    live_server, browser_with_mic, open_page, microphone, words, tmp_path
 ):
+    import soundfile
+
+    quiet = tmp_path / "room.wav"  # a quiet room (-80 dBFS) for 2 s: never a word
+    noise = np.random.default_rng(0).standard_normal(32000) * 1e-4
+    soundfile.write(quiet, noise.astype("float32"), 16000, subtype="PCM_16")
     page, log = open_page(browser_with_mic, init_script=COUNT_MICROPHONE_OPENS, scene=False)
     session_id = start_session(page, modality="words", scene=False)
     time.sleep(0.5)
     assert page.evaluate("window.__microphoneOpens") == 0  # not asked before the person chooses
-    played = [feedback_word(session_of(live_server, session_id))]
-    microphone.play(words[played[0]])
+    teacher = SpokenTeacher(page, microphone, words, answers=3, quiet=quiet)
+    teacher.speak_for(session_of(live_server, session_id))
     page.get_by_label("Hands-free").check()  # the only input: from here on the page listens
-    for n in range(3):
-        wait_step(page, n + 1)
-        # The page waits for the robot's move before it opens the microphone again: the next
-        # word goes into the fake microphone now.
-        played.append(feedback_word(session_of(live_server, session_id)))
-        microphone.play(words[played[-1]])
-    page.wait_for_function("document.body.dataset.listening === 'true'")
+    wait_step(page, 3)
+    # Listening on to the quiet room posts nothing.
+    page.wait_for_function("window.__opened.length >= 4")
+    time.sleep(3.0)
+    assert step_count(page) == 3
     page.get_by_label("Hands-free").uncheck()
-    time.sleep(1.0)
-    answered = step_count(page)
-    assert answered in (3, 4)  # the fourth word may have been heard before the toggle went off
-    assert session_of(live_server, session_id)["step"] == answered
-    for n in range(3):
+    assert session_of(live_server, session_id)["step"] == 3
+    for n, word in enumerate(teacher.played):
         rec = recorded(live_server, session_id, n)
-        same = similarity(rec, read_wav(words[played[n]].read_bytes())[0])
-        other = similarity(rec, read_wav(words["no" if played[n] == "yes" else "yes"].read_bytes())[0])
+        same = similarity(rec, read_wav(words[word].read_bytes())[0])
+        other = similarity(rec, read_wav(words["no" if word == "yes" else "yes"].read_bytes())[0])
         assert same > 0.7 and same > other, f"step {n}: not the word played"
     assert page.evaluate("window.__microphoneOpens") >= 3
     # One AudioContext however often it listens (a browser allows only a few dozen at once).
