@@ -305,7 +305,7 @@ def load_command(args: argparse.Namespace) -> int:
             startups = []
             for _ in range(2):
                 proc, seconds = start_server(pathlib.Path(tmp) / "data", port, env=cache,
-                                             extra=extra)
+                                             extra=extra, timeout=600.0)
                 startups.append(seconds)
                 stop_server(proc)
             figures["startup_s"] = {"first": round(startups[0], 2), "later": round(startups[1], 2)}
