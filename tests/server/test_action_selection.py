@@ -69,3 +69,15 @@ def test_a_session_stored_without_an_action_selection_replays_and_goes_on_as_egr
             assert (old["action"], old["state"], old["belief"]) == (
                 twin["action"], twin["state"], twin["belief"])
         assert old["action_selection"] == "egreedy"
+
+
+def test_an_exported_session_imports_with_its_action_selection(client):
+    s = new_session(client, seed=5, action_selection="greedy")
+    s = answer(client, s, button="wrong").json()
+    data = client.get(f"/api/sessions/{s['id']}/export").content
+    r = client.post("/api/sessions/import", files={"archive": ("s.zip", data, "application/zip")})
+    assert r.status_code == 201, r.text
+    copy = r.json()
+    assert copy["action_selection"] == "greedy" and copy["belief"] == s["belief"]
+    assert answer(client, copy, button="correct").json()["action"] == \
+        answer(client, s, button="correct").json()["action"]
