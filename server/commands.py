@@ -1,16 +1,15 @@
-"""`parlance serve` (the product's main command) and `parlance bench server`."""
+"""`parlance serve` (the product's main command), and starting and stopping it as a child
+process (for the benchmarks in `server.bench_commands` and the tests)."""
 
 from __future__ import annotations
 
 import argparse
 import ipaddress
-import json
 import os
 import pathlib
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 
 from server.settings import LEARNER_MEMORY_BYTES
@@ -20,6 +19,8 @@ DEFAULT_WORKERS = 0
 
 
 def register(sub, bench) -> None:
+    from server import bench_commands  # it imports this module's process helpers
+
     serve = sub.add_parser(
         "serve", help="start the teaching server (web page, API and 3D scene)",
         description="Start Parlance: the teaching page and its API at http://HOST:PORT/ "
@@ -51,7 +52,7 @@ def register(sub, bench) -> None:
     )
     b.add_argument("--steps", type=int, default=300, help="answers to time (default: 300)")
     b.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
-    b.set_defaults(func=bench_command)
+    b.set_defaults(func=bench_commands.bench_command)
 
     load = bench.add_parser(
         "load", help="many teachers at once against a real `parlance serve`",
@@ -81,7 +82,7 @@ def register(sub, bench) -> None:
                       help="also time two start-ups: the first with an empty numba cache (as "
                       "after an install), then a later one")
     load.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
-    load.set_defaults(func=load_command)
+    load.set_defaults(func=bench_commands.load_command)
 
 
 def is_loopback(host: str) -> bool:
@@ -236,145 +237,3 @@ def stop_server(proc: subprocess.Popen) -> None:
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
-
-
-def bench_command(args: argparse.Namespace) -> int:
-    import httpx
-    import numpy as np
-
-    from server.scripted import ScriptedTeacher
-    from speech.database import SpeechDatabase, shipped_database_dir
-
-    database = SpeechDatabase(shipped_database_dir())
-    with tempfile.TemporaryDirectory(prefix="parlance-bench-") as tmp:
-        port = free_port()
-        proc, startup = start_server(pathlib.Path(tmp), port)
-        try:
-            with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60.0) as client:
-                goal = 17
-                session = client.post("/api/sessions", json={
-                    "frame": "feedback", "modality": "words", "seed": 0, "secret_goal": goal,
-                }).raise_for_status().json()
-                teacher = ScriptedTeacher(client, "feedback", goal, database=database, seed=0)
-                lesson = teacher.teach(session, until=None, max_steps=args.steps)
-        finally:
-            stop_server(proc)
-    ms = np.array(lesson.seconds) * 1000.0
-    figures = {
-        "steps": len(ms),
-        "p50_ms": round(float(np.median(ms)), 2),
-        "p95_ms": round(float(np.percentile(ms, 95)), 2),
-        "max_ms": round(float(ms.max()), 2),
-        "last50_p95_ms": round(float(np.percentile(ms[-50:], 95)), 2),
-        "startup_s": round(startup, 3),
-        "final_confidence": round(float(lesson.last["belief"]["confidence"]), 4),
-        "final_secret_p": round(float(lesson.last["secret_p"]), 4),
-        "cpus": os.cpu_count(),
-    }
-    print(f"parlance bench server: {figures['steps']} answers through the HTTP API "
-          "(feedback frame, words, recordings from the shipped speech database)")
-    print(f"  instruction POST -> response: median {figures['p50_ms']:.1f} ms, "
-          f"p95 {figures['p95_ms']:.1f} ms (target <= 150 ms), max {figures['max_ms']:.1f} ms, "
-          f"p95 of the last 50 {figures['last50_p95_ms']:.1f} ms")
-    print(f"  start-up until /api/config answers: {figures['startup_s']:.2f} s (target <= 10 s)")
-    print(f"  after {figures['steps']} steps: confidence {figures['final_confidence']:.3f}, "
-          f"p(secret goal) {figures['final_secret_p']:.3f}")
-    if args.json:
-        args.json.write_text(json.dumps(figures, indent=2) + "\n")
-    return 0
-
-
-def load_command(args: argparse.Namespace) -> int:
-    """`parlance bench load`: see `server.loadbench`."""
-    from server.loadbench import load_average, memory_of, run_load, store_sessions
-    from speech.database import SpeechDatabase, shipped_database_dir
-
-    if min(args.teachers, args.saturation_clients, args.repeat) < 1 or args.seconds <= 0 \
-            or args.saturation_seconds <= 0 or args.think < 0 or args.stored < 0:
-        print("parlance bench load: counts must be at least 1 and times positive",
-              file=sys.stderr)
-        return 2
-    database = SpeechDatabase(shipped_database_dir())
-    figures: dict = {"cpus": os.cpu_count(), "workers": args.workers,
-                     "load_before": load_average()}
-    extra = ("--no-scene", "--workers", str(args.workers))
-    with tempfile.TemporaryDirectory(prefix="parlance-load-") as tmp:
-        port = free_port()
-        if args.startup:  # a first start with an empty numba cache (as after an install)
-            cache = {"NUMBA_CACHE_DIR": str(pathlib.Path(tmp) / "numba-cache")}
-            startups = []
-            for _ in range(2):
-                proc, seconds = start_server(pathlib.Path(tmp) / "data", port, env=cache,
-                                             extra=extra, timeout=600.0)
-                startups.append(seconds)
-                stop_server(proc)
-            figures["startup_s"] = {"first": round(startups[0], 2), "later": round(startups[1], 2)}
-        proc, figures["ready_s"] = start_server(pathlib.Path(tmp) / "data", port, extra=extra)
-        base = f"http://127.0.0.1:{port}"
-        try:
-            figures["load"] = _median_runs([
-                run_load(base, database, teachers=args.teachers, think=args.think,
-                         seconds=args.seconds, seed=r) for r in range(args.repeat)])
-            figures["saturation"] = _median_runs([
-                run_load(base, database, teachers=args.saturation_clients, think=0.0,
-                         seconds=args.saturation_seconds, seed=100 + r)
-                for r in range(args.repeat)])
-            figures["memory"] = memory_of(proc.pid)
-            if args.stored:
-                store_sessions(base, database, sessions=args.stored, steps=args.stored_steps,
-                               seed=7)
-                figures["stored"] = {"sessions": args.stored, "steps": args.stored_steps}
-                figures["load_with_stored"] = _median_runs([
-                    run_load(base, database, teachers=args.teachers, think=args.think,
-                             seconds=args.seconds, seed=200 + r) for r in range(args.repeat)])
-                figures["memory_with_stored"] = memory_of(proc.pid)
-        finally:
-            stop_server(proc)
-    figures["load_after"] = load_average()
-    _print_load(figures, args)
-    if args.json:
-        args.json.write_text(json.dumps(figures, indent=2) + "\n")
-    return 0
-
-
-def _median_runs(runs: list[dict]) -> dict:
-    """The median over repeated runs of every number (nested), and the runs themselves."""
-    import numpy as np
-
-    def merge(values):
-        first = values[0]
-        if isinstance(first, dict):
-            return {k: merge([v[k] for v in values]) for k in first}
-        if isinstance(first, (int, float)) and not isinstance(first, bool):
-            return round(float(np.median(values)), 2)
-        return first
-
-    return {**merge(runs), "runs": runs}
-
-
-def _print_load(f: dict, args: argparse.Namespace) -> None:
-    def line(name: str, run: dict) -> None:
-        print(f"  {name}: p50 {run.get('p50_ms', 0):.0f} ms, p95 {run.get('p95_ms', 0):.0f} ms, "
-              f"p99 {run.get('p99_ms', 0):.0f} ms, errors {run['errors']:.0f}, "
-              f"offered {run['offered_per_s'] or 0:.1f}/s, achieved {run['achieved_per_s']:.1f}/s "
-              f"({run['answers']:.0f} answers in {run['wall_s']:.0f} s)")
-
-    print(f"parlance bench load: {args.teachers} teachers, words, think {args.think:g} s, "
-          f"{args.seconds:g} s runs, --workers {args.workers}, median of {args.repeat} (load average before "
-          f"{f['load_before']}, after {f['load_after']}, {f['cpus']} CPUs)")
-    line("teachers", f["load"])
-    where = f["load"].get("where", {})
-    if where:
-        print("  where a step's time goes (median ms): " + ", ".join(
-            f"{k} {v['median_ms']:.1f}" for k, v in where.items()))
-    sat = f["saturation"]
-    print(f"  saturation, {args.saturation_clients} clients without pause: "
-          f"{sat['achieved_per_s']:.1f} answers/s (p50 {sat.get('p50_ms', 0):.0f} ms, "
-          f"errors {sat['errors']:.0f})")
-    print(f"  server memory (with its worker processes): {f['memory']}")
-    if "load_with_stored" in f:
-        line(f"with {args.stored} stored sessions", f["load_with_stored"])
-        print(f"  server memory with them: {f['memory_with_stored']}")
-    if "startup_s" in f:
-        print(f"  start-up until /api/config answers: first {f['startup_s']['first']:.1f} s "
-              f"(empty numba cache), later {f['startup_s']['later']:.1f} s")
