@@ -13,7 +13,8 @@ from sessions.errors import (
     StepConflict, StepNotFound, StoreUnusable,
 )
 from sessions.records import NewStep, Pending, SessionRecord, StepRecord
-from sessions.store import SCHEMA_VERSION, SessionStore
+from sessions.schema import SCHEMA_VERSION
+from sessions.store import SessionStore
 
 __all__ = [
     "ArchiveError", "ModelNotFound", "NoRecording", "NothingToUndo", "SessionError", "SessionNotFound",

@@ -5,9 +5,7 @@ returns, so whatever the server acknowledged survives the process being killed a
 Answering a step is a compare-and-set on the session's step counter inside that transaction:
 of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
 
-The schema version lives in SQLite's ``user_version``; a file written by a newer Parlance is
-refused rather than misread, and a file of an older schema is migrated in place, in one
-transaction (`_MIGRATIONS`), the first time it is opened.
+Opening checks the file and creates or migrates its schema (`sessions.schema`).
 """
 
 from __future__ import annotations
@@ -29,60 +27,9 @@ from sessions.errors import (
     StepNotFound, StoreUnusable,
 )
 from sessions.records import NewStep, Pending, SessionRecord, StepRecord
-
-SCHEMA_VERSION = 2
-DATABASE_NAME = "parlance.sqlite3"
-
-_SCHEMA = """
-CREATE TABLE instruction_models (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    source_session TEXT,            -- the session it was learnt in (may since be deleted)
-    goal INTEGER,                   -- the hypothesis it belongs to
-    frame TEXT NOT NULL,
-    model TEXT NOT NULL,            -- JSON, ReusedModel.to_dict()
-    created REAL NOT NULL
-);
-CREATE TABLE sessions (
-    id TEXT PRIMARY KEY,
-    name TEXT NOT NULL,
-    frame TEXT NOT NULL,
-    modality TEXT NOT NULL,
-    seed INTEGER NOT NULL,
-    start_state INTEGER NOT NULL,
-    secret_goal INTEGER,
-    reused_from TEXT,
-    reused_model_id INTEGER REFERENCES instruction_models(id),
-    step INTEGER NOT NULL,          -- answered steps, also the number of the pending step
-    previous_state INTEGER NOT NULL,
-    action INTEGER NOT NULL,
-    state INTEGER NOT NULL,
-    shows INTEGER NOT NULL DEFAULT 0,
-    created REAL NOT NULL,
-    updated REAL NOT NULL,
-    action_selection TEXT           -- the robot's strategy, NULL (schema 1) means "egreedy"
-);
-CREATE TABLE steps (
-    session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
-    n INTEGER NOT NULL,
-    previous_state INTEGER NOT NULL,
-    action INTEGER NOT NULL,
-    state INTEGER NOT NULL,
-    button TEXT,
-    signal BLOB,                    -- float64 little-endian, 20 values
-    audio BLOB,                     -- the recording exactly as uploaded
-    audio_type TEXT,
-    time REAL NOT NULL,
-    confidence REAL NOT NULL,
-    secret_p REAL,
-    PRIMARY KEY (session_id, n)
-);
-"""
-
-_MIGRATIONS = {
-    # from schema 1: the robot's action selection per session (absent before: "egreedy")
-    1: ("ALTER TABLE sessions ADD COLUMN action_selection TEXT",),
-}
-"""Statements that take a file from schema ``version`` to ``version + 1``."""
+from sessions.schema import (
+    DATABASE_NAME, advice, check_usable, set_up, transaction,
+)
 
 _SESSION_COLUMNS = (
     "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
@@ -111,7 +58,7 @@ class SessionStore:
         """Open (creating or migrating) the file. A damaged file, a directory that cannot be
         written and a full disk raise `StoreUnusable` naming the path and what to do; a file
         that is refused is not written to."""
-        self._check_usable()
+        check_usable(self.data_dir, self.path)
         try:
             conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
         except sqlite3.Error as exc:
@@ -119,64 +66,14 @@ class SessionStore:
                                 "directory exists and can be written, or use another "
                                 "--data-dir.") from exc
         try:
-            self._set_up(conn)
+            set_up(conn, self.path)
         except BaseException as exc:
             conn.close()
             if isinstance(exc, sqlite3.Error) and not isinstance(exc, SessionError):
-                raise StoreUnusable(_advice(self.path, exc)) from exc
+                raise StoreUnusable(advice(self.path, exc)) from exc
             raise
         self._conn = conn
         return self
-
-    def _check_usable(self) -> None:
-        """Refuse, without writing a byte to it, a file that is not an intact SQLite database,
-        and a data directory where nothing can be written."""
-        try:
-            self.data_dir.mkdir(parents=True, exist_ok=True)
-            probe = self.data_dir / f".parlance-write-test-{os.getpid()}"
-            probe.write_bytes(b"")
-            probe.unlink()
-        except OSError as exc:
-            raise StoreUnusable(
-                f"Cannot write to the data directory {self.data_dir} ({exc.strerror or exc}). "
-                "Give this user write permission there, free some disk space, or start with "
-                "--data-dir pointing to a writable directory."
-            ) from exc
-        if not self.path.exists():
-            return
-        try:
-            # immutable: read the main file only, creating no -wal or -shm beside it
-            ro = sqlite3.connect(f"file:{self.path}?mode=ro&immutable=1", uri=True)
-            try:
-                result = ro.execute("PRAGMA quick_check").fetchone()[0]
-            finally:
-                ro.close()
-        except sqlite3.Error as exc:
-            raise StoreUnusable(_damaged(self.path, str(exc))) from exc
-        if result != "ok":
-            raise StoreUnusable(_damaged(self.path, result))
-
-    def _set_up(self, conn: sqlite3.Connection) -> None:
-        conn.execute("PRAGMA journal_mode=WAL")
-        conn.execute("PRAGMA synchronous=FULL")
-        conn.execute("PRAGMA foreign_keys=ON")
-        conn.execute("PRAGMA busy_timeout=5000")
-        version = conn.execute("PRAGMA user_version").fetchone()[0]
-        if version == 0:
-            with _transaction(conn):
-                if conn.execute("PRAGMA user_version").fetchone()[0] == 0:
-                    for statement in _SCHEMA.split(";"):
-                        if statement.strip():
-                            conn.execute(statement)
-                    conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
-        elif version > SCHEMA_VERSION:
-            raise SessionError(
-                f"The sessions in {self.path} were written by a newer Parlance (schema "
-                f"{version}, this one reads {SCHEMA_VERSION}); upgrade Parlance or use another "
-                "--data-dir."
-            )
-        elif version < SCHEMA_VERSION:
-            _migrate(conn)
 
     def close(self) -> None:
         with self._lock:
@@ -206,10 +103,10 @@ class SessionStore:
         """One transaction; a full disk (or a file gone bad meanwhile) becomes `StoreUnusable`
         and the transaction is rolled back, so nothing of it is stored."""
         try:
-            with self._lock, _transaction(self._db) as conn:
+            with self._lock, transaction(self._db) as conn:
                 yield conn
         except sqlite3.Error as exc:
-            raise StoreUnusable(_advice(self.path, exc)) from exc
+            raise StoreUnusable(advice(self.path, exc)) from exc
 
     # --- sessions -------------------------------------------------------------------------
 
@@ -464,51 +361,6 @@ class SessionStore:
         if row is None:
             raise SessionNotFound(session_id)
         raise StepConflict(session_id, expected=int(row[0]), given=int(given))
-
-
-@contextmanager
-def _transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
-    """BEGIN IMMEDIATE ... COMMIT, or ROLLBACK on any exception (autocommit connection)."""
-    conn.execute("BEGIN IMMEDIATE")
-    try:
-        yield conn
-        conn.execute("COMMIT")
-    except BaseException:
-        if conn.in_transaction:  # SQLite itself rolls back on some errors (a full disk)
-            conn.execute("ROLLBACK")
-        raise
-
-
-def _damaged(path: pathlib.Path, reason: str) -> str:
-    return (f"The sessions file {path} is damaged ({reason}); nothing was changed in it. "
-            "Restore it from a backup, or move it away to start with no sessions (or start "
-            "with another --data-dir).")
-
-
-def _advice(path: pathlib.Path, exc: sqlite3.Error) -> str:
-    """A sentence for an SQLite error: what it means for the person and what to do."""
-    text = str(exc)
-    if "full" in text:
-        return (f"The disk holding {path} is full, so nothing more can be stored; this answer "
-                "was not saved. Free some disk space and answer again.")
-    if "readonly" in text or "read-only" in text:
-        return (f"{path} cannot be written ({text}). Give this user write permission on it "
-                "and its directory, or use another --data-dir.")
-    if "malformed" in text or "not a database" in text:
-        return _damaged(path, text)
-    return f"The sessions file {path} cannot be used ({text})."
-
-
-def _migrate(conn: sqlite3.Connection) -> None:
-    """Bring an older schema up to `SCHEMA_VERSION`, one version at a time, in one transaction
-    (a crash half-way leaves the file as it was)."""
-    with _transaction(conn):
-        version = conn.execute("PRAGMA user_version").fetchone()[0]
-        while version < SCHEMA_VERSION:
-            for statement in _MIGRATIONS[version]:
-                conn.execute(statement)
-            version += 1
-        conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
 
 
 def _opt_int(value) -> int | None:

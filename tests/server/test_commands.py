@@ -1,5 +1,5 @@
-"""`parlance serve` and `parlance bench server` (server/commands.py), and the scene wiring of
-the app's lifespan (server/app.py)."""
+"""`parlance serve` and the benchmarks `parlance bench server` and `load` (server/commands.py,
+server/bench_commands.py), and the scene wiring of the app's lifespan (server/app.py)."""
 
 from __future__ import annotations
 

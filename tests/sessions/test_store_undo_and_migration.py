@@ -1,4 +1,5 @@
-"""Withdrawing the latest answer, and opening a file of the previous schema (sessions/store.py)."""
+"""Withdrawing the latest answer (sessions/store.py), and opening a file of the previous schema
+(sessions/schema.py)."""
 
 from __future__ import annotations
 
@@ -96,11 +97,11 @@ def test_a_schema_1_file_is_migrated_in_place_and_its_sessions_read_as_before(tm
 
 
 def test_a_failed_migration_leaves_the_file_as_it_was(tmp_path, monkeypatch):
-    from sessions import store as store_module
+    from sessions import schema
 
     data = tmp_path / "data"
     _schema_1_file(data)
-    monkeypatch.setitem(store_module._MIGRATIONS, 1,
+    monkeypatch.setitem(schema.MIGRATIONS, 1,
                         ("ALTER TABLE sessions ADD COLUMN action_selection TEXT", "NOT SQL"))
     with pytest.raises(StoreUnusable, match="parlance.sqlite3"):
         SessionStore(data).open()
