@@ -1,6 +1,7 @@
 """How many answers the learner needs with each front-end, per speaker of the development set.
 
-    python scripts/speech_learning.py [--frame guidance] [--runs 8] [--iterations 150] [--out FILE]
+    python scripts/speech_learning.py [--frame guidance] [--words-per-meaning 1] [--runs 8]
+                                      [--iterations 150] [--speakers A,B] [--out FILE]
 
 For each speaker (and the shipped espeak database) and each front-end setting (default,
 paper), `learner.simulation.simulate_runs` with the default learner (Gaussian model, one word
@@ -34,18 +35,23 @@ def main() -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frame", choices=("feedback", "guidance"), default="guidance")
+    parser.add_argument("--words-per-meaning", type=int, default=1)
     parser.add_argument("--runs", type=int, default=8)
     parser.add_argument("--iterations", type=int, default=150)
     parser.add_argument("--settings", default="default,paper")
+    parser.add_argument("--speakers", help="comma-separated subset (default: all, and espeak)")
     parser.add_argument("--out", type=pathlib.Path)
     args = parser.parse_args()
     speakers = {p.name: p for p in sorted(default_out().iterdir()) if p.is_dir()}
     speakers["espeak"] = shipped_database_dir()
+    if args.speakers:
+        speakers = {name: speakers[name] for name in args.speakers.split(",")}
     from learner.agent import LearnerConfig
 
-    config = RunConfig(LearnerConfig(frame=args.frame), iterations=args.iterations)
+    config = RunConfig(LearnerConfig(frame=args.frame), iterations=args.iterations,
+                       words_per_meaning=args.words_per_meaning)
     results = {"command": " ".join(["python", "scripts/speech_learning.py", *sys.argv[1:]]),
-               "frame": args.frame, "runs": args.runs, "iterations": args.iterations, "speakers": {}}
+               "frame": args.frame, "words_per_meaning": args.words_per_meaning, "runs": args.runs, "iterations": args.iterations, "speakers": {}}
     settings = args.settings.split(",")
     print(f"{'speaker':12s} " + " ".join(f"{s + ': median to q>0.9 (reached)':>36s}" for s in settings))
     for name, path in speakers.items():
