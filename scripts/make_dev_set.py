@@ -72,7 +72,10 @@ def fetch(package: str, cache: pathlib.Path) -> pathlib.Path:
         return target
     debs.mkdir(parents=True, exist_ok=True)
     if not list(debs.glob(f"{package}_*.deb")):
-        subprocess.run(["apt-get", "download", package], cwd=debs, check=True, capture_output=True)
+        result = subprocess.run(["apt-get", "download", package], cwd=debs, capture_output=True, text=True)
+        if result.returncode:
+            raise SystemExit(f"apt-get download {package} failed ({result.stderr.strip()}); "
+                             "are the package lists there (apt-get update)?")
     (deb,) = debs.glob(f"{package}_*.deb")
     partial = target.with_name(target.name + ".partial")
     shutil.rmtree(partial, ignore_errors=True)
