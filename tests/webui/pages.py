@@ -53,8 +53,11 @@ def step_count(page) -> int:
 
 
 def wait_step(page, n: int) -> None:
+    """Until the page shows ``n`` answered steps and has finished the answer (it takes the next
+    one: undo is enabled again once it is no longer busy)."""
     page.wait_for_function(
-        f"document.querySelector('[data-testid=step-count]').textContent === '{n}'"
+        f"(document.querySelector('[data-testid=step-count]').textContent === '{n}'"
+        " && (!document.getElementById('undo').disabled || " + str(n) + " === 0))"
         " || !document.getElementById('error').hidden"
     )
     assert page.locator("#error").is_hidden(), page.locator("#error-text").inner_text()
