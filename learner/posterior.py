@@ -248,7 +248,9 @@ class TaskPosterior:
         total = counts.sum(axis=2, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             agreement = np.where(total > 1e-12, counts / total, 1.0 / M)
-        return agreement[self.class_of]    # -- equivalence classes --------------------------------------------------------------------
+        return agreement[self.class_of]
+
+    # -- equivalence classes --------------------------------------------------------------------
 
     def _split_classes(self, codes: np.ndarray) -> None:
         key = self.class_of * self.frame.n_codes + codes
