@@ -44,6 +44,10 @@ document.addEventListener("DOMContentLoaded", () => {
     if (count.textContent !== last) window.__answered.push(performance.now());
     last = count.textContent;
   }).observe(count, { childList: true, characterData: true, subtree: true });
+  window.__meterLive = 0; // chunks the level meter showed while recording or listening
+  const meter = document.getElementById("meter-bar");
+  new MutationObserver(() => { if (parseFloat(meter.style.width) > 2) window.__meterLive += 1; })
+    .observe(meter, { attributes: true, attributeFilter: ["style"] });
 });
 """
 
@@ -82,6 +86,7 @@ def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
         other = similarity(rec, read_wav(words["no" if word == "yes" else "yes"].read_bytes())[0])
         assert same > 0.7 and same > other, f"step {n}: not the word played"
     assert page.evaluate("window.__microphoneOpens") >= 3
+    assert page.evaluate("window.__meterLive") > 0  # the level meter shows what it hears
     # One AudioContext however often it listens (a browser allows only a few dozen at once).
     assert page.evaluate("window.__audioContexts") == 1
     # It listens again only once the robot's move is over (not while the arm moves).
