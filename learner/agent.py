@@ -28,6 +28,12 @@ class LearnerConfig:
     use_words: bool = True             # False: the learner ignores words (buttons only)
     use_buttons: bool = True           # False: the learner ignores buttons (words only)
     adapt_reused: bool = False         # keep adapting a reused model on the new task
+    null: bool = True                  # the null hypothesis "signals carry no meaning" (I can't tell yet)
+    null_prior: float = 0.5            # prior probability that the signals mean nothing
+    em_start: str = "unambiguous"      # theta^0 from the "unambiguous" steps only | "z" (Algorithm 2)
+    em_max_iter: int = 5               # EM's cap on iterations per step
+    em_tol: float = 1e-3               # EM stops when no score moves by more (nats)
+    em_warm_start: bool = False        # also try the previous step's EM weights (Gaussian)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -54,7 +60,8 @@ class Learner:
         self.posterior_ = TaskPosterior(
             self.optimal, self.frame, classifier=config.classifier, em=config.em,
             score=config.score, alpha=config.alpha, button_error=config.button_error,
-            known=known, fixed=fixed)
+            known=known, fixed=fixed, null=config.null, null_prior=config.null_prior, start=config.em_start,
+            max_iter=config.em_max_iter, tol=config.em_tol, warm_start=config.em_warm_start)
 
     @property
     def n_steps(self) -> int:
@@ -86,7 +93,7 @@ class Learner:
     def unknown_probability(self) -> float:
         """The belief's mass on no task at all ("I can't tell yet"): what the 624 tasks' masses
         leave of 1."""
-        return float(max(0.0, 1.0 - self.posterior().sum()))
+        return self.posterior_.null_probability()
 
     def best_goal(self) -> int:
         return int(np.argmax(self.posterior()))
@@ -96,10 +103,14 @@ class Learner:
                               belief=self.posterior_)
 
     def step_meanings(self, goal: int | None = None) -> np.ndarray:
-        """p(meaning | step) under one hypothesis (default: the most likely), (steps, meanings)."""
+        """p(meaning | step), (steps, meanings): what the robot believes each answer meant, the
+        mixture over hypotheses weighted by their posterior (near uniform until it knows the
+        words); with ``goal``, under that one hypothesis."""
         if self.n_steps == 0:
             return np.zeros((0, len(self.frame.meanings)))
-        return self.posterior_.hypothesis_fit(self.best_goal() if goal is None else goal)[1]
+        if goal is None:
+            return self.posterior_.meaning_probabilities()
+        return self.posterior_.hypothesis_fit(goal)[1]
 
     def reusable_model(self, goal: int | None = None) -> ReusedModel:
         """Freeze the instruction model of one hypothesis (default: the most likely)."""
@@ -108,7 +119,7 @@ class Learner:
             raise ValueError("the teacher spoke no word in this session, so there is nothing to reuse")
         steps = [i for i, _ in tp.observed]
         X = np.stack([x for _, x in tp.observed])
-        W = self.step_meanings(goal)[steps]
+        W = self.step_meanings(self.best_goal() if goal is None else goal)[steps]
         earlier = tp.fixed if tp.fixed is not None else (
             (tp.known.signals, tp.known.weights) if tp.known is not None else None)
         if earlier is not None:  # a chain of reuses keeps every session's words

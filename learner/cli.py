@@ -56,6 +56,8 @@ def _source(args):
 
 
 def _simulate(args) -> int:
+    import numpy as np
+
     from learner.agent import LearnerConfig
     from learner.simulation import RunConfig, simulate_runs, summarise
 
@@ -87,6 +89,8 @@ def _simulate(args) -> int:
         print(f"  iterations until q(goal) > {level}: median {med if med is not None else f'> {args.iterations}'}"
               f" ({reached}/{args.runs} runs got there)")
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
+    print(f"  \"I can't tell yet\" (signals carry no meaning) at the end: "
+          f"{np.mean([r.q_unknown[-1] for r in results]):.3f} on average")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
@@ -94,6 +98,9 @@ def _simulate(args) -> int:
                                   "skipped": [s.as_json() for s in skipped]},
                        "summary": summary,
                        "q_true": [r.q_true.tolist() for r in results],
+                       "q_top": [r.q_top.tolist() for r in results],
+                       "top_goal": [r.top_goal.tolist() for r in results],
+                       "q_unknown": [r.q_unknown.tolist() for r in results],
                        "goals": [r.goal for r in results], "starts": [r.start for r in results]},
                       f, indent=1)
     return 0

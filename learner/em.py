@@ -25,13 +25,20 @@ def normalise(z: np.ndarray) -> np.ndarray:
     return z / z.sum(axis=-1, keepdims=True)
 
 
-def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-3,
-           max_iter: int = 5, n_fixed: int = 0, init: np.ndarray | None = None):
-    """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M).
+def unambiguous_rows(z: np.ndarray) -> np.ndarray:
+    """The steps whose z names one meaning (over half the mass): see learner.engines.common."""
+    return normalise(z).max(axis=1) > 0.5
 
-    ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` starts from
-    z normalised or, when it scores better, from the weights ``init``, then alternates E and M steps until the log
-    evidence changes by less than ``tol``, at most ``max_iter`` times.
+
+def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-3,
+           max_iter: int = 5, n_fixed: int = 0, init: np.ndarray | None = None,
+           start: str = "z"):
+    """Fit ``model`` to signals ``X`` (n, D) given meaning priors ``z`` (n, M) (Algorithm 1).
+
+    ``em="none"`` is the paper's one step: theta fitted once from z. ``em="full"`` fits theta^0
+    on z normalised (``start="z"``) or on its unambiguous rows only (``start="unambiguous"``), or,
+    when it scores better, on the weights ``init``, then alternates E (Eq. 3) and M (Eq. 4)
+    steps until the penalised log evidence changes by less than ``tol``, at most ``max_iter`` times.
 
     The first ``n_fixed`` rows are labelled data (a reused session's): the model is fitted on
     them too, but their weights stay as given and they are not scored.
@@ -44,19 +51,24 @@ def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1
     fixed_w, X_new = z[:n_fixed], X[n_fixed:]
     with np.errstate(divide="ignore"):
         log_z = np.log(z[n_fixed:])
-    starts = [normalise(z[n_fixed:])]
+    first = normalise(z[n_fixed:])
+    starts = [first]
     if init is not None and em == "full":
         starts.append(np.asarray(init, float))
     best = None
     for w in starts:  # keep the start of highest penalised evidence (the first on ties)
-        model.fit(X, np.vstack([fixed_w, w]))
+        fit_w = w
+        if w is first and em == "full" and start == "unambiguous":
+            fit_w = w * unambiguous_rows(w)[:, None]
+        model.fit(X, np.vstack([fixed_w, fit_w]))
         ll = model.log_likelihood(X_new)
         score = log_evidence(ll, log_z) + model.log_prior()
         if best is None or score > best[2]:
             best = (w, ll, score)
     w, ll, score = best
     if len(starts) > 1 and w is not starts[-1]:
-        model.fit(X, np.vstack([fixed_w, w]))
+        model.fit(X, np.vstack([fixed_w, w * unambiguous_rows(w)[:, None]
+                                if start == "unambiguous" and w is first else w]))
     if em == "full":
         for _ in range(max_iter):
             w = e_step(ll, log_z)

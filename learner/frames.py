@@ -42,7 +42,8 @@ class Frame:
         return bits @ (1 << np.arange(bits.shape[1]))
 
     def code_table(self, alpha: float) -> np.ndarray:
-        """z for every code, shape (n_codes, meanings): row ``c`` is p(meaning | code c)."""
+        """z for every code, shape (n_codes, meanings): row ``c`` is p(meaning | code c), the
+        z_ij of Eq. 2 (feedback) and Eq. 5 (guidance)."""
         if self.name == "feedback":
             # code 1: the action is optimal.
             return np.array([[alpha, 1.0 - alpha], [1.0 - alpha, alpha]])

@@ -1,34 +1,38 @@
-"""The task posterior (Algorithm 2), vectorised over all task hypotheses.
+"""The task posterior (Algorithm 2): its bookkeeping over all task hypotheses, and the null.
 
 For every hypothesis xi_k the learner labels the past steps with the meanings xi_k implies
 (z, :mod:`learner.frames`), fits an instruction model to the signals under those labels
-(Algorithm 1, by EM) and scores how well it explains them:
+(Algorithm 1, by EM: :mod:`learner.engines`) and scores how well it explains them:
 
     L_k = prod_i sum_j p(n_i | j, theta_k) p(d_i | j) z_ij^k        (Eq. 2, 5 and 6)
 
-q is L normalised over hypotheses. Two scores are offered:
+**The null hypothesis.** Every task hypothesis comes in two versions: the learnt signals mean
+something (the score above), or they mean nothing (one Gaussian for every learnt signal; known
+buttons and a frozen reused model keep their meaning). The prior is ``null_prior`` (1/2) on
+"they mean nothing", uniform over tasks within each; q(xi) sums both versions, and the mass of
+"they mean nothing" is what the robot reports as "I can't tell yet". Without it, with words
+that all sound the same the luckiest labelling of the noise could take q above 0.9
+(docs/design.md). A task's instruction model has (M - 1) D more parameters than the one
+Gaussian and, fitted by EM, they always explain some noise: the "mean something" score carries
+the Schwarz (BIC) penalty 1/2 k log n for them. It is the same for every task, so it changes
+nothing between tasks. ``null=False`` gives the paper's q.
+
+Two scores are offered:
 
 * ``"batch"`` (the paper's, the default): theta_k is fitted on all steps, which then score it.
 * ``"prequential"``: each signal is scored by the model fitted on the signals *before* it, so
-  a hypothesis gains only by predicting what it has not seen yet. It cannot reward
-  overfitting and, as it needs only each model's running sufficient statistics, a step costs
-  the same however long the history. It uses one-step (non-EM) Gaussian models.
+  a hypothesis gains only by predicting what it has not seen yet (it needs no penalty). It
+  needs only each model's running sufficient statistics, so a step costs the same however long
+  the history. It uses one-step (non-EM) Gaussian models.
 
-EM starts each step from z (theta^0 fitted on the meanings the hypothesis implies, as in
-Algorithm 2) and stops when no score changes by more than ``tol`` = 0.001 nats, or after
-``max_iter`` = 5 iterations. ``warm_start=True`` also tries, for the Gaussian, the weights
-each hypothesis ended the previous step with and keeps the better start: it converges faster
-for the taught task but also keeps wrong hypotheses in optima found early, and over 10 runs
-of each of three heavy cases (docs/design.md) it did worse than z alone. With it, EM runs at
-every step, so that the state stays a function of the steps alone and a replay reproduces it.
+EM (Eq. 3, 4) runs each step from theta^0 (``start``: fitted on z as Algorithm 2 says, or on
+the steps whose z names one meaning) and stops when no score changes by more than ``tol``, or
+after ``max_iter`` iterations. ``warm_start=True`` also tries, for the Gaussian, the weights each
+hypothesis ended the previous step with and keeps the better start; then EM runs at every step,
+so that the state stays a function of the steps alone and a replay reproduces it.
 
 Speed comes from equivalence classes (II-C): hypotheses whose codes (the label patterns
-they imply) agree on every step so far share one model; classes only ever split. The
-Gaussians of all classes are fitted and evaluated at once, so one EM iteration is two matrix
-products: with a tied covariance (the default) over the signals themselves, otherwise over
-their quadratic features (:mod:`learner.linalg`). Arrays are laid out (classes, meanings,
-signals).
-
+they imply) agree on every step so far share one model; classes only ever split.
 :class:`learner.reference.ReferencePosterior` is the plain loop over hypotheses that this
 must agree with.
 """
@@ -39,19 +43,36 @@ import numpy as np
 
 from learner import linalg
 from learner.em import e_step, fit_em, normalise
+from learner.engines import discriminative, gaussian
+from learner.engines.common import logsumexp_meanings
 from learner.frames import Frame, known_signal_likelihood
-from learner.models import GaussianModel, gaussian_log_prior, gaussian_params, gaussian_prior, make_model
+from learner.models import GaussianModel, gaussian_params, gaussian_prior, make_model
 
 SCORES = ("batch", "prequential")
 EM_OPTIONS = ("full", "none")
 
 
-def logsumexp_meanings(a: np.ndarray) -> np.ndarray:
-    """logsumexp over axis 1 (meanings) of a (classes, meanings, signals) array."""
-    m = a.max(axis=1)
-    safe = np.where(np.isfinite(m), m, 0.0)
-    with np.errstate(divide="ignore"):
-        return np.log(np.exp(a - safe[:, None, :]).sum(axis=1)) + safe
+def extra_parameters(classifier: str, n_meanings: int, dim: int, tied: bool = True) -> int:
+    """How many more parameters a task's instruction model has than the null's one model."""
+    if classifier != "gaussian":
+        return (n_meanings - 1) * (dim + 1)           # a weight vector and bias per extra meaning
+    per_meaning = dim if tied else dim + dim * (dim + 1) // 2
+    return (n_meanings - 1) * per_meaning
+
+
+def null_penalty(classifier: str, n_meanings: int, dim: int, n_signals: int, tied: bool = True,
+                 n_fixed: int = 0) -> float:
+    """The Schwarz (BIC) penalty 1/2 k log n of a task's k extra parameters, in nats.
+
+    With a reused session's ``n_fixed`` labelled signals the parameters are mostly known before
+    the new signals arrive, and what the new ones pay is the Occam factor of what they add:
+    1/2 k log((n_fixed + n) / n_fixed)."""
+    if n_signals < 1:
+        return 0.0
+    k = extra_parameters(classifier, n_meanings, dim, tied)
+    if n_fixed:
+        return 0.5 * k * np.log((n_fixed + n_signals) / n_fixed)
+    return 0.5 * k * np.log(n_signals)
 
 
 class _Columns:
@@ -78,7 +99,7 @@ class _Columns:
 
 
 class TaskPosterior:
-    """Algorithm 2 over ``optimal.shape[0]`` hypotheses (one per goal state).
+    """Algorithm 2 over ``optimal.shape[0]`` hypotheses (one per goal state), and the null.
 
     ``known`` is a frozen instruction model whose p(n | z) acts as a known signal source (reuse
     without adaptation, III-B.5): words are then interpreted, not learnt. ``fixed`` is
@@ -90,11 +111,14 @@ class TaskPosterior:
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
-                 max_iter: int = 5, warm_start: bool = False):
+                 max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
+                 null_prior: float = 0.5):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
             raise ValueError(f"unknown score '{score}': use 'batch' or 'prequential'")
+        if start not in gaussian.STARTS:
+            raise ValueError(f"unknown EM start '{start}': use {' or '.join(gaussian.STARTS)}")
         if not 0.0 <= alpha < 0.5:
             raise ValueError(f"alpha must be in [0, 0.5), got {alpha}")
         if not 0.0 <= button_error < 0.5:
@@ -103,12 +127,17 @@ class TaskPosterior:
             raise ValueError("the prequential score is defined for the Gaussian model with em='none'")
         if known is not None and fixed is not None:
             raise ValueError("a reused model is either frozen (known) or adapted (fixed), not both")
+        if max_iter < 0:
+            raise ValueError(f"max_iter must be at least 0, got {max_iter}")
+        if not 0.0 < null_prior < 1.0:
+            raise ValueError(f"null_prior must be in (0, 1), got {null_prior}")
         make_model(classifier)  # fail early on an unknown name
         self.optimal, self.frame, self.classifier = optimal, frame, classifier
         self.em, self.score, self.alpha, self.button_error = em, score, alpha, button_error
         self.model_params = dict(model_params or {})
         self.known, self.fixed, self.tol, self.max_iter = known, fixed, tol, max_iter
-        self.warm_start = warm_start
+        self.warm_start, self.start, self.null = warm_start, start, null
+        self.null_prior = float(null_prior)
         self._warm = warm_start and classifier == "gaussian" and em == "full"
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
@@ -121,17 +150,22 @@ class TaskPosterior:
         self.class_of = np.zeros(self.n_hypotheses, dtype=np.int64)
         self._class_codes = np.zeros((0, 1), dtype=np.int64)  # (steps, classes)
         self._tables: list[np.ndarray] = []      # per step: z of every code, times p(d | z)
+        self._known_rows: list[np.ndarray] = []  # per step: p(d | z) (buttons, a frozen model)
         self.observed: list[tuple[int, np.ndarray]] = []  # (step, signal) of every signal
         self._learnt_steps: list[int] = []        # steps whose signal the model learns from
         self._X = np.zeros((16, 0))
         self._log_z = _Columns(self.n_meanings)   # (classes, M, learnt signals)
         self._weights = _Columns(self.n_meanings) # EM weights of the last update, same layout
         self._log_other = np.zeros(1)             # per class: evidence of steps without a learnt signal
+        self._possible = np.ones(1, bool)         # per class: no step has ruled it out (alpha = 0)
+        self._learnt_buttons = np.zeros(1)        # per class: buttons' evidence on steps with a learnt signal
         self._prequential = np.zeros(1)
+        self._null_prequential = 0.0              # the null's prequential evidence of the words
         self._stats = None                        # per class one-step (N, S, SS), from the origin
         self._origin = None
-        self._cached: np.ndarray | None = np.zeros(self.n_hypotheses)
+        self._cached: tuple[np.ndarray, np.ndarray] | None = None
         self.em_iterations_: list[int] = []       # active classes per EM iteration, last update
+        self._meanings = None                     # p(meaning | signal) per class, last update (C, M, n)
 
     # -- public ---------------------------------------------------------------------------------
 
@@ -149,10 +183,13 @@ class TaskPosterior:
 
     def add_step(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
                  button: int | None = None) -> None:
-        """One answered step: ``signal`` a feature vector or None, ``button`` a meaning index or None."""
-        table = self._code_table.copy()
+        """One answered step: ``signal`` a feature vector or None, ``button`` a meaning index or None.
+
+        Checked before anything changes. A step that leaves no task possible (alpha = 0 and
+        button_error = 0 with contradicting answers) is refused: no posterior is defined then."""
+        known_row = np.ones(self.n_meanings)  # p(d | j) of a button, p(n | j) of a frozen model
         if button is not None:
-            table = table * known_signal_likelihood(self.frame, int(button), self.button_error)
+            known_row = known_row * known_signal_likelihood(self.frame, int(button), self.button_error)
         if signal is not None:
             signal = np.asarray(signal, dtype=float).ravel()
             if self.observed and signal.size != self.observed[0][1].size:
@@ -161,17 +198,26 @@ class TaskPosterior:
                 raise ValueError("a signal must be finite")
             if self.known is not None:
                 ll = self.known.log_likelihood(signal[None, :])[0]
-                table = table * np.exp(ll - ll.max())
+                known_row = known_row * np.exp(ll - ll.max())
+        table = self._code_table * known_row          # p(d | j) z_ij per code: Eq. 6
+        codes = self.frame.codes(self.optimal, state, action, next_state)
+        if not (self._possible[self.class_of] & (table[codes].sum(axis=1) > 0)).any():
+            raise ValueError("this answer contradicts every task the robot can imagine (with "
+                                 "alpha = 0 and button_error = 0 no answer may be wrong); it is refused")
         learn = signal is not None and self.known is None
 
-        self._split_classes(self.frame.codes(self.optimal, state, action, next_state))
+        self._split_classes(codes)
         z = table[self._class_codes[-1]]  # (classes, M)
+        self._possible &= z.sum(axis=1) > 0
         if signal is not None:
             self.observed.append((self.n_steps, signal))
         self._tables.append(table)
+        self._known_rows.append(known_row)
         if learn:
             if self.score == "prequential":
-                self._prequential = self._prequential + self._predictive_log_evidence(signal, z)
+                terms, null_term = self._predictive_log_evidence(signal, z)
+                self._prequential = self._prequential + terms
+                self._null_prequential += null_term
             self._learnt_steps.append(self.n_steps - 1)
             if self._X.shape[1] == 0:
                 self._X = np.zeros((16, signal.size))
@@ -180,11 +226,15 @@ class TaskPosterior:
             self._X[self.n_learnt] = signal
             with np.errstate(divide="ignore"):
                 self._log_z.append(np.log(z))
-            self._weights.append(normalise(z))
+            with np.errstate(invalid="ignore"):
+                self._weights.append(np.nan_to_num(normalise(z), nan=1.0 / self.n_meanings))
             if self.classifier == "gaussian" and self.em == "none":  # full EM refits from its weights
                 self._add_statistics(signal, normalise(z))
+            with np.errstate(divide="ignore"):  # 0 without a button
+                self._learnt_buttons = self._learnt_buttons + np.log(z.sum(axis=1))
         else:
-            self._log_other = self._log_other + np.log(z.sum(axis=1))
+            with np.errstate(divide="ignore"):
+                self._log_other = self._log_other + np.log(z.sum(axis=1))
         self._cached = None
         if self._warm and learn:
             # Warm-started EM makes the weights depend on the steps at which it ran: running it
@@ -192,15 +242,45 @@ class TaskPosterior:
             self.log_likelihood()
 
     def log_likelihood(self) -> np.ndarray:
-        """log L_k for every hypothesis (up to a constant shared by all)."""
-        if self._cached is None:
-            self._cached = self._compute()[self.class_of]
-        return self._cached
+        """log L(xi_k, the signals mean something) for every task (up to a constant shared by
+        all scores), with the BIC penalty when the null is on."""
+        return self._scores()[0]
+
+    def null_log_likelihood(self) -> np.ndarray:
+        """log L(xi_k, the learnt signals mean nothing) for every task, on the same scale: the
+        known signals' evidence under xi_k times one model for every learnt signal."""
+        return self._scores()[1]
 
     def posterior(self) -> np.ndarray:
-        ll = self.log_likelihood()
-        q = np.exp(ll - ll.max())
-        return q / q.sum()
+        """q(xi_k) for every task, whether or not the signals mean something (sums to 1)."""
+        meaningful, meaningless = self._joint()
+        return meaningful + meaningless
+
+    def null_probability(self) -> float:
+        """The mass of "the signals carry no meaning" ("I can't tell yet"); 0 before the first
+        learnt signal (nothing to tell yet) and when the null is off."""
+        return float(self._joint()[1].sum())
+
+    def meaning_probabilities(self) -> np.ndarray:
+        """p(meaning | step) as the robot believes it, (steps, meanings): the mixture over
+        hypotheses sum_xi q(xi) p(meaning | step, xi); where the signals mean nothing, a
+        step's meaning is only what the task and the known signals say of it."""
+        if not self.n_steps:
+            return np.zeros((0, self.n_meanings))
+        meaningful, meaningless = self._joint()
+        by_class = lambda q: np.bincount(self.class_of, weights=q, minlength=self.n_classes)
+        mass, mass_null = by_class(meaningful), by_class(meaningless)
+        out = np.empty((self.n_steps, self.n_meanings))
+        for t in range(self.n_steps):   # what the task and the known signals say of each step
+            rows = self._tables[t][self._class_codes[t]]                          # (C, M)
+            with np.errstate(invalid="ignore"):
+                out[t] = np.nan_to_num(normalise(rows)).T @ (mass + mass_null)
+        if self.n_learnt and self.score == "batch":  # where the words mean something: the models'
+            z = np.exp(self._log_z.view)                                            # (C, M, n)
+            with np.errstate(invalid="ignore"):
+                known = np.nan_to_num(z / z.sum(axis=1, keepdims=True))
+            out[self._learnt_steps] += np.einsum("c,cmn->nm", mass, self._meanings - known)
+        return out
 
     def hypothesis_fit(self, hypothesis: int):
         """(model, W) of one hypothesis by the plain Algorithm 1 (with ``warm_start``, from the
@@ -212,13 +292,14 @@ class TaskPosterior:
         self.log_likelihood()
         c = self.class_of[hypothesis]
         Z = np.stack([t[code] for t, code in zip(self._tables, self._class_codes[:, c])])
-        W = normalise(Z)
+        with np.errstate(invalid="ignore"):
+            W = np.nan_to_num(normalise(Z), nan=1.0 / self.n_meanings)
         model = None
         if self.n_learnt:
             Zl = Z[self._learnt_steps]
             model, _, _ = fit_em(self._new_model(), *self._with_fixed(self.signals, Zl),
                                  em=self.em, tol=self.tol, max_iter=self.max_iter,
-                                 n_fixed=self._n_fixed,
+                                 n_fixed=self._n_fixed, start=self.start,
                                  init=self._weights.view[c].T if self._warm else None)
             with np.errstate(divide="ignore"):
                 W[self._learnt_steps] = e_step(model.log_likelihood(self.signals), np.log(Zl))
@@ -250,6 +331,68 @@ class TaskPosterior:
             agreement = np.where(total > 1e-12, counts / total, 1.0 / M)
         return agreement[self.class_of]
 
+    # -- scores ---------------------------------------------------------------------------------
+
+    def _scores(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._cached is None:
+            meaningful, meaningless = self._compute()
+            self._cached = (meaningful[self.class_of], meaningless[self.class_of])
+        return self._cached
+
+    def _joint(self) -> tuple[np.ndarray, np.ndarray]:
+        """p(xi_k, the signals mean something) and p(xi_k, they mean nothing), normalised
+        together; the prior is ``null_prior`` on meaning nothing, uniform over tasks."""
+        meaningful, meaningless = self._scores()
+        if not self.null or not self.n_learnt:
+            top = meaningful.max()
+            if not np.isfinite(top):  # cannot happen: add_step refuses such a step
+                raise ValueError("no task is possible")
+            q = np.exp(meaningful - top)
+            return q / q.sum(), np.zeros_like(q)
+        a = meaningful + np.log1p(-self.null_prior)
+        b = meaningless + np.log(self.null_prior)
+        top = max(a.max(), b.max())
+        qa, qb = np.exp(a - top), np.exp(b - top)
+        total = qa.sum() + qb.sum()
+        return qa / total, qb / total
+
+    def _compute(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per class: the log evidence with meaningful signals (EM, Eq. 2-6) and without."""
+        if not self.n_learnt:
+            return self._log_other, self._log_other
+        meaningless = self._log_other + self._learnt_buttons
+        if self.score == "prequential":
+            return self._log_other + self._prequential, meaningless + self._null_prequential
+        if self.classifier != "gaussian":
+            scores, self._meanings, self.discriminative_fits_ = discriminative.em_scores(
+                self._new_model(), self.signals, self.fixed, self._log_z.view, self._weights.view,
+                em=self.em, tol=self.tol, max_iter=self.max_iter)
+            null = 0.0  # p(n | z) / p(n) = 1 when the signals carry no meaning
+        else:
+            scores, null = self._gaussian_scores()
+        penalty = null_penalty(self.classifier, self.n_meanings, self.signals.shape[1],
+                               self.n_learnt, self._tied, self._n_fixed) if self.null else 0.0
+        return self._log_other + scores - penalty, meaningless + null
+
+    def _gaussian_scores(self) -> tuple[np.ndarray, float]:
+        """EM scores per class, and the null's one Gaussian for all learnt signals."""
+        prior_mean, prior_cov = gaussian_prior(self._all_signals())
+        if self._origin is None:
+            self._origin = self._all_signals()[0].copy()
+        fixed = None if self.fixed is None else (self.fixed[0] - self._origin, self.fixed[1])
+        data = gaussian.GaussianData(self.signals - self._origin, fixed, prior_mean - self._origin,
+                                     prior_cov, self._kappa, self._nu, self.n_meanings)
+        null = gaussian.null_score(data) if self.null else 0.0
+        self.em_iterations_ = []
+        if self.em == "none":
+            mu, cov = self._one_step_params(prior_mean, prior_cov)
+            scores, self._meanings = gaussian.one_step_scores(data, self._log_z.view, mu, cov, self._tied)
+            return scores, null
+        scores, self._meanings, self.em_iterations_ = gaussian.em_scores(
+            data, self._log_z.view, self._weights.view, tied=self._tied, start=self.start,
+            warm=self._warm, tol=self.tol, max_iter=self.max_iter)
+        return scores, null
+
     # -- equivalence classes --------------------------------------------------------------------
 
     def _split_classes(self, codes: np.ndarray) -> None:
@@ -260,6 +403,8 @@ class TaskPosterior:
         if len(parent) != self.n_classes or not np.array_equal(parent, np.arange(len(parent))):
             self._class_codes = self._class_codes[:, parent]
             self._log_other = self._log_other[parent]
+            self._learnt_buttons = self._learnt_buttons[parent]
+            self._possible = self._possible[parent]
             self._prequential = self._prequential[parent]
             self._log_z.take(parent)
             self._weights.take(parent)
@@ -267,7 +412,7 @@ class TaskPosterior:
                 self._stats = tuple(s[parent] for s in self._stats)
         self._class_codes = np.vstack([self._class_codes, code[None, :]])
 
-    # -- Gaussian engine ------------------------------------------------------------------------
+    # -- one-step and prequential statistics ----------------------------------------------------
 
     @property
     def _n_fixed(self) -> int:
@@ -311,196 +456,21 @@ class TaskPosterior:
         return gaussian_params(*self._stats, prior_mean - self._origin, prior_cov,
                                self._kappa, self._nu, self._tied)
 
-    def _predictive_log_evidence(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """log sum_j p(x | j, theta_before) z_j for every class (the prequential term)."""
+    def _predictive_log_evidence(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, float]:
+        """log sum_j p(x | j, theta_before) z_j for every class, and the null's log p(x | theta_before)
+        (the prequential terms)."""
         if not self.n_learnt and self.fixed is None:
-            return np.zeros(len(z))  # no model yet: p(x | j) is the same for every j and hypothesis
+            return np.zeros(len(z)), 0.0  # no model yet: p(x | j) is the same for every j and hypothesis
         self._ensure_statistics(x)
         prior_mean, prior_cov = gaussian_prior(self._all_signals() if self.n_learnt else self.fixed[0])
         mu, cov = self._one_step_params(prior_mean, prior_cov)
         ll = linalg.log_density_at(x - self._origin, mu, cov)  # (C, M)
         with np.errstate(divide="ignore"):
             a = ll + np.log(z)
-        return logsumexp_meanings(a[:, :, None])[:, 0]
-
-    def _compute(self) -> np.ndarray:
-        if not self.n_learnt or self.score == "prequential":
-            return self._log_other + self._prequential
-        if self.classifier != "gaussian":
-            return self._log_other + self._discriminative_scores()
-        return self._log_other + self._gaussian_scores()
-
-    def _gaussian_scores(self) -> np.ndarray:
-        prior_mean, prior_cov = gaussian_prior(self._all_signals())
-        if self._origin is None:
-            self._origin = self._all_signals()[0].copy()
-        centre = prior_mean - self._origin
-        log_z = self._log_z.view                                     # (C, M, n)
-        evaluate, refit, from_cov = (self._tied_engine if self._tied else self._full_engine)(centre, prior_cov)
-        self.em_iterations_ = []
-        if self.em == "none":
-            ll, log_prior = evaluate(*from_cov(*self._one_step_params(prior_mean, prior_cov)))
-            return logsumexp_meanings(ll + log_z).sum(axis=1) + log_prior
-
-        def fit_and_score(W, lz):  # M-step on W; the next E-step's terms; the penalised evidence
-            ll, log_prior = evaluate(*refit(W))
-            a = ll + lz
-            lse = logsumexp_meanings(a)
-            return a, lse, lse.sum(axis=1) + log_prior
-
-        weights = self._weights.view
-        from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
-        a, lse, score = fit_and_score(from_z, log_z)
-        if self.warm_start:  # also try the previous step's weights; keep the better start
-            a_w, lse_w, score_w = fit_and_score(weights, log_z)
-            warm = score_w > score
-            from_z[warm], a[warm], lse[warm], score[warm] = weights[warm], a_w[warm], lse_w[warm], score_w[warm]
-        weights[:] = from_z
-        active = np.arange(len(log_z))
-        for _ in range(self.max_iter):
-            self.em_iterations_.append(len(active))
-            weights[active] = np.exp(a - lse[:, None, :])          # E-step
-            a, lse, new = fit_and_score(weights[active], log_z[active])  # M-step
-            keep = np.abs(new - score[active]) >= self.tol
-            score[active] = new
-            active, a, lse = active[keep], a[keep], lse[keep]
-            if not len(active):
-                break
-        return score
-
-    # Both engines give, for a stack of classes: ``refit(W) -> params``, the M-step from EM weights
-    # W (c, M, n); ``evaluate(*params) -> (ll, extra)`` such that ll + log z is, up to a term that
-    # is the same for every meaning of a signal, the log of p(n_i | j, theta) z_ij, and the
-    # penalised evidence is sum_i logsumexp_j(ll + log z) + extra; and ``from_cov(mu, cov) ->
-    # params`` for means and covariances computed elsewhere (the one-step parameters).
-
-    def _full_engine(self, centre, prior_cov):
-        """One covariance per meaning: log densities and weighted statistics both become one
-        product with the quadratic features Phi(x) (P = 1 + D + D(D+1)/2 columns)."""
-        phi = linalg.quadratic_features(self.signals - self._origin)  # (n, P)
-        d, M = self.signals.shape[1], self.n_meanings
-        fixed_stats = 0.0
-        if self.fixed is not None:
-            Xf, Wf = self.fixed
-            fixed_stats = Wf.T @ linalg.quadratic_features(Xf - self._origin)  # (M, P)
-
-        def evaluate(mu, cov):
-            precision, logdet = linalg.precision_logdet(cov)
-            theta = linalg.log_density_coefficients(mu, precision, logdet)
-            ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
-            return ll, gaussian_log_prior(mu, precision, logdet, centre, prior_cov,
-                                          self._kappa, self._nu, False)
-
-        def refit(W):
-            st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
-            N, S, SS = linalg.unpack_statistics(st, d)
-            return gaussian_params(N, S, SS, centre, prior_cov, self._kappa, self._nu, False)
-
-        return evaluate, refit, lambda mu, cov: (mu, cov)
-
-    def _tied_engine(self, centre, prior_cov):
-        """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
-        needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
-        part that is the same for every meaning, whose sum over the signals is
-        -tr(Λ T)/2 - n log|2 pi Σ|/2 with T = sum_i x_i x_i^T; and as EM weights sum to 1 over
-        meanings, the meanings' scatters add up to T less their means' part. An EM iteration
-        costs O(c M n D), not O(c M n D^2)."""
-        X = self.signals - self._origin                              # (n, D)
-        n, d = X.shape
-        M = self.n_meanings
-        T = X.T @ X
-        N_fixed, S_fixed, T_fit = 0.0, 0.0, T
-        if self.fixed is not None:
-            Xf, Wf = self.fixed[0] - self._origin, self.fixed[1]
-            N_fixed, S_fixed, T_fit = Wf.sum(axis=0), Wf.T @ Xf, T + Xf.T @ Xf
-        # What every class's pooled scatter starts from, the prior's and all signals' (D, D): a
-        # class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
-        B = self._nu * prior_cov + T_fit + M * self._kappa * np.outer(centre, centre)
-        B_inv, logdet_B = linalg.precision_logdet(B)
-        diagonal = np.arange(M)
-
-        def evaluate(mu, precision, logdet):                         # (c, M, D), (c, D, D), (c,)
-            b = mu @ precision                                       # (c, M, D): Λ mu_j
-            ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
-            ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
-            trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
-            shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
-            return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
-                                                   prior_cov, self._kappa, self._nu, True)
-
-        def refit(W):
-            """Precision and log-determinant by Woodbury and the determinant lemma: the
-            covariance is B, shared, less a rank-M part, so only M x M matrices are inverted."""
-            N = W.sum(axis=2) + N_fixed                              # (c, M)
-            S = (W.reshape(-1, n) @ X).reshape(len(W), M, d) + S_fixed
-            w = N + self._kappa
-            mu = (S + self._kappa * centre) / w[:, :, None]
-            V = mu @ B_inv                                           # (c, M, D): B^-1 mu_j
-            K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
-            K[:, diagonal, diagonal] += 1.0 / w
-            s = self._nu + N.sum(axis=1)                             # (c,)
-            precision = B_inv + V.transpose(0, 2, 1) @ np.linalg.solve(K, V)
-            precision *= s[:, None, None]
-            logdet = logdet_B + np.log(w).sum(axis=1) + np.linalg.slogdet(K)[1] - d * np.log(s)
-            return mu, precision, logdet
-
-        def from_cov(mu, cov):  # the one-step covariances come as one (broadcast) copy per meaning
-            return (mu, *linalg.precision_logdet(cov[:, 0]))
-
-        return evaluate, refit, from_cov
-
-    # -- SVM and logistic regression ------------------------------------------------------------
-
-    def _discriminative_scores(self) -> np.ndarray:
-        """Algorithm 1 with the scikit-learn model for every class at once, as :func:`fit_em` does
-        class by class, sharing the fits.
-
-        A discriminative model sees only the thresholded labels y = argmax W (the paper's hard
-        threshold, II-A), so its fit, and hence p(n | z, theta), is a function of y alone:
-        classes whose labels coincide, at any EM iteration, share one scikit-learn fit. Each
-        distinct label vector of a step is fitted once, all on one precomputed kernel matrix
-        (:meth:`learner.models._Discriminative.features`); the E-steps are vectorised over classes.
-        """
-        from scipy.special import logsumexp
-
-        M = self.n_meanings
-        X, X_all = self.signals, self._all_signals()
-        fixed_y = self.fixed[1].argmax(axis=1) if self.fixed is not None else np.zeros(0, np.int64)
-        z = np.exp(self._log_z.view).transpose(0, 2, 1)               # (C, n, M), as fit_em gets it
-        with np.errstate(divide="ignore"):
-            log_z = np.log(z)
-        fits: dict[bytes, np.ndarray] = {}
-        shared = self._new_model()            # what the estimators see (the SVM's kernel), once
-        train, test = shared.features(X_all, X_all), shared.features(X, X_all)
-
-        def log_likelihoods(w: np.ndarray) -> np.ndarray:             # (c, n, M) -> (c, n, M)
-            labels, inverse = np.unique(w.argmax(axis=2), axis=0, return_inverse=True)
-            new = [u for u, y in enumerate(labels) if y.tobytes() not in fits]
-            if new:
-                full = np.hstack([np.broadcast_to(fixed_y, (len(new), len(fixed_y))), labels[new]])
-                ll = shared.log_likelihood_many(X_all, full, X, M, train, test)
-                for u, values in zip(new, ll):
-                    fits[labels[u].tobytes()] = values
-            return np.stack([fits[y.tobytes()] for y in labels])[inverse.ravel()]
-
-        def evidence(ll: np.ndarray, lz: np.ndarray) -> np.ndarray:  # Eq. 2 per class
-            return logsumexp(ll + lz, axis=2).sum(axis=1)
-
-        w = normalise(z)  # EM from z each step (the Gaussian alone also tries the previous weights)
-        ll = log_likelihoods(w)
-        score = evidence(ll, log_z)
-        if self.em == "full":
-            active = np.arange(len(z))
-            for _ in range(self.max_iter):
-                a = ll[active] + log_z[active]
-                w[active] = np.exp(a - logsumexp(a, axis=2, keepdims=True))   # E-step
-                ll[active] = log_likelihoods(w[active])                         # M-step
-                new = evidence(ll[active], log_z[active])
-                converged = np.abs(new - score[active]) < self.tol
-                score[active] = new
-                active = active[~converged]
-                if not len(active):
-                    break
-        self._weights.data[:, :, : self.n_learnt] = w.transpose(0, 2, 1)
-        self.discriminative_fits_ = len(fits)  # distinct scikit-learn fits this update
-        return score
+        null = 0.0
+        if self.null:  # one Gaussian for all: the statistics summed over meanings (any class's)
+            N, S, SS = (s[:1].sum(axis=1, keepdims=True) for s in self._stats)
+            mu0, cov0 = gaussian_params(N, S, SS, prior_mean - self._origin, prior_cov,
+                                        self._kappa, self._nu, True)
+            null = float(linalg.log_density_at(x - self._origin, mu0, cov0)[0, 0])
+        return logsumexp_meanings(a[:, :, None])[:, 0], null

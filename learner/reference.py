@@ -15,14 +15,17 @@ from scipy.special import logsumexp
 from learner.em import fit_em, normalise
 from learner.frames import Frame, known_signal_likelihood
 from learner.models import make_model
+from learner.posterior import null_penalty
 
 
 class ReferencePosterior:
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
                  em: str = "full", score: str = "batch", alpha: float = 0.1,
                  button_error: float = 0.1, model_params: dict | None = None,
-                 tol: float = 1e-3, max_iter: int = 5, warm_start: bool = False):
+                 tol: float = 1e-3, max_iter: int = 5, warm_start: bool = False, start: str = "z",
+                 null: bool = True):
         self.optimal, self.frame, self.classifier, self.em, self.score = optimal, frame, classifier, em, score
+        self.start, self.null = start, null
         self.alpha, self.button_error, self.model_params = alpha, button_error, dict(model_params or {})
         self.tol, self.max_iter, self.warm_start = tol, max_iter, warm_start
         self._warm = warm_start and classifier == "gaussian" and em == "full"
@@ -59,7 +62,7 @@ class ReferencePosterior:
                 if self._warm:
                     init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
                 _, self.weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
-                                                max_iter=self.max_iter, init=init)
+                                                max_iter=self.max_iter, init=init, start=self.start)
                 total += ev
             elif words:  # prequential: each new signal scored by the one-step model of those before it
                 for t in range(self._scored, len(words)):
@@ -70,7 +73,37 @@ class ReferencePosterior:
                 total += self._prequential[k]
             out[k] = total
         self._scored = max(self._scored, len(words))
+        if self.null and words and self.score == "batch":
+            out -= null_penalty(self.classifier, len(self.frame.meanings), X.shape[1], len(words),
+                                self.model_params.get("tied", True))
         return out
+
+    def null_log_likelihood(self) -> np.ndarray:
+        """log L(xi_k, the words mean nothing): every step's known evidence under xi_k, and one
+        model for every word."""
+        words = [st[3] for st in self.steps if st[3] is not None]
+        out = np.array([float(np.log(self._z(k).sum(axis=1)).sum()) for k in range(self.optimal.shape[0])])
+        if not words or self.classifier != "gaussian":
+            return out  # a discriminative model's p(n | z) / p(n) is 1 without meaning
+        X = np.array(words, dtype=float)
+        if self.score == "prequential":
+            for t in range(1, len(X)):
+                model = self._model().fit(X[:t], np.ones((t, 1)))
+                out += float(model.log_likelihood(X[t : t + 1])[0, 0])
+            return out
+        model = self._model().fit(X, np.ones((len(X), 1)))
+        return out + float(model.log_likelihood(X)[:, 0].sum() + model.log_prior())
+
+    def posterior(self) -> np.ndarray:
+        """q over the tasks, summed over whether the words mean something (prior ``1/2``)."""
+        ll = self.log_likelihood()
+        if not self.null or not any(st[3] is not None for st in self.steps):
+            q = np.exp(ll - ll.max())
+            return q / q.sum()
+        null = self.null_log_likelihood()
+        top = max(ll.max(), null.max())
+        q = np.exp(ll - top) + np.exp(null - top)
+        return q / q.sum()
 
     def _model(self):
         return make_model(self.classifier, **self.model_params)

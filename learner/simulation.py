@@ -25,6 +25,9 @@ class RunConfig:
 class RunResult:
     q_true: np.ndarray         # (iterations,) q(goal) after every iteration
     actions: np.ndarray        # (iterations,)
+    q_top: np.ndarray          # (iterations,) q of the most likely task after every iteration
+    top_goal: np.ndarray       # (iterations,) that task
+    q_unknown: np.ndarray      # (iterations,) the null hypothesis's mass ("I can't tell yet")
     start: int
     goal: int
     words: dict[str, tuple[str, ...]]
@@ -49,21 +52,23 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     words = assign_words(frame, source.words, config.words_per_meaning, rng) if words is None else words
     teacher = SimulatedTeacher(frame, learner.optimal[goal], words, source,
                                mistakes=config.mistakes, buttons=config.buttons)
-    q_true = np.empty(config.iterations)
-    actions = np.empty(config.iterations, dtype=np.int64)
+    q_true, q_top, q_unknown = (np.empty(config.iterations) for _ in range(3))
+    actions, top_goal = (np.empty(config.iterations, dtype=np.int64) for _ in range(2))
     state = start
     for t in range(config.iterations):
         action = learner.choose_action(state, rng)
         next_state = int(learner.world.next_state[state, action])
         answer = teacher.answer(state, action, next_state, rng)
         learner.observe(state, action, next_state, answer.signal, answer.button)
-        q_true[t] = learner.posterior()[goal]
+        q = learner.posterior()
+        q_true[t], top_goal[t] = q[goal], int(np.argmax(q))
+        q_top[t], q_unknown[t] = q[top_goal[t]], learner.unknown_probability()
         actions[t] = action
         state = next_state
     posterior = learner.posterior()
     model = learner.reusable_model() if learner.posterior_.observed else None
-    return RunResult(q_true, actions, start, goal, words, model, int(np.argmax(posterior)),
-                     float(posterior.max()))
+    return RunResult(q_true, actions, q_top, top_goal, q_unknown, start, goal, words, model,
+                     int(np.argmax(posterior)), float(posterior.max()))
 
 
 def _one_run(config: RunConfig, source, seed_seq: np.random.SeedSequence) -> RunResult:

@@ -48,6 +48,33 @@ def write_curves(result: ExperimentResult, path: Path) -> None:
                 out.writerow([label, t + 1, f"{mean[t]:.6g}", f"{sem[t]:.6g}", len(q)])
 
 
+def write_runs(result: ExperimentResult, path: Path) -> None:
+    """Every run's q(xi*) after every iteration, one row a run: the data behind every claim
+    about single runs ("15 of 20 runs dip"), not only the means."""
+    width = max(q.shape[1] for q in result.q.values())
+    with open(path, "w", newline="") as f:
+        out = csv.writer(f)
+        out.writerow(["curve", "run", *(f"q{t + 1}" for t in range(width))])
+        for label, q in result.q.items():
+            for r, row in enumerate(q):
+                out.writerow([label, r, *(f"{v:.4g}" for v in row)])
+
+
+def source_commit(root: Path | None = None) -> str:
+    """The commit the results came from, and whether the learner or speech code differed from it."""
+    import subprocess
+
+    root = root or Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
+                                text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "learner", "speech"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown (not a git checkout)"
+    return commit + (" with uncommitted changes to learner/ or speech/" if dirty else "")
+
+
 def table_rows(result: ExperimentResult) -> list[tuple[str, int, float, float]]:
     """Table I: mean and std over runs of q(xi*) at the last iteration (100 in the paper)."""
     rows = []
@@ -159,6 +186,7 @@ def summary_markdown(result: ExperimentResult, command: str, source_name: str, i
     exp = result.experiment
     lines = [f"# {exp.title}", "", f"![{exp.name}]({image})", "",
              f"Command: `{command}`", "",
+             f"Commit: {source_commit()}; every run's q(ξ*) per iteration: [runs.csv](runs.csv)", "",
              f"Paper (III-B): {exp.paper}", ""]
     if exp.table:
         rows = {(c, w): (m, s) for c, w, m, s in table_rows(result)}
@@ -213,8 +241,9 @@ def write_all(result: ExperimentResult, out: Path, command: str, source_name: st
     """Write every output of one experiment under ``out``; returns the paths written."""
     out.mkdir(parents=True, exist_ok=True)
     name = result.experiment.name
-    paths = [out / "curves.csv", out / f"{name}.png", out / "summary.md"]
+    paths = [out / "curves.csv", out / f"{name}.png", out / "summary.md", out / "runs.csv"]
     write_curves(result, paths[0])
+    write_runs(result, paths[3])
     plot(result, paths[1])
     paths[2].write_text(summary_markdown(result, command, source_name, f"{name}.png"))
     if result.experiment.table:

@@ -14,13 +14,16 @@ def gaussian_prior(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     It does not depend on any labelling, so every hypothesis is shrunk towards the same thing.
     It is a full matrix because speech signals are strongly correlated across base words (a
-    long or loud word is far from all of them). The floor, a thousandth of the signals' mean
-    square, keeps it positive definite and on the signals' own scale from the first signal on.
+    long or loud word is far from all of them). The floor, a thousandth of the signals' average
+    centred variance, keeps it positive definite and on the signals' own scale from the second
+    signal on; it depends on the spread alone, so shifting every feature changes nothing. (One
+    signal, or identical ones, have no spread: the floor is then 1e-3 in the features' units.)
     """
     mean = X.mean(axis=0)
     Xc = X - mean
     cov = Xc.T @ Xc / len(X)
-    floor = 1e-3 * (np.trace(cov) / len(mean) + np.mean(mean**2)) + 1e-12
+    spread = np.trace(cov) / len(mean)
+    floor = 1e-3 * (spread if spread > 0 else 1.0)
     return mean, cov + floor * np.eye(len(mean))
 
 

@@ -91,7 +91,11 @@ def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         summary = (out / "summary.md").read_text()
         assert f"parlance experiment all --runs 2 --seed 0 --out {tmp_path} --iterations 8" in summary
-        assert "to q > 0.5" in summary and "to q > 0.9" in summary
+        assert "to q > 0.5" in summary and "to q > 0.9" in summary and "Commit: " in summary
+        with open(out / "runs.csv") as f:
+            runs = list(csv.reader(f))
+        assert runs[0][:3] == ["curve", "run", "q1"] and len(runs) == 1 + 2 * len(labels)
+        assert all(0 <= float(v) <= 1 for row in runs[1:] for v in row[2:] if v)
     with open(tmp_path / "table1" / "table.csv") as f:
         table = list(csv.DictReader(f))
     assert tuple(table[0]) == TABLE_COLUMNS and len(table) == 9

@@ -34,6 +34,19 @@ def _q(ll):
     return q / q.sum()
 
 
+def _assert_same_scores(fast, ref):
+    """Both give the same log L of every task and of the null, up to the shared constant (in log
+    space: the null's mass makes q of the tasks too small to compare early on)."""
+    ll, ref_ll = fast.log_likelihood(), ref.log_likelihood()
+    top = ll[np.isfinite(ll)].max()
+    ref_top = ref_ll[np.isfinite(ref_ll)].max()
+    np.testing.assert_allclose(ll - top, ref_ll - ref_top, rtol=1e-9, atol=1e-5)
+    if fast.null:
+        np.testing.assert_allclose(fast.null_log_likelihood() - top, ref.null_log_likelihood() - ref_top,
+                                   rtol=1e-9, atol=1e-5)
+    np.testing.assert_allclose(fast.posterior(), ref.posterior(), atol=1e-7)
+
+
 CASES = [
     (FEEDBACK, dict(em="none")),
     (FEEDBACK, dict(em="full", warm_start=False)),
@@ -45,6 +58,9 @@ CASES = [
     (GUIDANCE, dict(em="full", warm_start=False)),
     (GUIDANCE, dict(em="none", score="prequential")),
     (GUIDANCE, dict(em="full", warm_start=False, model_params={"tied": False})),
+    (GUIDANCE, dict(em="full", start="unambiguous")),
+    (GUIDANCE, dict(em="full", start="unambiguous", model_params={"tied": False})),
+    (FEEDBACK, dict(em="full", null=False)),
 ]
 
 
@@ -57,7 +73,7 @@ def test_fast_path_gives_the_reference_q_after_every_few_steps(optimal, frame, o
         fast.add_step(*step)
         ref.add_step(*step)
         if i % 3 == 2 or i == 13:
-            np.testing.assert_allclose(fast.posterior(), _q(ref.log_likelihood()), atol=1e-6)
+            _assert_same_scores(fast, ref)
 
 
 @pytest.mark.parametrize("frame", [FEEDBACK, GUIDANCE], ids=["feedback", "guidance"])
@@ -66,8 +82,8 @@ def test_warm_started_em_agrees_with_the_reference_up_to_near_ties(optimal, fram
     within rounding of each other, the two implementations may pick differently, which moved
     one hypothesis's q by 2e-4 in this test's feedback history."""
     rng = np.random.default_rng(7)
-    fast = TaskPosterior(optimal, frame, em="full", warm_start=True)
-    ref = ReferencePosterior(optimal, frame, em="full", warm_start=True)
+    fast = TaskPosterior(optimal, frame, em="full", warm_start=True, null=False)
+    ref = ReferencePosterior(optimal, frame, em="full", warm_start=True, null=False)
     for step in _random_steps(rng, frame, 14):
         fast.add_step(*step)
         ref.add_step(*step)
@@ -87,7 +103,7 @@ def test_adapted_reuse_gives_plain_em_on_the_old_and_new_signals(optimal, em):
     rng = np.random.default_rng(11)
     Xf = rng.normal(size=(8, 20)) + 2.5 * (np.arange(8) % 2)[:, None]
     Wf = np.eye(2)[np.arange(8) % 2] * 0.9 + 0.05
-    fast = TaskPosterior(optimal, FEEDBACK, em=em, warm_start=False, fixed=(Xf, Wf))
+    fast = TaskPosterior(optimal, FEEDBACK, em=em, warm_start=False, fixed=(Xf, Wf), null=False)
     ref = ReferencePosterior(optimal, FEEDBACK, em=em, warm_start=False)
     steps = _random_steps(rng, FEEDBACK, 10, p_signal=1.0, p_button=0.0)
     for step in steps:
@@ -106,7 +122,7 @@ def test_svm_fast_path_matches_the_reference(optimal):
     for step in _random_steps(rng, FEEDBACK, 12, p_signal=1.0, p_button=0.0):
         fast.add_step(*step)
         ref.add_step(*step)
-    np.testing.assert_allclose(fast.posterior(), _q(ref.log_likelihood()), atol=1e-6)
+    _assert_same_scores(fast, ref)
 
 
 def test_hypotheses_with_the_same_labels_share_a_class(optimal):
@@ -121,9 +137,11 @@ def test_hypotheses_with_the_same_labels_share_a_class(optimal):
         assert np.ptp(ll[members]) == 0
 
 
-def test_no_data_means_a_uniform_posterior(optimal):
-    q = TaskPosterior(optimal, FEEDBACK).posterior()
-    assert np.allclose(q, 1 / 624)
+def test_no_data_means_a_uniform_posterior_and_nothing_to_be_unsure_about(optimal):
+    tp = TaskPosterior(optimal, FEEDBACK)
+    assert np.allclose(tp.posterior(), 1 / 624) and tp.null_probability() == 0.0
+    tp.add_step(0, 1, 1, np.zeros(20))
+    assert tp.null_probability() == pytest.approx(0.5) and tp.posterior().sum() == pytest.approx(1.0)
 
 
 def test_bad_options_and_signals_are_refused(optimal):
@@ -136,3 +154,70 @@ def test_bad_options_and_signals_are_refused(optimal):
     with pytest.raises(ValueError, match="20 values"):
         tp.add_step(1, 1, 1, np.zeros(3))
     assert tp.n_steps == 1
+
+
+def _contradicting_buttons(tp):
+    tp.add_step(0, 1, 1, None, 0)   # "correct" for moving right from state 0 ...
+    tp.add_step(1, 0, 0, None, 1)   # ... "wrong" for moving back ...
+    tp.add_step(0, 1, 1, None, 1)   # ... and now "wrong" for the first move again
+
+
+@pytest.mark.parametrize("null", [True, False])
+def test_an_answer_that_rules_out_every_task_is_refused_and_changes_nothing(optimal, null):
+    """With alpha = 0 and button_error = 0 no answer may be wrong, so contradicting ones leave
+    no task possible: such a step is refused with a message, and no NaN appears anywhere."""
+    tp = TaskPosterior(optimal, FEEDBACK, alpha=0.0, button_error=0.0, null=null)
+    tp.add_step(0, 1, 1, np.ones(20), 0)    # "correct" for moving right from state 0 ...
+    tp.add_step(1, 0, 0, np.zeros(20), 1)   # ... "wrong" for moving back ...
+    before = tp.posterior().copy()
+    with pytest.raises(ValueError, match="contradicts every task"):
+        tp.add_step(0, 1, 1, None, 1)       # ... and now "wrong" for the first move again
+    assert tp.n_steps == 2 and np.array_equal(tp.posterior(), before)
+    assert np.all(np.isfinite(before)) and np.all(np.isfinite(tp.meaning_probabilities()))
+
+
+@pytest.mark.parametrize("frame", [FEEDBACK, GUIDANCE], ids=["feedback", "guidance"])
+def test_shifting_every_feature_changes_no_score(optimal, frame):
+    rng = np.random.default_rng(4)
+    steps = _random_steps(rng, frame, 12)
+    shifted = [(s, a, s2, None if x is None else x + 500.0, b) for s, a, s2, x, b in steps]
+    plain, moved = TaskPosterior(optimal, frame), TaskPosterior(optimal, frame)
+    for a, b in zip(steps, shifted):
+        plain.add_step(*a)
+        moved.add_step(*b)
+    np.testing.assert_allclose(moved.log_likelihood() - moved.log_likelihood().max(),
+                               plain.log_likelihood() - plain.log_likelihood().max(), atol=1e-6)
+    assert moved.null_probability() == pytest.approx(plain.null_probability(), abs=1e-9)
+
+
+def test_meanings_are_what_the_belief_says_and_not_one_hypothesis_s_certainty(optimal):
+    """The per-step meaning is the mixture over hypotheses: while the words mean nothing to the
+    robot, a word's meaning is only what the (uncertain) task says of its step; a button's
+    meaning shows at once."""
+    rng = np.random.default_rng(5)
+    tp = TaskPosterior(optimal, FEEDBACK)
+    steps = _random_steps(rng, FEEDBACK, 4, p_signal=1.0, p_button=0.0)
+    for s, a, s2, x, _ in steps:
+        tp.add_step(s, a, s2, x, None)
+    tp.add_step(0, 1, 1, None, 0)
+    meanings = tp.meaning_probabilities()
+    assert tp.null_probability() > 0.9
+    prior_correct = [optimal[:, s, a].mean() * 0.9 + (1 - optimal[:, s, a].mean()) * 0.1
+                     for s, a, *_ in steps]
+    np.testing.assert_allclose(meanings[:4, 0], prior_correct, atol=0.05)
+    assert meanings[:4].max() < 0.95
+    assert meanings[4, 0] > 0.85 and np.allclose(meanings.sum(axis=1), 1.0)
+
+
+def test_asking_for_the_belief_does_not_move_it(optimal):
+    rng = np.random.default_rng(6)
+    tp = TaskPosterior(optimal, GUIDANCE)
+    for step in _random_steps(rng, GUIDANCE, 10):
+        tp.add_step(*step)
+    first = tp.posterior().copy()
+    tp.meaning_probabilities(), tp.hypothesis_fit(3), tp.null_probability()
+    assert np.array_equal(tp.posterior(), first)
+    again = TaskPosterior(optimal, GUIDANCE)
+    for step in _random_steps(np.random.default_rng(6), GUIDANCE, 10):
+        again.add_step(*step)
+    assert np.array_equal(again.posterior(), first)

@@ -20,14 +20,19 @@ def test_well_separated_words_teach_the_task_within_150_iterations(frame, em):
     assert result.best_goal == result.goal
 
 
-def test_words_whose_clusters_coincide_leave_the_belief_spread():
-    """One-step EM. Full EM can relabel noise to fit it and, in 2 of 6 seeded runs, ends with
-    a wrong task above 0.9: a known limitation of the batch score (docs/design.md)."""
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+@pytest.mark.parametrize("em", ["full", "none"])
+def test_words_that_all_sound_the_same_never_make_the_robot_confident(frame, em):
+    """With one sound for every meaning nothing can be learnt: the null hypothesis ("the
+    signals carry no meaning") keeps the mass, so no task, right or wrong, passes 0.9 at any
+    step. Without the null, full EM relabelled the noise to fit it and ended above 0.9 on a
+    wrong task in 2 of 6 seeded runs (docs/design.md)."""
     same = SyntheticSource(separation=0.0, seed=1)  # every word sounds the same
-    for seed in range(3):
-        result = run(RunConfig(LearnerConfig(em="none"), iterations=100), same, np.random.default_rng(seed))
-        assert result.final_confidence < 0.9  # no hypothesis is confidently chosen
-        assert result.q_true.max() < 0.1      # and the taught one is never singled out
+    for seed in range(2):
+        result = run(RunConfig(LearnerConfig(frame=frame, em=em), iterations=120), same,
+                     np.random.default_rng(seed))
+        assert result.q_top.max() < 0.9      # no hypothesis is ever confidently chosen
+        assert result.q_unknown[-1] > 0.5    # and the robot says it cannot tell yet
 
 
 def test_known_buttons_alone_learn_the_task():

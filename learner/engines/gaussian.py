@@ -1,0 +1,215 @@
+"""EM for the Gaussian instruction model over all equivalence classes at once (Algorithm 1,
+Eq. 3 and 4, vectorised), and the null hypothesis's score.
+
+Signals arrive relative to an origin (the posterior's first signal), which keeps sums of x x^T
+well conditioned; log densities do not depend on it. Two engines give, for a stack of classes:
+``refit(W) -> params``, the M-step (Eq. 4) from EM weights W (c, M, n); ``evaluate(*params) ->
+(ll, extra)`` such that ll + log z is, up to a term that is the same for every meaning of a
+signal, the log of p(n_i | j, theta) z_ij, and the penalised evidence (Eq. 2, 5) is
+sum_i logsumexp_j(ll + log z) + extra; and ``from_cov(mu, cov) -> params`` for means and
+covariances computed elsewhere (the one-step parameters).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from learner import linalg
+from learner.engines.common import e_step_weights, evidence_and_weights, logsumexp_meanings, unambiguous
+from learner.models.gaussian import gaussian_log_prior, gaussian_params
+
+STARTS = ("z", "unambiguous")
+
+
+@dataclass(frozen=True)
+class GaussianData:
+    """What every class's model is fitted on: the learnt signals ``X`` (n, D) and the reused
+    session's labelled ones ``fixed`` ((n_f, D), (n_f, M)) or None, both relative to the origin,
+    and the shared prior (centre, covariance, strengths)."""
+
+    X: np.ndarray
+    fixed: tuple[np.ndarray, np.ndarray] | None
+    centre: np.ndarray
+    prior_cov: np.ndarray
+    kappa: float
+    nu: float
+    n_meanings: int
+
+
+def full_engine(data: GaussianData):
+    """One covariance per meaning: log densities and weighted statistics both become one
+    product with the quadratic features Phi(x) (P = 1 + D + D(D+1)/2 columns)."""
+    phi = linalg.quadratic_features(data.X)  # (n, P)
+    d, M = data.X.shape[1], data.n_meanings
+    fixed_stats = 0.0
+    if data.fixed is not None:
+        Xf, Wf = data.fixed
+        fixed_stats = Wf.T @ linalg.quadratic_features(Xf)  # (M, P)
+
+    def evaluate(mu, cov):
+        precision, logdet = linalg.precision_logdet(cov)
+        theta = linalg.log_density_coefficients(mu, precision, logdet)
+        ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
+        return ll, gaussian_log_prior(mu, precision, logdet, data.centre, data.prior_cov,
+                                      data.kappa, data.nu, False)
+
+    def refit(W):
+        st = (W.reshape(-1, W.shape[2]) @ phi).reshape(len(W), M, -1) + fixed_stats
+        N, S, SS = linalg.unpack_statistics(st, d)
+        return gaussian_params(N, S, SS, data.centre, data.prior_cov, data.kappa, data.nu, False)
+
+    return evaluate, refit, lambda mu, cov: (mu, cov)
+
+
+def tied_engine(data: GaussianData):
+    """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
+    needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
+    part that is the same for every meaning, whose sum over the signals is
+    -tr(Λ T)/2 - n log|2 pi Σ|/2 with T = sum_i x_i x_i^T; and as EM weights sum to 1 over
+    meanings, the meanings' scatters add up to T less their means' part. An EM iteration
+    costs O(c M n D), not O(c M n D^2).
+
+    ``refit(W, included)`` with ``included`` (c, n) fits each class on a subset of the signals
+    (theta^0 on the unambiguous steps): the scatter is then each class's own."""
+    X, centre, kappa, nu = data.X, data.centre, data.kappa, data.nu
+    n, d = X.shape
+    M = data.n_meanings
+    T = X.T @ X
+    N_fixed, S_fixed, T_fixed = 0.0, 0.0, 0.0
+    if data.fixed is not None:
+        Xf, Wf = data.fixed
+        N_fixed, S_fixed, T_fixed = Wf.sum(axis=0), Wf.T @ Xf, Xf.T @ Xf
+    # What every class's pooled scatter starts from, the prior's and the fixed signals' (D, D):
+    # a class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
+    B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
+    B_inv, logdet_B = linalg.precision_logdet(B_prior + T)
+    diagonal = np.arange(M)
+
+    def evaluate(mu, precision, logdet):                         # (c, M, D), (c, D, D), (c,)
+        b = mu @ precision                                       # (c, M, D): Λ mu_j
+        ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
+        ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
+        trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
+        shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
+        return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
+                                               data.prior_cov, kappa, nu, True)
+
+    def refit(W, included=None):
+        """Precision and log-determinant by Woodbury and the determinant lemma: the
+        covariance is B, shared, less a rank-M part, so only M x M matrices are inverted."""
+        N = W.sum(axis=2) + N_fixed                              # (c, M)
+        S = (W.reshape(-1, n) @ X).reshape(len(W), M, d) + S_fixed
+        w = N + kappa
+        mu = (S + kappa * centre) / w[:, :, None]
+        if included is None:
+            inv, logdet_b = B_inv, logdet_B
+        else:  # each class's own scatter: T less that of the signals it leaves out (few)
+            from scipy import sparse
+
+            left_out = sparse.csr_matrix(~included)
+            outer = (X[:, :, None] * X[:, None, :]).reshape(n, d * d)
+            scatter = T - (left_out @ outer).reshape(len(W), d, d)
+            inv, logdet_b = linalg.precision_logdet(B_prior + scatter)
+        V = mu @ inv                                             # (c, M, D): B^-1 mu_j
+        K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
+        K[:, diagonal, diagonal] += 1.0 / w
+        s = nu + N.sum(axis=1)                                   # (c,)
+        precision = inv + V.transpose(0, 2, 1) @ np.linalg.solve(K, V)
+        precision *= s[:, None, None]
+        logdet = logdet_b + np.log(w).sum(axis=1) + np.linalg.slogdet(K)[1] - d * np.log(s)
+        return mu, precision, logdet
+
+    def from_cov(mu, cov):  # the one-step covariances come as one (broadcast) copy per meaning
+        return (mu, *linalg.precision_logdet(cov[:, 0]))
+
+    return evaluate, refit, from_cov
+
+
+def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tied: bool,
+              start: str = "z", warm: bool = False, tol: float = 1e-3,
+              max_iter: int = 5) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """Penalised log evidence per class after EM (Algorithm 1), p(meaning | signal) under each
+    class's final model (c, M, n), and the active classes per iteration. ``log_z`` (c, M, n);
+    ``weights`` (c, M, n) holds the previous step's EM weights (used when ``warm``) and
+    receives those this step's model was fitted on.
+
+    ``start="z"`` fits theta^0 on z (Algorithm 2); ``"unambiguous"`` fits it on the steps whose
+    z names one meaning only, so that the first E-step labels the split steps from what the
+    other steps taught (a class with no such step starts from the prior). With ``warm`` the
+    previous weights are tried too, and the better start kept.
+    """
+    if start not in STARTS:
+        raise ValueError(f"unknown EM start '{start}': use {' or '.join(STARTS)}")
+    evaluate, refit, _ = (tied_engine if tied else full_engine)(data)
+
+    def fit_and_score(W, lz, included=None):  # M-step on W; the next E-step's weights; the score
+        params = refit(W) if included is None else refit(W, included)
+        ll, log_prior = evaluate(*params)
+        log_evidence, weights_next = evidence_and_weights(ll + lz)
+        return weights_next, log_evidence.sum(axis=1) + log_prior
+
+    with np.errstate(invalid="ignore"):
+        from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
+    from_z = np.nan_to_num(from_z, nan=1.0 / log_z.shape[1])     # impossible steps: any weights
+    if start == "unambiguous":
+        included = unambiguous(np.exp(log_z), axis=1)            # (c, n)
+        initial = from_z * included[:, None, :]
+        if tied:
+            nxt, score = fit_and_score(initial, log_z, included)
+        else:  # the quadratic features take the subset through the weights alone
+            nxt, score = fit_and_score(initial, log_z)
+    else:
+        nxt, score = fit_and_score(from_z, log_z)
+    if warm:
+        nxt_w, score_w = fit_and_score(weights, log_z)
+        better = score_w > score
+        nxt[better], score[better] = nxt_w[better], score_w[better]
+        from_z[better] = weights[better]
+    weights[:] = from_z
+    meanings = nxt.copy()                      # p(meaning | signal) under the model as it stands
+    active = np.flatnonzero(np.isfinite(score))
+    nxt = nxt[active]
+    iterations = []
+    for _ in range(max_iter):
+        if not len(active):
+            break
+        iterations.append(len(active))
+        weights[active] = nxt                                                 # E-step
+        nxt, new = fit_and_score(nxt, log_z[active])                          # M-step
+        meanings[active] = nxt
+        keep = np.abs(new - score[active]) >= tol
+        score[active] = new
+        active, nxt = active[keep], nxt[keep]
+    return score, meanings, iterations
+
+
+def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,
+                    tied: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's one step: the penalised evidence of parameters fitted once from z, and
+    p(meaning | signal) under them."""
+    evaluate, _, from_cov = (tied_engine if tied else full_engine)(data)
+    ll, log_prior = evaluate(*from_cov(mu, cov))
+    log_joint = ll + log_z
+    log_evidence = logsumexp_meanings(log_joint)
+    return log_evidence.sum(axis=1) + log_prior, e_step_weights(log_joint, log_evidence)
+
+
+def null_score(data: GaussianData) -> float:
+    """The null hypothesis (the signals carry no meaning): one Gaussian for every signal, fitted
+    and scored as a one-meaning instruction model with the same prior (penalised evidence)."""
+    X = data.X
+    n, d = X.shape
+    N, S, SS = float(n), X.sum(axis=0), X.T @ X
+    if data.fixed is not None:
+        Xf = data.fixed[0]
+        N, S, SS = N + len(Xf), S + Xf.sum(axis=0), SS + Xf.T @ Xf
+    mu, cov = gaussian_params(np.array([N]), S[None, :], SS[None, :, :], data.centre,
+                              data.prior_cov, data.kappa, data.nu, True)
+    precision, logdet = linalg.precision_logdet(cov[0])
+    r = X - mu[0]
+    ll = -0.5 * (np.einsum("id,de,ie->i", r, precision, r) + logdet + d * np.log(2 * np.pi))
+    prior = gaussian_log_prior(mu, precision[None], np.array([logdet]), data.centre,
+                               data.prior_cov, data.kappa, data.nu, True)
+    return float(ll.sum() + prior)

@@ -1,0 +1,136 @@
+"""Measurements behind the null hypothesis ("the signals carry no meaning", docs/design.md).
+
+    python scripts/null_hypothesis.py runs  SOURCE FRAME RUNS ITERATIONS [VARIANTS_JSON] [--out F]
+    python scripts/null_hypothesis.py gains SOURCE FRAME RUNS ITERATIONS [--out F]
+
+SOURCE is ``noise`` (every word sounds the same: SyntheticSource(separation=0)) or ``speech``
+(the shipped database). Run r is seeded by (0, r) (runs) or (1, r) (gains): the same start,
+goal and words for every variant.
+
+* ``runs``: closed-loop teaching, per variant (a JSON list of LearnerConfig overrides, default
+  ``[{}]``): the top task's highest q after step 10, the runs confidently wrong (a wrong task
+  above 0.9 after step 10), the iterations to q(ξ*) > 0.9 per run, and the mean "I can't tell
+  yet" mass at steps 10, 20, 40.
+* ``gains``: per step, the score of the taught task and of the best other task with the
+  signals meaning something (without the BIC penalty) less that of "they mean nothing", with
+  the penalty beside them: what the penalty must exceed for noise and stay below for speech.
+
+``--out`` writes every run's numbers as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+
+def _source(kind: str):
+    if kind == "speech":
+        from speech.source import DatabaseSource
+
+        return DatabaseSource.from_dir(None)
+    from learner.teacher import SyntheticSource
+
+    return SyntheticSource(separation=0.0)
+
+
+def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None):
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from learner.agent import Learner, LearnerConfig
+    from learner.teacher import SimulatedTeacher, assign_words
+
+    with threadpool_limits(1):
+        source = _source(kind)
+        rng = np.random.default_rng(seed)
+        learner = Learner(LearnerConfig(frame=frame, **options))
+        start, goal = int(rng.integers(624)), int(rng.integers(624))
+        teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
+                                   assign_words(learner.frame, source.words, 1, rng), source)
+        state, rows = start, []
+        for _ in range(iterations):
+            action = learner.choose_action(state, rng)
+            nxt = int(learner.world.next_state[state, action])
+            answer = teacher.answer(state, action, nxt, rng)
+            learner.observe(state, action, nxt, answer.signal, answer.button)
+            state = nxt
+            rows.append(each_step(learner, goal))
+        return rows
+
+
+def _run_row(learner, goal):
+    q = learner.posterior()
+    top = int(q.argmax())
+    return float(q[goal]), float(q[top]), top != goal, learner.unknown_probability()
+
+
+def _gain_row(learner, goal):
+    import numpy as np
+
+    from learner.posterior import null_penalty
+
+    tp = learner.posterior_
+    penalty = null_penalty("gaussian", tp.n_meanings, tp.signals.shape[1], tp.n_learnt)
+    meaningful = tp.log_likelihood() + penalty
+    meaningless = tp.null_log_likelihood().max()
+    return (float(meaningful[goal] - meaningless), float(np.delete(meaningful, goal).max() - meaningless),
+            penalty)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("what", choices=["runs", "gains"])
+    parser.add_argument("source", choices=["noise", "speech"])
+    parser.add_argument("frame", choices=["feedback", "guidance"])
+    parser.add_argument("runs", type=int)
+    parser.add_argument("iterations", type=int)
+    parser.add_argument("variants", nargs="?", default="[{}]")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args()
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import numpy as np
+    from joblib import Parallel, delayed
+
+    from learner.simulation import first_above
+
+    dump = {}
+    if args.what == "gains":
+        res = np.array(Parallel(n_jobs=args.jobs)(
+            delayed(_teach)(args.source, args.frame, (1, r), args.iterations, {}, _gain_row)
+            for r in range(args.runs)))                                  # (runs, steps, 3)
+        for n in (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 80, 100, 150, 200):
+            if n <= args.iterations:
+                g = res[:, n - 1]
+                print(f"{args.source} {args.frame} n={n:3d}: taught task median {np.median(g[:, 0]):6.1f} "
+                      f"min {g[:, 0].min():6.1f} | best other max {g[:, 1].max():6.1f} "
+                      f"median {np.median(g[:, 1]):6.1f} | BIC {g[0, 2]:5.1f}")
+        dump["gains"] = res.round(2).tolist()
+    else:
+        for options in json.loads(args.variants):
+            clock = time.time()
+            res = np.array(Parallel(n_jobs=args.jobs)(
+                delayed(_teach)(args.source, args.frame, (0, r), args.iterations, options, _run_row)
+                for r in range(args.runs)))                              # (runs, steps, 4)
+            q_true, q_top, wrong, unknown = res[..., 0], res[..., 1], res[..., 2] > 0, res[..., 3]
+            hits = first_above(q_true, 0.9)
+            late = slice(10, None)
+            print(f"{args.source} {args.frame} {options}: top task's q after step 10 at most "
+                  f"{q_top[:, late].max():.3f}; runs confidently wrong after step 10: "
+                  f"{int(((q_top > 0.9) & wrong)[:, late].any(axis=1).sum())}/{args.runs}; iterations to "
+                  f"q(ξ*) > 0.9: median {np.median(hits)}, per run {hits.tolist()}; I can't tell yet at "
+                  f"10/20/40: {[round(float(unknown[:, min(k, args.iterations) - 1].mean()), 2) for k in (10, 20, 40)]} "
+                  f"({time.time() - clock:.0f} s)", flush=True)
+            dump[json.dumps(options)] = {"q_true": q_true.round(4).tolist(), "q_top": q_top.round(4).tolist(),
+                                         "top_wrong": wrong.astype(int).tolist(),
+                                         "q_unknown": unknown.round(4).tolist()}
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump({"args": vars(args), **dump}, f)
+
+
+if __name__ == "__main__":
+    main()
