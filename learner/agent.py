@@ -91,8 +91,8 @@ class Learner:
         return self.posterior_.posterior()
 
     def unknown_probability(self) -> float:
-        """The belief's mass on no task at all ("I can't tell yet"): what the 624 tasks' masses
-        leave of 1."""
+        """The belief's mass on "the signals carry no meaning" ("I can't tell yet"); the tasks'
+        masses (:meth:`posterior`) sum to 1 whatever it is. 0 before the first learnt signal."""
         return self.posterior_.null_probability()
 
     def best_goal(self) -> int:
