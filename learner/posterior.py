@@ -64,10 +64,15 @@ def null_penalty(classifier: str, n_meanings: int, dim: int, n_signals: int, tie
                  n_fixed: int = 0) -> float:
     """The Schwarz (BIC) penalty 1/2 k log n of a task's k extra parameters, in nats.
 
+    Only for the Gaussian, whose score is a density of the signals like the null's. SVM and
+    logistic regression score p(z | n) / p(z), a ratio against "no meaning" (0) already, which
+    gains at most log(1 / p(z)) per signal: a penalty counted in parameters would swamp it
+    (measured: Fig. 4's SVM fell from q(200) = 0.97 to 0.18).
+
     With a reused session's ``n_fixed`` labelled signals the parameters are mostly known before
     the new signals arrive, and what the new ones pay is the Occam factor of what they add:
     1/2 k log((n_fixed + n) / n_fixed)."""
-    if n_signals < 1:
+    if n_signals < 1 or classifier != "gaussian":
         return 0.0
     k = extra_parameters(classifier, n_meanings, dim, tied)
     if n_fixed:

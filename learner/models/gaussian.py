@@ -9,21 +9,27 @@ from __future__ import annotations
 import numpy as np
 
 
+FLOOR = 0.1  # of the signals' average centred variance, added to the prior's diagonal
+
+
 def gaussian_prior(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The shrinkage target: the pooled mean and covariance of all signals, whatever their labels.
 
     It does not depend on any labelling, so every hypothesis is shrunk towards the same thing.
     It is a full matrix because speech signals are strongly correlated across base words (a
-    long or loud word is far from all of them). The floor, a thousandth of the signals' average
+    long or loud word is far from all of them). The floor, a tenth of the signals' average
     centred variance, keeps it positive definite and on the signals' own scale from the second
     signal on; it depends on the spread alone, so shifting every feature changes nothing. (One
-    signal, or identical ones, have no spread: the floor is then 1e-3 in the features' units.)
+    signal, or identical ones, have no spread: the floor is then 0.1 in the features' units.)
+    Measured on Fig. 4's 20 Gaussian runs (docs/design.md): a thousandth of the spread needed a
+    median of 39 answers to q > 0.9, a tenth 31, three tenths 31; the old floor, a thousandth
+    of the mean square (which DTW distances' large means made about a tenth of the spread), 36.
     """
     mean = X.mean(axis=0)
     Xc = X - mean
     cov = Xc.T @ Xc / len(X)
     spread = np.trace(cov) / len(mean)
-    floor = 1e-3 * (spread if spread > 0 else 1.0)
+    floor = FLOOR * (spread if spread > 0 else 1.0)
     return mean, cov + floor * np.eye(len(mean))
 
 
