@@ -14,7 +14,7 @@ as `parlance experiment`):
 
 It prints, per case and variant, the mean q(ξ*) at the last iteration, how many runs end below
 0.5, the share of steps after step 100 whose q(ξ*) is below 0.5 (the dips), the most likely
-wrong task's highest q after step 10, and CPU seconds per run; ``--out`` keeps every run's q(ξ*).
+wrong task's highest q after step 10, the median answers to q(ξ*) > 0.9 and CPU seconds per run; ``--out`` keeps every run's q(ξ*).
 docs/design.md quotes its tables.
 """
 
@@ -26,6 +26,7 @@ import os
 import time
 
 VARIANTS = {
+    "default": dict(),
     "z, 5 iterations": dict(em_start="z", em_max_iter=5),
     "unambiguous, 5 iterations": dict(em_start="unambiguous", em_max_iter=5),
     "unambiguous, 10 iterations": dict(em_start="unambiguous", em_max_iter=10),
@@ -134,8 +135,11 @@ def main() -> None:
     results = Parallel(n_jobs=args.jobs)(delayed(one)(args.mode, c, v, r, histories.get((c, r)))
                                          for c, v, r in jobs)
     print(f"{args.mode}, {args.runs} runs per case")
-    print("| case | variant | q(ξ*) at end | runs < 0.5 at end | dips after 100 | max wrong q after 10 | CPU s/run |")
-    print("|---|---|---|---|---|---|---|")
+    from learner.simulation import first_above
+
+    print("| case | variant | q(ξ*) at end | runs < 0.5 at end | dips after 100 | max wrong q after 10 | "
+          "median answers to q(ξ*) > 0.9 | CPU s/run |")
+    print("|---|---|---|---|---|---|---|---|")
     dump = {}
     for c in cases:
         for v in asked:
@@ -144,7 +148,8 @@ def main() -> None:
             wrong = np.array([row[1] for row in rows])
             dips = f"{100 * (q[:, 100:] < 0.5).mean():.1f} %" if q.shape[1] > 100 else "–"
             print(f"| {c} {CASES[c]} | {v} | {q[:, -1].mean():.3f} | {(q[:, -1] < 0.5).sum()} | {dips} | "
-                  f"{wrong[:, 10:].max():.2f} | {np.mean([row[2] for row in rows]):.1f} |", flush=True)
+                  f"{wrong[:, 10:].max():.2f} | {np.median(first_above(q, 0.9)):g} | "
+                  f"{np.mean([row[2] for row in rows]):.1f} |", flush=True)
             dump[f"{c}|{v}"] = q.round(4).tolist()
     if args.out:
         with open(args.out, "w") as f:
