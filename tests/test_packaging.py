@@ -34,3 +34,10 @@ def test_every_python_package_of_the_app_is_declared_and_no_test_is():
             name = init.parent.relative_to(ROOT).as_posix().replace("/", ".")
             assert name in packages, name
     assert not any(p.startswith("tests") for p in packages)
+
+
+def test_the_editable_install_is_a_plain_path_entry_so_setuptools_has_nothing_to_warn_about():
+    """With the packages mapped from the checkout's root, setuptools' editable install writes a
+    .pth instead of an import finder, whose notice ("be careful with folders ... of the same
+    name") a fresh `pip install -e .` used to print."""
+    assert CONFIG.get("package-dir") == {"": "."}
