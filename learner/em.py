@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
+from learner.engines.common import unambiguous
+
 
 def log_evidence(ll: np.ndarray, log_z: np.ndarray) -> float:
     """Eq. 2 in log space: sum_i log sum_j p(n_i | j, theta) z_ij."""
@@ -23,11 +25,6 @@ def e_step(ll: np.ndarray, log_z: np.ndarray) -> np.ndarray:
 
 def normalise(z: np.ndarray) -> np.ndarray:
     return z / z.sum(axis=-1, keepdims=True)
-
-
-def unambiguous_rows(z: np.ndarray) -> np.ndarray:
-    """The steps whose z names one meaning (over half the mass): see learner.engines.common."""
-    return normalise(z).max(axis=1) > 0.5
 
 
 def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1e-3,
@@ -52,23 +49,22 @@ def fit_em(model, X: np.ndarray, z: np.ndarray, em: str = "full", tol: float = 1
     with np.errstate(divide="ignore"):
         log_z = np.log(z[n_fixed:])
     first = normalise(z[n_fixed:])
+    fit_first = first  # what theta^0 is fitted on when EM starts from z
+    if em == "full" and start == "unambiguous":
+        fit_first = first * unambiguous(first, axis=1)[:, None]
     starts = [first]
     if init is not None and em == "full":
         starts.append(np.asarray(init, float))
     best = None
     for w in starts:  # keep the start of highest penalised evidence (the first on ties)
-        fit_w = w
-        if w is first and em == "full" and start == "unambiguous":
-            fit_w = w * unambiguous_rows(w)[:, None]
-        model.fit(X, np.vstack([fixed_w, fit_w]))
+        model.fit(X, np.vstack([fixed_w, fit_first if w is first else w]))
         ll = model.log_likelihood(X_new)
         score = log_evidence(ll, log_z) + model.log_prior()
         if best is None or score > best[2]:
             best = (w, ll, score)
     w, ll, score = best
     if len(starts) > 1 and w is not starts[-1]:
-        model.fit(X, np.vstack([fixed_w, w * unambiguous_rows(w)[:, None]
-                                if start == "unambiguous" and w is first else w]))
+        model.fit(X, np.vstack([fixed_w, fit_first if w is first else w]))
     if em == "full":
         for _ in range(max_iter):
             w = e_step(ll, log_z)

@@ -28,14 +28,6 @@ def evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return log_evidence, np.where(total > 0, weights, 1.0 / log_joint.shape[1])
 
 
-def e_step_weights(log_joint: np.ndarray, log_evidence: np.ndarray) -> np.ndarray:
-    """w_ij = p(n_i | j) z_ij / sum_j (Eq. 3's weights); uniform where a class finds the signal
-    impossible (its score is then -inf and the weights never matter)."""
-    with np.errstate(invalid="ignore"):
-        weights = np.exp(log_joint - log_evidence[:, None, :])
-    return np.where(np.isfinite(log_evidence)[:, None, :], weights, 1.0 / log_joint.shape[1])
-
-
 def unambiguous(z: np.ndarray, axis: int) -> np.ndarray:
     """Whether a step's z names one meaning (more than half the mass on its top meaning).
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from learner import linalg
-from learner.engines.common import e_step_weights, evidence_and_weights, logsumexp_meanings, unambiguous
+from learner.engines.common import evidence_and_weights, logsumexp_meanings, unambiguous
 from learner.models.gaussian import gaussian_log_prior, gaussian_params
 
 STARTS = ("z", "unambiguous")
@@ -191,9 +191,8 @@ def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: 
     p(meaning | signal) under them."""
     evaluate, _, from_cov = (tied_engine if tied else full_engine)(data)
     ll, log_prior = evaluate(*from_cov(mu, cov))
-    log_joint = ll + log_z
-    log_evidence = logsumexp_meanings(log_joint)
-    return log_evidence.sum(axis=1) + log_prior, e_step_weights(log_joint, log_evidence)
+    log_evidence, meanings = evidence_and_weights(ll + log_z)
+    return log_evidence.sum(axis=1) + log_prior, meanings
 
 
 def null_score(data: GaussianData) -> float:
