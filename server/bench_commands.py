@@ -7,6 +7,7 @@ import argparse
 import json
 import os
 import pathlib
+import shlex
 import sys
 import tempfile
 
@@ -72,7 +73,8 @@ def load_command(args: argparse.Namespace) -> int:
     database = SpeechDatabase(shipped_database_dir())
     figures: dict = {"cpus": os.cpu_count(), "workers": args.workers,
                      "load_before": load_average()}
-    extra = ("--no-scene", "--workers", str(args.workers))
+    extra = ("--no-scene", "--workers", str(args.workers), *shlex.split(args.serve_args))
+    figures["serve_args"] = list(extra)
     with tempfile.TemporaryDirectory(prefix="parlance-load-") as tmp:
         port = free_port()
         if args.startup:  # a first start with an empty numba cache (as after an install)
@@ -89,10 +91,11 @@ def load_command(args: argparse.Namespace) -> int:
         try:
             figures["load"] = _median_runs([
                 run_load(base, database, teachers=args.teachers, think=args.think,
-                         seconds=args.seconds, seed=r) for r in range(args.repeat)])
+                         seconds=args.seconds, seed=r, server_pid=proc.pid)
+                for r in range(args.repeat)])
             figures["saturation"] = _median_runs([
                 run_load(base, database, teachers=args.saturation_clients, think=0.0,
-                         seconds=args.saturation_seconds, seed=100 + r)
+                         seconds=args.saturation_seconds, seed=100 + r, server_pid=proc.pid)
                 for r in range(args.repeat)])
             figures["memory"] = memory_of(proc.pid)
             if args.stored:
@@ -101,7 +104,8 @@ def load_command(args: argparse.Namespace) -> int:
                 figures["stored"] = {"sessions": args.stored, "steps": args.stored_steps}
                 figures["load_with_stored"] = _median_runs([
                     run_load(base, database, teachers=args.teachers, think=args.think,
-                             seconds=args.seconds, seed=200 + r) for r in range(args.repeat)])
+                             seconds=args.seconds, seed=200 + r, server_pid=proc.pid)
+                    for r in range(args.repeat)])
                 figures["memory_with_stored"] = memory_of(proc.pid)
         finally:
             stop_server(proc)
@@ -146,6 +150,10 @@ def _print_load(f: dict, args: argparse.Namespace) -> None:
     print(f"  saturation, {args.saturation_clients} clients without pause: "
           f"{sat['achieved_per_s']:.1f} answers/s (p50 {sat.get('p50_ms', 0):.0f} ms, "
           f"errors {sat['errors']:.0f})")
+    print(f"  CPU per answer (ms): server {f['load'].get('server_cpu_ms_per_answer', 0):.1f}, "
+          f"client {f['load'].get('client_cpu_ms_per_answer', 0):.1f} (teachers); server "
+          f"{sat.get('server_cpu_ms_per_answer', 0):.1f}, client "
+          f"{sat.get('client_cpu_ms_per_answer', 0):.1f} (saturation)")
     print(f"  server memory (with its worker processes): {f['memory']}")
     if "load_with_stored" in f:
         line(f"with {args.stored} stored sessions", f["load_with_stored"])

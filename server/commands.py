@@ -14,8 +14,17 @@ import time
 
 from server.settings import LEARNER_MEMORY_BYTES
 
-DEFAULT_WORKERS = 0
-"""Learners in the server process by default: see the measurements in docs/load/README.md."""
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+DEFAULT_WORKERS = min(_cores(), 4) if _cores() > 1 else 0
+"""One worker process per core (at most 4: each holds ~230 MB), none on a single core: on
+this 2-core machine 2 workers answered 84 answers/s at saturation against 56 in the server
+process, with a lower p95 too (docs/load/README.md)."""
 
 
 def register(sub, bench) -> None:
@@ -39,6 +48,10 @@ def register(sub, bench) -> None:
     serve.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                        help="worker processes for the learners and speech (default: "
                        f"{DEFAULT_WORKERS}; 0 runs them in the server process)")
+    serve.add_argument("--http", choices=("auto", "httptools", "h11"), default="auto",
+                       help="uvicorn's HTTP parser (default: auto, httptools when installed)")
+    serve.add_argument("--loop", choices=("auto", "uvloop", "asyncio"), default="auto",
+                       help="uvicorn's event loop (default: auto, uvloop when installed)")
     serve.add_argument("--learner-memory-mb", type=int, default=LEARNER_MEMORY_BYTES // 2**20,
                        help="memory for the learners kept between answers (default: "
                        f"{LEARNER_MEMORY_BYTES // 2**20})")
@@ -78,6 +91,8 @@ def register(sub, bench) -> None:
                       help="answers in each stored session (default: 10)")
     load.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                       help="the server's --workers (default: its default)")
+    load.add_argument("--serve-args", default="",
+                      help="more options for the server, e.g. \"--http h11 --loop asyncio\"")
     load.add_argument("--startup", action="store_true",
                       help="also time two start-ups: the first with an empty numba cache (as "
                       "after an install), then a later one")
@@ -178,7 +193,8 @@ def run_until_stopped(app, sock: socket.socket, ready: str, args: argparse.Names
     import uvicorn
 
     https = args.ssl_keyfile is not None
-    config = uvicorn.Config(app, log_level="warning",
+    config = uvicorn.Config(app, log_level="warning", http=getattr(args, "http", "auto"),
+                            loop=getattr(args, "loop", "auto"),
                             ssl_keyfile=str(args.ssl_keyfile) if https else None,
                             ssl_certfile=str(args.ssl_certfile) if https else None)
 

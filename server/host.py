@@ -82,6 +82,9 @@ class LocalHost:
     def forget(self, session_id: str) -> None:
         self.learners.forget(session_id)
 
+    drop = forget
+    """After the session is deleted."""
+
     def stats(self) -> dict:
         return {"learners": len(self.learners), "learner_bytes": self.learners.nbytes,
                 "replays": self.learners.replays}

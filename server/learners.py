@@ -23,6 +23,8 @@ from sessions import SessionNotFound, SessionRecord, SessionStore
 from speech.params import N_BASE
 
 DEFAULT_MEMORY_BYTES = LEARNER_MEMORY_BYTES
+MEASURE_EVERY = 8
+"""Steps between two measurements of a learner being taught (a step adds ~20 kB at most)."""
 
 
 def learner_nbytes(learner) -> int:
@@ -113,8 +115,14 @@ class LearnerCache:
                 total -= self._sizes.pop(old)
 
     def touch(self, session_id: str, learner) -> None:
-        """Re-measure a learner after it observed a step (its arrays grew)."""
-        self.put(session_id, learner)
+        """After a learner observed a step (its arrays grew): re-measured every
+        `MEASURE_EVERY` steps (walking its arrays costs ~1 ms, a fifth of a short step)."""
+        if learner.n_steps % MEASURE_EVERY == 0 or session_id not in self._sizes:
+            self.put(session_id, learner)
+        else:
+            with self._guard:
+                if session_id in self._learners:
+                    self._learners.move_to_end(session_id)
 
     def forget(self, session_id: str) -> None:
         with self._guard:

@@ -6,8 +6,10 @@ answers, thinks for ``think`` seconds (uniform in [0.5, 1.5] x think, seeded), a
 again, until the run's time is up. The figures: latency percentiles of the instruction POST,
 errors, the offered rate (teachers / think time) and the achieved one, and where a step's time
 went on the server (its ``Server-Timing`` header: decode+features, learner, SQLite commit,
-view; the rest is HTTP, multipart parsing and the client). A saturation run then has a few
-clients answer without pause: the most answers per second the server gives.
+view; the rest is HTTP, multipart parsing, waiting for the interpreter and the client), and
+the CPU time per answer of the server (with its workers) and of this client process: on a
+shared machine these move far less with the load than the latencies do. A saturation run
+then has a few clients answer without pause: the most answers per second the server gives.
 
 Everything runs on loopback, and every loop is bounded by a duration.
 """
@@ -93,9 +95,9 @@ def teach_for(base: str, database, *, seconds: float, think: float, seed: int,
 
 
 def run_load(base: str, database, *, teachers: int, think: float, seconds: float,
-             seed: int = 0) -> dict:
+             seed: int = 0, server_pid: int | None = None) -> dict:
     """``teachers`` threads for ``seconds`` (after all have their session); the figures of
-    their answers."""
+    their answers (and the CPU they cost the server ``server_pid`` and this client)."""
     from learner.planning import optimal_actions
     from learner.world import default_world
 
@@ -110,10 +112,36 @@ def run_load(base: str, database, *, teachers: int, think: float, seconds: float
         t.start()
     ready.wait()
     start = time.perf_counter()
+    cpu = (cpu_seconds(server_pid), _own_cpu())
     for t in threads:
         t.join()
     wall = time.perf_counter() - start  # the run's seconds, plus the answers then in flight
-    return summarise(samples, teachers=teachers, think=think, wall=wall)
+    cpu = (cpu_seconds(server_pid) - cpu[0], _own_cpu() - cpu[1])
+    figures = summarise(samples, teachers=teachers, think=think, wall=wall)
+    if figures["answers"]:
+        if server_pid is not None:
+            figures["server_cpu_ms_per_answer"] = round(cpu[0] * 1000 / figures["answers"], 2)
+        figures["client_cpu_ms_per_answer"] = round(cpu[1] * 1000 / figures["answers"], 2)
+    return figures
+
+
+def cpu_seconds(pid: int | None) -> float:
+    """User + system CPU seconds of a process and its descendants so far (Linux /proc)."""
+    if pid is None:
+        return 0.0
+    total = 0
+    for p in _tree(pid):
+        try:
+            fields = pathlib.Path(f"/proc/{p}/stat").read_text().rpartition(")")[2].split()
+            total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14, 15)
+        except (OSError, IndexError, ValueError):
+            pass
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+def _own_cpu() -> float:
+    t = os.times()
+    return t.user + t.system
 
 
 def summarise(samples: list[Sample], *, teachers: int, think: float, wall: float) -> dict:

@@ -132,7 +132,7 @@ class TeachingService:
     def delete(self, session_id: str) -> None:
         with self.locks(session_id):
             self.store.delete(session_id)
-            self.host.forget(session_id)
+            self.host.drop(session_id)
             self.locks.drop(session_id)
         if self.scene is not None and hasattr(self.scene, "forget"):
             self.scene.forget(session_id)

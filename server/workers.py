@@ -3,7 +3,8 @@
 The HTTP process parses requests, holds the sessions' locks and writes the store; the CPU
 work of an answer (decoding the recording into a signal, the learner's EM, choosing the next
 action) runs in one of N worker processes, so it does not serialise on one interpreter. Each
-session is pinned to one worker (by a hash of its id), where its learner lives; a worker
+session is pinned to one worker (the next in turn when the pool first sees it, so that a few
+busy sessions spread evenly), where its learner lives; a worker
 that has no learner for it, or an outdated one, replays it from the store, which it reads
 through its own connection. The store stays the one source of truth, written only by the
 HTTP process, one step per transaction, so two answers to one step still have one winner.
@@ -17,7 +18,6 @@ from __future__ import annotations
 import importlib
 import multiprocessing
 import threading
-import zlib
 
 from server.host import LocalHost
 
@@ -100,6 +100,9 @@ class WorkerPool:
         args = (str(data_dir), max(1, memory_bytes // n), warm_up)
         self._workers = [_Worker(ctx, i, args) for i in range(n)]
         self._next = 0
+        self._pinned: dict[str, _Worker] = {}
+        self._turn = 0
+        self._guard = threading.Lock()
         for w in self._workers:
             w.call("stats")  # wait until each is ready
 
@@ -107,7 +110,17 @@ class WorkerPool:
         return len(self._workers)
 
     def _of(self, session_id: str) -> _Worker:
-        return self._workers[zlib.crc32(session_id.encode()) % len(self._workers)]
+        """The session's worker (asked for existing sessions only: the service checks first)."""
+        with self._guard:
+            worker = self._pinned.get(session_id)
+            if worker is None:
+                worker = self._pinned[session_id] = self._workers[self._turn]
+                self._turn = (self._turn + 1) % len(self._workers)
+            return worker
+
+    def worker_of(self, session_id: str) -> int:
+        """The index of the worker a session is pinned to."""
+        return self._of(session_id).index
 
     def _idle(self) -> _Worker:
         """A worker not busy now if there is one (for work that belongs to no session)."""
@@ -140,6 +153,12 @@ class WorkerPool:
 
     def forget(self, session_id: str) -> None:
         self._of(session_id).call("forget", session_id)
+
+    def drop(self, session_id: str) -> None:
+        """After the session is deleted: its worker forgets it, and its pin goes."""
+        self.forget(session_id)
+        with self._guard:
+            self._pinned.pop(session_id, None)
 
     def stats(self) -> list[dict]:
         return [{**w.call("stats"), "pid": w.process.pid} for w in self._workers]

@@ -101,10 +101,18 @@ def check_usable(data_dir: pathlib.Path, path: pathlib.Path) -> None:
         raise StoreUnusable(damaged(path, result))
 
 
+SYNCHRONOUS = "NORMAL"
+"""In WAL mode, NORMAL writes each commit to the -wal file before the commit returns and
+fsyncs only at checkpoints: an acknowledged answer survives the server being killed at any
+moment (SIGKILL, a crash: tests/server/test_sigkill_loop.py); a power cut or an OS crash may
+lose the commits since the last checkpoint (at most ~1000 pages of WAL). FULL (an fsync per commit) cost 1 to 3 ms per answer, held
+the store's lock meanwhile, and protects only against the latter."""
+
+
 def set_up(conn: sqlite3.Connection, path: pathlib.Path) -> None:
-    """The connection's settings (WAL, full sync), and the schema created or migrated."""
+    """The connection's settings (WAL, `SYNCHRONOUS`), and the schema created or migrated."""
     conn.execute("PRAGMA journal_mode=WAL")
-    conn.execute("PRAGMA synchronous=FULL")
+    conn.execute(f"PRAGMA synchronous={SYNCHRONOUS}")
     conn.execute("PRAGMA foreign_keys=ON")
     conn.execute("PRAGMA busy_timeout=5000")
     version = conn.execute("PRAGMA user_version").fetchone()[0]

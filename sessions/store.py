@@ -1,7 +1,8 @@
 """The session store: one SQLite file (WAL mode) holding sessions, steps and instruction models.
 
-Durability: every write is one transaction, committed (``synchronous=FULL``) before the method
-returns, so whatever the server acknowledged survives the process being killed at any moment.
+Durability: every write is one transaction, committed (WAL, ``synchronous=NORMAL``: see
+`sessions.schema.SYNCHRONOUS`) before the method returns, so whatever the server acknowledged
+survives the process being killed at any moment (a power cut may lose the latest commits).
 Answering a step is a compare-and-set on the session's step counter inside that transaction:
 of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
 
@@ -43,8 +44,8 @@ _STEP_COLUMNS = (
 
 class SessionStore:
     """Sessions in ``data_dir/parlance.sqlite3``. Thread-safe: one connection behind a lock
-    (SQLite serialises writers anyway, and every operation here takes well under a millisecond
-    apart from the fsync of a commit)."""
+    (SQLite serialises writers anyway, and every operation here takes well under a
+    millisecond: a commit writes the WAL file without an fsync)."""
 
     def __init__(self, data_dir: str | os.PathLike):
         self.data_dir = pathlib.Path(data_dir)

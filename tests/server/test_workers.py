@@ -1,12 +1,11 @@
 """Learners and speech in worker processes (server/workers.py): the same answers as in one
-process, sessions pinned to workers, errors as the same types, a dead worker restarted."""
+process, sessions pinned to workers in turn, errors as the same types, a dead worker restarted."""
 
 from __future__ import annotations
 
 import os
 import signal
 import threading
-import zlib
 
 import pytest
 
@@ -45,18 +44,16 @@ def test_workers_answer_exactly_as_the_server_process_does(stores, word):
 
     local, pooled, pool = stores
     local.host.extractor = SignalExtractor.default()
-    # Session ids are random and pinned by their hash: teach at least 4 sessions, and more until
-    # both workers hold one (40 at most: all on one worker would be a 2^-39 chance).
-    workers, seed = set(), 0
-    while seed < 4 or (len(workers) < len(pool.pids()) and seed < 40):
+    workers = []
+    for seed in range(4):
         a, b = teach(local, seed, word), teach(pooled, seed, word)
         assert (a.belief, a.action, a.state, a.belief_history) == (
             b.belief, b.action, b.state, b.belief_history)
         assert [s.meaning_p for s in local.steps(a.id)] == [s.meaning_p for s in pooled.steps(b.id)]
-        workers.add(zlib.crc32(b.id.encode()) % len(pool.pids()))
-        seed += 1
+        workers.append(pool.worker_of(b.id))
+    assert sorted(workers) == [0, 0, 1, 1]  # new sessions are pinned in turn: evenly spread
     stats = pool.stats()
-    assert all(s["learners"] >= 1 for s in stats)  # the sessions were spread over both
+    assert all(s["learners"] >= 2 for s in stats)
 
 
 def test_errors_in_a_worker_arrive_as_the_same_types(stores):
