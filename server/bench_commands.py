@@ -150,10 +150,10 @@ def _print_load(f: dict, args: argparse.Namespace) -> None:
     print(f"  saturation, {args.saturation_clients} clients without pause: "
           f"{sat['achieved_per_s']:.1f} answers/s (p50 {sat.get('p50_ms', 0):.0f} ms, "
           f"errors {sat['errors']:.0f})")
-    print(f"  CPU per answer (ms): server {f['load'].get('server_cpu_ms_per_answer', 0):.1f}, "
-          f"client {f['load'].get('client_cpu_ms_per_answer', 0):.1f} (teachers); server "
-          f"{sat.get('server_cpu_ms_per_answer', 0):.1f}, client "
-          f"{sat.get('client_cpu_ms_per_answer', 0):.1f} (saturation)")
+    for name, run in (("teachers", f["load"]), ("saturation", sat)):
+        print(f"  CPU per answer, {name}: server {run.get('server_cpu_ms_per_answer', 0):.1f} ms "
+              f"(its HTTP process {run.get('http_process_cpu_ms_per_answer', 0):.1f}), this "
+              f"client {run.get('client_cpu_ms_per_answer', 0):.1f} ms")
     print(f"  server memory (with its worker processes): {f['memory']}")
     if "load_with_stored" in f:
         line(f"with {args.stored} stored sessions", f["load_with_stored"])

@@ -112,25 +112,28 @@ def run_load(base: str, database, *, teachers: int, think: float, seconds: float
         t.start()
     ready.wait()
     start = time.perf_counter()
-    cpu = (cpu_seconds(server_pid), _own_cpu())
+    cpu = (cpu_seconds(server_pid), cpu_seconds(server_pid, tree=False), _own_cpu())
     for t in threads:
         t.join()
     wall = time.perf_counter() - start  # the run's seconds, plus the answers then in flight
-    cpu = (cpu_seconds(server_pid) - cpu[0], _own_cpu() - cpu[1])
+    cpu = (cpu_seconds(server_pid) - cpu[0], cpu_seconds(server_pid, tree=False) - cpu[1],
+           _own_cpu() - cpu[2])
     figures = summarise(samples, teachers=teachers, think=think, wall=wall)
     if figures["answers"]:
-        if server_pid is not None:
-            figures["server_cpu_ms_per_answer"] = round(cpu[0] * 1000 / figures["answers"], 2)
-        figures["client_cpu_ms_per_answer"] = round(cpu[1] * 1000 / figures["answers"], 2)
+        per_answer = [round(c * 1000 / figures["answers"], 2) for c in cpu]
+        if server_pid is not None:  # all its processes, and the HTTP process alone
+            figures["server_cpu_ms_per_answer"] = per_answer[0]
+            figures["http_process_cpu_ms_per_answer"] = per_answer[1]
+        figures["client_cpu_ms_per_answer"] = per_answer[2]
     return figures
 
 
-def cpu_seconds(pid: int | None) -> float:
-    """User + system CPU seconds of a process and its descendants so far (Linux /proc)."""
+def cpu_seconds(pid: int | None, tree: bool = True) -> float:
+    """User + system CPU seconds of a process (and its descendants) so far (Linux /proc)."""
     if pid is None:
         return 0.0
     total = 0
-    for p in _tree(pid):
+    for p in _tree(pid) if tree else [pid]:
         try:
             fields = pathlib.Path(f"/proc/{p}/stat").read_text().rpartition(")")[2].split()
             total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14, 15)
