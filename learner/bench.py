@@ -1,5 +1,6 @@
 """`parlance bench learner`: one learner update (a new step in, updated q out), vectorised
-engine against the plain reference loop, for histories of m steps; and the choice of the next
+engine against the plain reference loop, for histories of m steps (median, mean and max over a
+whole cycle of focused EM's refreshes, see :func:`learner.posterior.refresh_point`); and the choice of the next
 action by active teaching (``selection-uncertainty``) on the full-EM belief after each update."""
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import numpy as np
 from learner import active
 from learner.agent import Learner, LearnerConfig
 from learner.frames import FEEDBACK
-from learner.posterior import TaskPosterior
+from learner.posterior import TaskPosterior, refresh_point
 from learner.reference import ReferencePosterior
 from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
@@ -40,6 +41,14 @@ def teaching_history(n_steps: int, seed: int = 0) -> tuple[list[tuple], int]:
     return steps, goal
 
 
+def _refresh_gap(m: int) -> int:
+    """Steps from m to the second refresh of focused EM after it: timing them all covers a whole
+    cycle, the steps where every class runs full EM included (their cost is in the mean and max)."""
+    first = next(n for n in range(m + 1, 4 * m + 100) if refresh_point(n) == n)
+    second = next(n for n in range(first + 1, 4 * m + 200) if refresh_point(n) == n)
+    return second - m
+
+
 def _timed(f) -> float:
     t = time.perf_counter()
     f()
@@ -50,7 +59,8 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
     from threadpoolctl import threadpool_limits
 
     sizes = sorted(sizes)
-    steps, _ = teaching_history(sizes[-1] + repeats + 1)
+    timed = {m: max(repeats, _refresh_gap(m)) for m in sizes}
+    steps, _ = teaching_history(sizes[-1] + timed[sizes[-1]] + 1)
     optimal = Learner().optimal
     rows = []
     with threadpool_limits(1):
@@ -63,7 +73,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                     done += 1
                 fast.log_likelihood()
                 times = []
-                for _ in range(repeats):
+                for _ in range(timed[m]):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
                     done += 1
                 # The reference gets the same history and the state a step needs (the prequential
@@ -85,11 +95,13 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 ref_ms = _timed(update)
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
-                       "reference_ms": round(ref_ms, 1), "ratio": round(ref_ms / fast_ms, 1),
-                       "classes": int(fast.n_classes)}
+                       "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
+                       "steps_timed": len(times), "reference_ms": round(ref_ms, 1),
+                       "ratio": round(ref_ms / fast_ms, 1), "classes": int(fast.n_classes)}
                 rows.append(row)
                 if out is not None:
-                    print(f"{name:22s} m={m:4d}  fast {fast_ms:8.2f} ms  reference {ref_ms:9.1f} ms  "
+                    print(f"{name:22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
+                          f"{row['max_ms']:7.2f} over {len(times)} steps)  reference {ref_ms:9.1f} ms  "
                           f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
                 if name == "gaussian-em":
                     rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out))

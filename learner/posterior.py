@@ -51,6 +51,23 @@ from learner.models import GaussianModel, gaussian_params, gaussian_prior, make_
 SCORES = ("batch", "prequential")
 EM_OPTIONS = ("full", "none")
 
+FOCUS_NATS = 30.0   # full EM only for the classes within this of the best (a mass ratio of 1e-13)
+FOCUS_FROM = 50     # learnt signals before which every class runs full EM at every step
+
+
+def refresh_point(n: int) -> int:
+    """The latest step count <= n at which every class runs full EM (focused EM, below): every
+    step up to FOCUS_FROM, then at gaps of an eighth of the history (at least 25), so that the
+    cost of the refreshes, spread over the steps between them, does not grow with the history."""
+    if n < FOCUS_FROM:
+        return n
+    r = FOCUS_FROM
+    while True:
+        nxt = r + max(25, r // 8)
+        if nxt > n:
+            return r
+        r = nxt
+
 
 def extra_parameters(classifier: str, n_meanings: int, dim: int, tied: bool = True) -> int:
     """How many more parameters a task's instruction model has than the null's one model."""
@@ -117,7 +134,7 @@ class TaskPosterior:
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
-                 null_prior: float = 0.5):
+                 null_prior: float = 0.5, focus: float | None = FOCUS_NATS):
         if em not in EM_OPTIONS:
             raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
         if score not in SCORES:
@@ -144,6 +161,7 @@ class TaskPosterior:
         self.warm_start, self.start, self.null = warm_start, start, null
         self.null_prior = float(null_prior)
         self._warm = warm_start and classifier == "gaussian" and em == "full"
+        self.focus = None if focus is None or self._warm else float(focus)
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
         self._code_table = frame.code_table(alpha)
@@ -171,6 +189,7 @@ class TaskPosterior:
         self._cached: tuple[np.ndarray, np.ndarray] | None = None
         self.em_iterations_: list[int] = []       # active classes per EM iteration, last update
         self._meanings = None                     # p(meaning | signal) per class, last update (C, M, n)
+        self._refreshed = None                    # focused EM: the last full EM (n, params, scores, meanings)
 
     # -- public ---------------------------------------------------------------------------------
 
@@ -381,22 +400,67 @@ class TaskPosterior:
 
     def _gaussian_scores(self) -> tuple[np.ndarray, float]:
         """EM scores per class, and the null's one Gaussian for all learnt signals."""
-        prior_mean, prior_cov = gaussian_prior(self._all_signals())
-        if self._origin is None:
-            self._origin = self._all_signals()[0].copy()
-        fixed = None if self.fixed is None else (self.fixed[0] - self._origin, self.fixed[1])
-        data = gaussian.GaussianData(self.signals - self._origin, fixed, prior_mean - self._origin,
-                                     prior_cov, self._kappa, self._nu, self.n_meanings)
+        data = self._gaussian_data(self.n_learnt)
         null = gaussian.null_score(data) if self.null else 0.0
         self.em_iterations_ = []
         if self.em == "none":
-            mu, cov = self._one_step_params(prior_mean, prior_cov)
+            mu, cov = self._one_step_params(*gaussian_prior(self._all_signals()))
             scores, self._meanings = gaussian.one_step_scores(data, self._log_z.view, mu, cov, self._tied)
             return scores, null
-        scores, self._meanings, self.em_iterations_ = gaussian.em_scores(
-            data, self._log_z.view, self._weights.view, tied=self._tied, start=self.start,
-            warm=self._warm, tol=self.tol, max_iter=self.max_iter)
+        if self.focus is not None and refresh_point(self.n_learnt) < self.n_learnt:
+            return self._focused_em_scores(data), null
+        scores, self._meanings, self.em_iterations_, params = self._em(data, self._log_z.view, self._weights.view)
+        if self.focus is not None and self.n_learnt >= FOCUS_FROM:
+            self._refreshed = (self.n_learnt, params, scores.copy(), self._meanings.copy())
         return scores, null
+
+    def _gaussian_data(self, n: int) -> gaussian.GaussianData:
+        """The first ``n`` learnt signals (and the reused ones) with the prior they give."""
+        X = self.signals[:n]
+        every = X if self.fixed is None else np.vstack([self.fixed[0], X])
+        prior_mean, prior_cov = gaussian_prior(every)
+        if self._origin is None:
+            self._origin = every[0].copy()
+        fixed = None if self.fixed is None else (self.fixed[0] - self._origin, self.fixed[1])
+        return gaussian.GaussianData(X - self._origin, fixed, prior_mean - self._origin,
+                                     prior_cov, self._kappa, self._nu, self.n_meanings)
+
+    def _em(self, data, log_z, weights):
+        return gaussian.em_scores(data, log_z, weights, tied=self._tied, start=self.start,
+                                  warm=self._warm, tol=self.tol, max_iter=self.max_iter)
+
+    def _focused_em_scores(self, data: gaussian.GaussianData) -> np.ndarray:
+        """Full EM for the classes that matter, a lower bound for the others.
+
+        Every class keeps the parameters of the last refresh (every class's full EM at
+        :func:`refresh_point`) and adds the later signals' evidence under them; that is a lower
+        bound of its EM score. The classes whose bound is within ``focus`` nats of the best
+        then run full EM on every signal, as without focus; the others, whose mass is below
+        e^-focus of the best's, keep the bound. A long session's step then costs EM for a few
+        classes, not for all. The scores are a function of the steps alone (the refresh is
+        recomputed if the steps were added without scoring), so a replay gives the same belief.
+        """
+        r = refresh_point(self.n_learnt)
+        log_z, weights = self._log_z.view, self._weights.view
+        if self._refreshed is None or self._refreshed[0] != r:
+            scores_r, meanings_r, _, params_r = self._em(self._gaussian_data(r), log_z[:, :, :r],
+                                                         weights[:, :, :r].copy())
+            self._refreshed = (r, params_r, scores_r, meanings_r)
+        _, params_r, scores_r, meanings_r = self._refreshed
+        window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
+                                       data.nu, data.n_meanings)
+        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self._tied)
+        scores = scores_r + added
+        meanings = np.concatenate([meanings_r, meanings_w], axis=2)
+        total = self._log_other + scores
+        best = total[np.isfinite(total)].max()
+        focus = np.flatnonzero(total >= best - self.focus)
+        w_focus = weights[focus]
+        scores[focus], meanings[focus], self.em_iterations_, _ = self._em(data, log_z[focus], w_focus)
+        weights[:] = meanings
+        weights[focus] = w_focus
+        self._meanings = meanings
+        return scores
 
     # -- equivalence classes --------------------------------------------------------------------
 
@@ -415,6 +479,9 @@ class TaskPosterior:
             self._weights.take(parent)
             if self._stats is not None:
                 self._stats = tuple(s[parent] for s in self._stats)
+            if self._refreshed is not None:
+                n, params, scores, meanings = self._refreshed
+                self._refreshed = (n, tuple(p[parent] for p in params), scores[parent], meanings[parent])
         self._class_codes = np.vstack([self._class_codes, code[None, :]])
 
     # -- one-step and prequential statistics ----------------------------------------------------

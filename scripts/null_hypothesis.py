@@ -36,7 +36,8 @@ def _source(kind: str):
     return SyntheticSource(separation=0.0)
 
 
-def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None):
+def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None,
+           mistakes: float = 0.0):
     import numpy as np
     from threadpoolctl import threadpool_limits
 
@@ -49,7 +50,8 @@ def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, e
         learner = Learner(LearnerConfig(frame=frame, **options))
         start, goal = int(rng.integers(624)), int(rng.integers(624))
         teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
-                                   assign_words(learner.frame, source.words, 1, rng), source)
+                                   assign_words(learner.frame, source.words, 1, rng), source,
+                                   mistakes=mistakes)
         state, rows = start, []
         for _ in range(iterations):
             action = learner.choose_action(state, rng)
@@ -89,6 +91,7 @@ def main() -> None:
     parser.add_argument("iterations", type=int)
     parser.add_argument("variants", nargs="?", default="[{}]")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -100,12 +103,13 @@ def main() -> None:
     dump = {}
     if args.what == "gains":
         res = np.array(Parallel(n_jobs=args.jobs)(
-            delayed(_teach)(args.source, args.frame, (1, r), args.iterations, {}, _gain_row)
+            delayed(_teach)(args.source, args.frame, (1, r), args.iterations, {}, _gain_row,
+                            args.mistakes)
             for r in range(args.runs)))                                  # (runs, steps, 3)
         for n in (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 80, 100, 150, 200):
             if n <= args.iterations:
                 g = res[:, n - 1]
-                print(f"{args.source} {args.frame} n={n:3d}: taught task median {np.median(g[:, 0]):6.1f} "
+                print(f"{args.source} {args.frame} m={args.mistakes} n={n:3d}: taught task median {np.median(g[:, 0]):6.1f} "
                       f"min {g[:, 0].min():6.1f} | best other max {g[:, 1].max():6.1f} "
                       f"median {np.median(g[:, 1]):6.1f} | BIC {g[0, 2]:5.1f}")
         dump["gains"] = res.round(2).tolist()
@@ -113,12 +117,13 @@ def main() -> None:
         for options in json.loads(args.variants):
             clock = time.time()
             res = np.array(Parallel(n_jobs=args.jobs)(
-                delayed(_teach)(args.source, args.frame, (0, r), args.iterations, options, _run_row)
+                delayed(_teach)(args.source, args.frame, (0, r), args.iterations, options, _run_row,
+                            args.mistakes)
                 for r in range(args.runs)))                              # (runs, steps, 4)
             q_true, q_top, wrong, unknown = res[..., 0], res[..., 1], res[..., 2] > 0, res[..., 3]
             hits = first_above(q_true, 0.9)
             late = slice(10, None)
-            print(f"{args.source} {args.frame} {options}: top task's q after step 10 at most "
+            print(f"{args.source} {args.frame} m={args.mistakes} {options}: top task's q after step 10 at most "
                   f"{q_top[:, late].max():.3f}; runs confidently wrong after step 10: "
                   f"{int(((q_top > 0.9) & wrong)[:, late].any(axis=1).sum())}/{args.runs}; iterations to "
                   f"q(ξ*) > 0.9: median {np.median(hits)}, per run {hits.tolist()}; I can't tell yet at "

@@ -48,10 +48,12 @@ def full_engine(data: GaussianData):
         Xf, Wf = data.fixed
         fixed_stats = Wf.T @ linalg.quadratic_features(Xf)  # (M, P)
 
-    def evaluate(mu, cov):
+    def evaluate(mu, cov, with_prior=True):
         precision, logdet = linalg.precision_logdet(cov)
         theta = linalg.log_density_coefficients(mu, precision, logdet)
         ll = (theta.reshape(-1, theta.shape[-1]) @ phi.T).reshape(len(mu), M, -1)
+        if not with_prior:
+            return ll, np.zeros(len(mu))
         return ll, gaussian_log_prior(mu, precision, logdet, data.centre, data.prior_cov,
                                       data.kappa, data.nu, False)
 
@@ -87,12 +89,14 @@ def tied_engine(data: GaussianData):
     B_inv, logdet_B = linalg.precision_logdet(B_prior + T)
     diagonal = np.arange(M)
 
-    def evaluate(mu, precision, logdet):                         # (c, M, D), (c, D, D), (c,)
+    def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
         b = mu @ precision                                       # (c, M, D): Λ mu_j
         ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
         ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
         shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
+        if not with_prior:
+            return ll, shared
         return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
                                                data.prior_cov, kappa, nu, True)
 
@@ -129,9 +133,10 @@ def tied_engine(data: GaussianData):
 
 def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tied: bool,
               start: str = "z", warm: bool = False, tol: float = 1e-3,
-              max_iter: int = 5) -> tuple[np.ndarray, np.ndarray, list[int]]:
+              max_iter: int = 5) -> tuple[np.ndarray, np.ndarray, list[int], tuple]:
     """Penalised log evidence per class after EM (Algorithm 1), p(meaning | signal) under each
-    class's final model (c, M, n), and the active classes per iteration. ``log_z`` (c, M, n);
+    class's final model (c, M, n), the active classes per iteration, and each class's final
+    parameters (the engine's tuple, for :func:`window_scores`). ``log_z`` (c, M, n);
     ``weights`` (c, M, n) holds the previous step's EM weights (used when ``warm``) and
     receives those this step's model was fitted on.
 
@@ -148,7 +153,7 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
         params = refit(W) if included is None else refit(W, included)
         ll, log_prior = evaluate(*params)
         log_evidence, weights_next = evidence_and_weights(ll + lz)
-        return weights_next, log_evidence.sum(axis=1) + log_prior
+        return weights_next, log_evidence.sum(axis=1) + log_prior, params
 
     with np.errstate(invalid="ignore"):
         from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
@@ -157,15 +162,17 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
         included = unambiguous(np.exp(log_z), axis=1)            # (c, n)
         initial = from_z * included[:, None, :]
         if tied:
-            nxt, score = fit_and_score(initial, log_z, included)
+            nxt, score, params = fit_and_score(initial, log_z, included)
         else:  # the quadratic features take the subset through the weights alone
-            nxt, score = fit_and_score(initial, log_z)
+            nxt, score, params = fit_and_score(initial, log_z)
     else:
-        nxt, score = fit_and_score(from_z, log_z)
+        nxt, score, params = fit_and_score(from_z, log_z)
     if warm:
-        nxt_w, score_w = fit_and_score(weights, log_z)
+        nxt_w, score_w, params_w = fit_and_score(weights, log_z)
         better = score_w > score
         nxt[better], score[better] = nxt_w[better], score_w[better]
+        for p, p_w in zip(params, params_w):
+            p[better] = p_w[better]
         from_z[better] = weights[better]
     weights[:] = from_z
     meanings = nxt.copy()                      # p(meaning | signal) under the model as it stands
@@ -177,12 +184,26 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
             break
         iterations.append(len(active))
         weights[active] = nxt                                                 # E-step
-        nxt, new = fit_and_score(nxt, log_z[active])                          # M-step
+        nxt, new, fitted = fit_and_score(nxt, log_z[active])                  # M-step
         meanings[active] = nxt
+        for p, p_new in zip(params, fitted):
+            p[active] = p_new
         keep = np.abs(new - score[active]) >= tol
         score[active] = new
         active, nxt = active[keep], nxt[keep]
-    return score, meanings, iterations
+    return score, meanings, iterations, params
+
+
+def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
+                  tied: bool) -> tuple[np.ndarray, np.ndarray]:
+    """What the signals ``data.X`` add to each class's evidence under fixed parameters (no
+    refit, no prior: the prior was counted where the parameters were fitted), and their
+    p(meaning | signal) (c, M, w). With the parameters fitted on the earlier signals, the
+    evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
+    evaluate, _, _ = (tied_engine if tied else full_engine)(data)
+    ll, shared = evaluate(*params, with_prior=False)
+    log_evidence, meanings = evidence_and_weights(ll + log_z)
+    return log_evidence.sum(axis=1) + shared, meanings
 
 
 def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,

@@ -221,3 +221,46 @@ def test_asking_for_the_belief_does_not_move_it(optimal):
     for step in _random_steps(np.random.default_rng(6), GUIDANCE, 10):
         again.add_step(*step)
     assert np.array_equal(again.posterior(), first)
+
+
+@pytest.fixture(scope="module")
+def long_history():
+    """A 110-step feedback session whose words the robot learns (the bench's history)."""
+    from learner.bench import teaching_history
+
+    return teaching_history(110, seed=3)[0]
+
+
+def test_focused_em_gives_full_em_s_belief_on_a_long_session(optimal, long_history):
+    """After FOCUS_FROM signals only the classes near the best run full EM; the others keep a
+    lower bound. The belief must be full EM's (the excluded classes' mass is below e^-30)."""
+    from learner.posterior import FOCUS_FROM
+
+    focused = TaskPosterior(optimal, FEEDBACK, start="unambiguous")
+    plain = TaskPosterior(optimal, FEEDBACK, start="unambiguous", focus=None)
+    excluded = []
+    for i, step in enumerate(long_history):
+        focused.add_step(*step)
+        plain.add_step(*step)
+        focused.log_likelihood()
+        if i + 1 > FOCUS_FROM and focused.em_iterations_:
+            excluded.append(focused.n_classes - focused.em_iterations_[0])
+        if i + 1 in (60, 85, 110):
+            np.testing.assert_allclose(focused.posterior(), plain.posterior(), atol=1e-7)
+            assert focused.null_probability() == pytest.approx(plain.null_probability(), abs=1e-9)
+            np.testing.assert_allclose(focused.meaning_probabilities(), plain.meaning_probabilities(),
+                                       atol=1e-6)
+    assert max(excluded) > 100  # the test exercises the lower bounds, not only full EM
+
+
+def test_focused_em_s_belief_is_a_function_of_the_steps_alone(optimal, long_history):
+    """A replay (every step added, scored once) gives the belief of the session scored at every
+    step: the refreshes happen at fixed step counts, not when someone asked."""
+    live = TaskPosterior(optimal, FEEDBACK, start="unambiguous")
+    replay = TaskPosterior(optimal, FEEDBACK, start="unambiguous")
+    for step in long_history:
+        live.add_step(*step)
+        live.posterior()
+        replay.add_step(*step)
+    np.testing.assert_allclose(replay.posterior(), live.posterior(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(replay.log_likelihood(), live.log_likelihood(), rtol=1e-12)
