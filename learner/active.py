@@ -20,9 +20,13 @@ wrong, guidance: the 4 actions) and A_k its meaning agreement with the most like
   asked such questions over and over, docs/design.md);
 * known buttons and a frozen reused model are read the same by every hypothesis (identity A).
 
-w is the belief over tasks (normalised; mass on no task, "I can't tell yet", reads nothing and
-scales I down). The map is then planned on (:func:`plan_information`): a move is worth the most
-informative answer it leads to, discounted by the steps it takes to get there.
+w is the belief over tasks *given that the signals mean something* (:func:`readable_belief`):
+an answer can only be read against a hypothesis whose words mean something, and while "I can't
+tell yet" holds most of the mass the full belief is near uniform and hides where the tasks
+disagree (measured: planning on it lost to ε-greedy with words, docs/design.md). The map is then
+planned on (:func:`plan_information`): a move is worth the most informative answer it leads
+to, discounted by the steps it takes to get there; beside it, the belief's mass on the tasks
+for which the move is optimal (:func:`move_values`).
 """
 
 from __future__ import annotations
@@ -106,7 +110,7 @@ class _Questions:
         return np.maximum(_entropy(mixture.astype(float)) - mean, 0.0)
 
     def progress(self, weights: np.ndarray) -> np.ndarray:
-        """(states, actions) the belief's mass on the tasks for which each move is optimal."""
+        """(states, actions) the mass of ``weights`` on the tasks for which each move is optimal."""
         return (weights.astype(np.float32) @ self.flat).reshape(self.optimal.shape[1:])
 
 
@@ -140,15 +144,36 @@ def plan_information(information: np.ndarray, next_state: np.ndarray, gamma: flo
     return value
 
 
-def move_values(posterior: np.ndarray, task_posterior, next_state: np.ndarray) -> np.ndarray:
-    """(states, actions) the planned information value of every move under the current belief."""
+def readable_belief(posterior: np.ndarray, task_posterior) -> np.ndarray:
+    """(tasks,) the belief given that the learnt signals mean something, normalised: the tasks'
+    scores with meaningful signals (:meth:`TaskPosterior.log_likelihood`). Without learnt
+    signals (buttons, a frozen reused model) or without the null, the belief itself."""
     tp = task_posterior
-    mass = posterior.sum()
-    if mass <= 0:
+    if not tp.null or not tp.n_learnt:
+        return posterior / posterior.sum()
+    scores = tp.log_likelihood()
+    q = np.exp(scores - scores.max())
+    return q / q.sum()
+
+
+def move_values(posterior: np.ndarray, task_posterior, next_state: np.ndarray) -> np.ndarray:
+    """(states, actions) the value of every move under the current belief: its planned
+    information plus PROGRESS times the mass of the tasks it is optimal for (the Bayes vote),
+    both on the belief given that the signals mean something."""
+    tp = task_posterior
+    if posterior.sum() <= 0:
         return np.zeros(next_state.shape)
+    weights = readable_belief(posterior, tp)
     table = questions(tp.optimal, tp.frame, tp.alpha)
-    information = table.information(posterior / mass, answer_reading(tp, posterior))
+    information = table.information(weights, answer_reading(tp, weights))
     if information.ndim == 1:
         information = information[next_state]
-    values = plan_information(mass * information, next_state, PLAN_GAMMA)
-    return values + PROGRESS * table.progress(posterior)
+    return plan_information(information, next_state, PLAN_GAMMA) + PROGRESS * table.progress(weights)
+
+
+def unreadable_share(task_posterior) -> float:
+    """The share of the answers so far that were words being learnt (1 before the first):
+    where every answer is readable (buttons, a frozen reused model) the plan is exact and needs
+    no random moves."""
+    tp = task_posterior
+    return tp.n_learnt / tp.n_steps if tp.n_steps else 1.0

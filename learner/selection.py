@@ -15,6 +15,7 @@ from learner.world import default_world
 Strategy = Callable[..., int]
 
 CONFIDENT = 0.9  # above this mass on one task, show it: move towards it (docs/design.md)
+TIE = 1e-5       # relative: uncertainty's move values this close to the best are equal
 
 
 def most_likely_goals(posterior: np.ndarray) -> np.ndarray:
@@ -41,13 +42,18 @@ def epsilon_greedy(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> 
 def uncertainty(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
     """Ask where the answer tells the most (:mod:`learner.active`); once one task holds more
     than CONFIDENT of the mass, move towards it as greedy does, so the teacher sees it done.
-    With probability epsilon, a random move. Without ``belief``, ε-greedy."""
-    if rng.random() < epsilon:
+    A random move with probability epsilon times the share of answers that were words being
+    learnt (none with buttons or a reused model: docs/design.md). Without ``belief``, ε-greedy."""
+    if belief is None:
+        return epsilon_greedy(posterior, optimal, state, rng, epsilon)
+    if rng.random() < epsilon * active.unreadable_share(belief):
         return random_action(posterior, optimal, state, rng)
-    if belief is None or posterior.max() > CONFIDENT:
+    if posterior.max() > CONFIDENT:
         return greedy(posterior, optimal, state, rng)
     values = active.move_values(posterior, belief, default_world().next_state)[state]
-    return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - 1e-9))))
+    # Ties within float32's rounding (the tables' products) are ties: which of two equal moves
+    # wins must not depend on how BLAS rounded them, or a replay could choose differently.
+    return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - TIE))))
 
 
 STRATEGIES: dict[str, Strategy] = {"egreedy": epsilon_greedy, "random": random_action, "greedy": greedy,

@@ -74,6 +74,42 @@ def test_swapping_the_meanings_of_the_same_words_gains_nothing():
     assert swapped.any() and np.allclose(information[swapped], 0.0)
 
 
+def test_with_every_answer_a_button_uncertainty_makes_no_random_move():
+    """Buttons are read exactly, so the plan needs no random moves (docs/design.md); words being
+    learnt keep epsilon's."""
+    learner = Learner(LearnerConfig(use_words=False))
+    state = 0
+    for _ in range(3):
+        after = int(learner.world.next_state[state, 1])
+        learner.observe(state, 1, after, button="wrong")
+        state = after
+    q = learner.posterior()
+    planned = [uncertainty(q, learner.optimal, state, np.random.default_rng(n), 0.0, belief=learner.posterior_)
+               for n in range(30)]
+    always = [uncertainty(q, learner.optimal, state, np.random.default_rng(n), 1.0, belief=learner.posterior_)
+              for n in range(30)]
+    assert always == planned
+    words, _ = _session(LearnerConfig(action_selection="uncertainty"), 4)
+    q = words.posterior()
+    chosen = {uncertainty(q, words.optimal, 100, np.random.default_rng(n), 1.0, belief=words.posterior_)
+              for n in range(30)}
+    assert len(chosen) > 1   # random moves: not the one planned action
+
+
+def test_the_plan_reads_the_belief_given_that_the_words_mean_something():
+    """While "I can't tell yet" holds the mass, the full belief is near uniform; the answers can
+    only be read against the tasks' scores with meaningful words."""
+    learner, _ = _session(LearnerConfig(action_selection="uncertainty"), 6)
+    tp = learner.posterior_
+    assert learner.unknown_probability() > 0.5
+    readable = active.readable_belief(learner.posterior(), tp)
+    scores = tp.log_likelihood()
+    expected = np.exp(scores - scores.max())
+    assert readable == pytest.approx(expected / expected.sum())
+    entropy = lambda p: -(p[p > 0] * np.log2(p[p > 0])).sum()
+    assert entropy(readable) < entropy(learner.posterior()) - 0.1   # it tells the tasks apart more
+
+
 def _session(config, steps, seed=7):
     """A teaching session as the server runs it: the robot's randomness seeded per step."""
     source = SyntheticSource(seed=seed)
