@@ -90,8 +90,10 @@ def source_file(folder: pathlib.Path, word: str) -> pathlib.Path:
     return path
 
 
-def take(source: pathlib.Path, rng: np.random.Generator | None) -> np.ndarray:
-    """One take at 16 kHz: the recording itself (rng None) or a perturbed copy of it."""
+def take(source: pathlib.Path, rng: np.random.Generator | None, noise: bool = True) -> np.ndarray:
+    """One take at 16 kHz: the recording itself (rng None) or a perturbed copy of it. With
+    noise False, the same take without its room noise (the same draws, so the same tempo,
+    pitch and silences): the reference scripts/measure_endpointing.py measures boundaries on."""
     effects = [] if rng is None else [
         "tempo", "-s", f"{rng.uniform(0.90, 1.12):.3f}", "pitch", f"{rng.uniform(-120, 120):.0f}",
     ]
@@ -106,7 +108,7 @@ def take(source: pathlib.Path, rng: np.random.Generator | None) -> np.ndarray:
     loud = np.abs(x) > 0.05 * np.abs(x).max()
     word_rms = np.sqrt(np.mean(x[loud] ** 2))
     x = np.concatenate([np.zeros(lead), x, np.zeros(tail)])
-    x = x + pink_noise(len(x), rng) * word_rms * 10 ** (-rng.uniform(20, 40) / 20)
+    x = x + pink_noise(len(x), rng) * word_rms * 10 ** (-rng.uniform(20, 40) / 20) * noise
     return x * (10 ** (rng.uniform(-26, -6) / 20) / np.abs(x).max())
 
 

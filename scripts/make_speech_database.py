@@ -49,24 +49,34 @@ SEED = 2013
 assert not set(WORDS) & set(BASE_WORDS)
 
 
-def take(word: str, voice: str, rng: np.random.Generator) -> np.ndarray:
-    """One perturbed take of `word`: float32 samples at 16 kHz."""
-    text = word + str(rng.choice(["", ".", "!", "?"]))
-    wav = subprocess.run(
-        ["espeak-ng", "-v", voice, "-s", str(int(rng.integers(125, 196))),
-         "-p", str(int(rng.integers(25, 76))), "-a", "100", "--stdout", text],
-        check=True, capture_output=True,
-    ).stdout
-    effects = [
+def draws(rng: np.random.Generator) -> dict:
+    """A take's random choices, before its noise (whose draws depend on the take's length): the
+    speaking style, the sox effects, and the silence before and after the word in samples (so
+    scripts/measure_endpointing.py knows each shipped take's true word edges)."""
+    d = {"ending": str(rng.choice(["", ".", "!", "?"])), "speed": int(rng.integers(125, 196)),
+         "pitch": int(rng.integers(25, 76))}
+    d["effects"] = [
         "tempo", "-s", f"{rng.uniform(0.88, 1.15):.3f}",
         "pitch", f"{rng.uniform(-150, 150):.0f}",
         "highpass", f"{rng.uniform(60, 250):.0f}",
         "lowpass", f"{rng.uniform(3500, 7500):.0f}",
     ]
     if rng.random() < 1 / 3:
-        effects += ["reverb", f"{rng.uniform(10, 40):.0f}", "50", f"{rng.uniform(10, 40):.0f}"]
+        d["effects"] += ["reverb", f"{rng.uniform(10, 40):.0f}", "50", f"{rng.uniform(10, 40):.0f}"]
+    d["lead"], d["tail"] = (int(rng.uniform(0.05, 0.30) * SAMPLE_RATE) for _ in range(2))
+    return d
+
+
+def take(word: str, voice: str, rng: np.random.Generator) -> np.ndarray:
+    """One perturbed take of `word`: float32 samples at 16 kHz."""
+    d = draws(rng)
+    wav = subprocess.run(
+        ["espeak-ng", "-v", voice, "-s", str(d["speed"]), "-p", str(d["pitch"]), "-a", "100", "--stdout",
+         word + d["ending"]],
+        check=True, capture_output=True,
+    ).stdout
     raw = subprocess.run(
-        ["sox", "-D", "-t", "wav", "-", "-t", "f32", "-c", "1", "-", *effects,
+        ["sox", "-D", "-t", "wav", "-", "-t", "f32", "-c", "1", "-", *d["effects"],
          "rate", "-v", str(SAMPLE_RATE)],
         input=wav, check=True, capture_output=True,
     ).stdout
@@ -76,8 +86,7 @@ def take(word: str, voice: str, rng: np.random.Generator) -> np.ndarray:
     word_samples = word_samples[loud[0] : loud[-1] + 1]
     active = word_samples[np.abs(word_samples) > 0.01 * np.abs(word_samples).max()]
     word_rms = np.sqrt(np.mean(active**2))
-    lead, tail = (int(rng.uniform(0.05, 0.30) * SAMPLE_RATE) for _ in range(2))
-    x = np.concatenate([np.zeros(lead), word_samples, np.zeros(tail)])
+    x = np.concatenate([np.zeros(d["lead"]), word_samples, np.zeros(d["tail"])])
     snr_db = rng.uniform(15, 35)
     x = x + pink_noise(len(x), rng) * word_rms * 10 ** (-snr_db / 20)
     peak_dbfs = rng.uniform(-26, -6)

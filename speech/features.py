@@ -66,7 +66,7 @@ def mfcc(samples: np.ndarray, frontend: FrontEnd = DEFAULT) -> np.ndarray:
 
 def word_mfcc(mono16k: np.ndarray, frontend: FrontEnd = DEFAULT) -> np.ndarray:
     """MFCC of the word inside checked 16 kHz samples: trim silence, normalise level, MFCC."""
-    return mfcc(endpoint.normalise(endpoint.trim(mono16k)), frontend)
+    return mfcc(endpoint.normalise(endpoint.trim(mono16k, frontend.weak_edges)), frontend)
 
 
 class SignalExtractor:
@@ -126,7 +126,10 @@ class SignalExtractor:
         d = dtw_distances(word_mfcc(mono16k, self.frontend), self._bases, self._offsets,
                           self.frontend.dtw_band, self.frontend.dtw_symmetric2)
         d = d.reshape(self.voices, N_BASE).mean(axis=0)
-        return np.log1p(d) if LOG_SIGNAL else d
+        signal = np.log1p(d) if LOG_SIGNAL else d
+        if self.frontend.standardise and signal.std() > 0:
+            signal = (signal - signal.mean()) / signal.std()
+        return signal
 
     def warm_up(self) -> None:
         """Pay one-off costs now (numba kernel load or compile, librosa/FFT first calls), not on

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from speech.params import BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, DTW_BAND, DTW_SYMMETRIC2, FMAX, FMIN
+from speech.params import (
+    BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, DTW_BAND, DTW_SYMMETRIC2, FMAX, FMIN, STANDARDISE_SIGNAL,
+    WEAK_EDGES,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -17,7 +20,9 @@ class FrontEnd:
     """fmin, fmax: the mel filterbank's band (Hz); cmn: per-utterance cepstral mean
     subtraction; voices: the espeak-ng voices of the shipped base words (a recording's distance
     to a base word is the mean of its distances to that word in each voice); dtw_band,
-    dtw_symmetric2: the slope constraint and step pattern (speech/dtw.py)."""
+    dtw_symmetric2: the slope constraint and step pattern (speech/dtw.py); weak_edges: the
+    endpointer keeps a word's weak fricatives and releases (speech/endpoint.py); standardise:
+    each signal's 20 values are scaled to mean 0 and standard deviation 1."""
 
     fmin: float = FMIN
     fmax: float = FMAX
@@ -25,16 +30,21 @@ class FrontEnd:
     voices: tuple[str, ...] = BASE_VOICES
     dtw_band: float = DTW_BAND
     dtw_symmetric2: bool = DTW_SYMMETRIC2
+    weak_edges: bool = WEAK_EDGES
+    standardise: bool = STANDARDISE_SIGNAL
 
 
 DEFAULT = FrontEnd()
 SETTINGS = {
     "default": DEFAULT,
     "paper": FrontEnd(fmin=20.0, fmax=8000.0, cmn=False, voices=("en-gb",), dtw_band=0.0,
-                      dtw_symmetric2=False),
+                      dtw_symmetric2=False, weak_edges=False, standardise=False),
     "one-voice": FrontEnd(voices=("en-gb",)),
     "no-slope": FrontEnd(dtw_band=0.0, dtw_symmetric2=False),
+    "strong-edges": FrontEnd(weak_edges=False),
+    "unstandardised": FrontEnd(standardise=False),
 }
 """default: this release; paper: the front-end before issue 12 (full band, no mean
-normalisation, one base voice, unconstrained symmetric1 DTW); one-voice and no-slope: the
-default with one of its changes undone, to show what each adds (docs/speech.md)."""
+normalisation, one base voice, unconstrained symmetric1 DTW, no weak edges, log distances as
+they are); one-voice, no-slope, strong-edges and unstandardised: the default with one of its
+changes undone, to show what each adds (docs/speech.md)."""

@@ -45,6 +45,29 @@ below the loudest frame, so the word is never cut into."""
 SMOOTH_FRAMES = 3
 """Frame energies are averaged over 3 frames (30 ms) so a single noise spike does not count as
 speech onset."""
+WEAK_EDGES = True
+EDGE_BAND_HZ = 2000.0
+EDGE_MARGIN_DB = 4.0
+EDGE_GAP_FRAMES = 8
+EDGE_RUN_FRAMES = 2
+EDGE_MAX_FRAMES = 10
+"""Weak edges (issue 12): beyond where the whole band's energy falls under the low threshold,
+the word goes on over frames whose energy above 2 kHz (4th-order Butterworth high-pass) is 4 dB
+over that band's own floor, and across a gap of up to 8 frames (80 ms, a stop's closure) to 2
+such frames in a row, by at most 10 frames (100 ms) each side. Room noise is mostly
+low-frequency and, above 2 kHz, weak and steady (a 25 ms frame varies by about a dB), while
+fricatives and releases are strongest there and sit in the noise of the whole band. The band's
+threshold has no cap under its peak (unlike the whole band's, `MIN_DROP_DB`): if the band never
+stands out of its noise, nothing is a weak edge. Measured with scripts/measure_endpointing.py
+(docs/speech.md), without -> with: on the shipped espeak database, against exact word edges,
+takes whose end is cut by more than 50 ms 0.56 -> 0.42, share of the word kept 0.855 -> 0.891;
+on the real recordings against WebRTC's VAD, codas cut 0.15 -> 0.10, onsets 0.06 -> 0.01;
+noise kept of the silence around the word 18 -> 21 ms (espeak), 16 -> 17 ms (noisy real
+takes). Without the 100 ms limit, breath and the long weak tails of some telephone prompts
+came in, and accuracy fell on fr-armelle (0.969 -> 0.911); with it, `parlance speech check
+--compare strong-edges` over 5 cross-validation seeds: people mean 0.944 -> 0.956, worst
+speaker 0.898 -> 0.911, espeak 0.967 -> 0.976. Bridging gaps without the band cut more codas
+(0.49) for the same accuracy."""
 PAD_SECONDS = 0.03
 """30 ms of context kept on each side of the detected word (soft onsets and releases)."""
 TARGET_RMS = 0.1
@@ -103,6 +126,22 @@ The 1 keeps the signal finite for a recording identical to a base word (distance
 between different words are ~50-100, so it barely matters otherwise. Measured on the shipped
 database the check's accuracy is the same either way (0.941 log vs 0.944 raw)."""
 
+STANDARDISE_SIGNAL = True
+"""Each signal's 20 log distances are standardised (minus their mean, over their standard
+deviation, across the base words): what identifies a word is which base words it is nearer to
+than to the others, not how far it is from all of them, which grows with whatever the recording
+and the base words do not share (channel, noise, voice). Measured with `parlance speech check
+--compare unstandardised` on the development set and the espeak database (issue 12,
+docs/speech.md): accuracy over 5 cross-validation seeds, people mean 0.930 -> 0.956, worst
+speaker 0.879 -> 0.911, worst same/different ratio 0.47 -> 0.42, espeak 0.965 -> 0.976.
+Measured before the weak edges' final form (seed 0): dividing the distances by their mean, or
+subtracting the mean log distance only, scored the same within a take (0.954 / 0.896, 0.951 /
+0.896 against 0.952 / 0.901); subtracting the minimum (0.938 / 0.875), ranks (0.934 / 0.859)
+and a softmin (0.948 / 0.891) less. (Standardising each dimension over a database instead changes
+nothing: the per-word Gaussian is invariant to a shift and scale per dimension.) The signal
+keeps the paper's shape, one value per base word; the learner's Gaussian, whose covariance has
+a floor, does not mind that the 20 values now sum to 0."""
+
 # --- Base words (paper III-A.3) ----------------------------------------------------------
 BASE_WORDS = (
     "error", "acquisition", "difficulties", "semantic", "track", "computer", "explored",
@@ -132,7 +171,8 @@ FINGERPRINT = hashlib.sha256(
     repr((
         _VERSION, SAMPLE_RATE, MAX_SECONDS, MIN_SPEECH_SECONDS, SILENCE_DBFS, RESAMPLE_TYPE,
         FRAME_LENGTH, HOP_LENGTH, NOISE_PERCENTILE, FLOOR_MARGIN_DB, LOW_MARGIN_DB, MAX_RANGE_DB, MIN_DROP_DB,
-        SMOOTH_FRAMES, PAD_SECONDS, TARGET_RMS, N_MFCC, N_FFT, WIN_LENGTH, MFCC_HOP, N_MELS,
-        FMIN, FMAX, CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL, BASE_VOICES, DTW_SYMMETRIC2, DTW_BAND,
+        SMOOTH_FRAMES, WEAK_EDGES, EDGE_BAND_HZ, EDGE_MARGIN_DB, EDGE_GAP_FRAMES, EDGE_RUN_FRAMES,
+        EDGE_MAX_FRAMES, PAD_SECONDS, TARGET_RMS, N_MFCC, N_FFT, WIN_LENGTH, MFCC_HOP, N_MELS, FMIN, FMAX,
+        CEPSTRAL_MEAN_NORMALISATION, LOG_SIGNAL, STANDARDISE_SIGNAL, BASE_VOICES, DTW_SYMMETRIC2, DTW_BAND,
     )).encode()
 ).hexdigest()[:16]

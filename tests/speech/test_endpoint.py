@@ -72,3 +72,48 @@ def test_normalise_removes_dc_and_sets_a_fixed_rms():
     y = endpoint.normalise(x)
     assert abs(y.mean()) < 1e-12
     assert np.sqrt(np.mean(y**2)) == pytest.approx(TARGET_RMS)
+
+
+def vowel_and_coda(coda_db, gap_s=0.0, coda_s=0.08, seed=0):
+    """0.4 s of room noise (pink, 0.01 RMS), a 0.25 s vowel (150 Hz and its harmonics) 30 dB
+    above it, then after gap_s a noise-like coda above 3 kHz (a fricative or a stop's release)
+    whose power is coda_db relative to the noise's, then 0.4 s of noise. Returns the clip and
+    the sample where the vowel ends and where the coda ends."""
+    import scipy.signal
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(0.25 * SAMPLE_RATE)) / SAMPLE_RATE
+    vowel = sum(np.sin(2 * np.pi * 150 * k * t) / k for k in range(1, 20))
+    vowel *= 0.3 / np.sqrt(np.mean(vowel**2))
+    coda = scipy.signal.sosfilt(scipy.signal.butter(6, 3000, "highpass", fs=SAMPLE_RATE, output="sos"),
+                                rng.standard_normal(int(coda_s * SAMPLE_RATE)))
+    coda *= 0.01 * 10 ** (coda_db / 20) / np.sqrt(np.mean(coda**2))
+    lead, gap, tail = (int(s * SAMPLE_RATE) for s in (0.4, gap_s, 0.4))
+    spectrum = np.fft.rfft(rng.standard_normal(lead + len(t) + gap + len(coda) + tail))
+    freqs = np.fft.rfftfreq(2 * len(spectrum) - 2, 1 / SAMPLE_RATE)
+    noise = np.fft.irfft(spectrum / np.sqrt(np.maximum(freqs, 20)))
+    x = np.pad(noise * 0.01 / noise.std(), (0, 1))[: lead + len(t) + gap + len(coda) + tail]
+    vowel_end = lead + len(t)
+    x[lead:vowel_end] += vowel
+    x[vowel_end + gap : vowel_end + gap + len(coda)] += coda
+    return x, vowel_end, vowel_end + gap + len(coda)
+
+
+@pytest.mark.parametrize("gap_s", [0.0, 0.05], ids=["fricative", "release-after-closure"])
+def test_a_weak_noise_like_coda_below_the_noise_of_the_whole_band_is_kept(gap_s):
+    # The coda's power is 3 dB under the room noise's: in the whole band it is not there at
+    # all, above 2 kHz it stands far out of the (pink) noise, as "six" or "jet" does.
+    clip, vowel_end, coda_end = vowel_and_coda(coda_db=-3, gap_s=gap_s)
+    pad = endpoint.PAD_SECONDS * SAMPLE_RATE
+    stop = endpoint.speech_bounds(clip)[1]
+    assert coda_end <= stop <= coda_end + pad + 0.02 * SAMPLE_RATE, (stop - coda_end) / SAMPLE_RATE
+    # Without the weak edges (the endpointer before issue 12) the coda was cut off.
+    assert endpoint.speech_bounds(clip, weak_edges=False)[1] < vowel_end + pad + 0.02 * SAMPLE_RATE
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_stationary_noise_around_a_word_is_not_kept(seed):
+    clip, vowel_end, _ = vowel_and_coda(coda_db=-60, seed=seed)  # no coda: only room noise
+    start, stop = endpoint.speech_bounds(clip)
+    slack = endpoint.PAD_SECONDS * SAMPLE_RATE + 0.03 * SAMPLE_RATE
+    assert 0.4 * SAMPLE_RATE - slack < start and stop < vowel_end + slack, (start, stop, vowel_end)
