@@ -155,5 +155,9 @@ def test_bench_load_teaches_a_real_server_with_several_teachers_and_writes_the_f
     assert load["where"]["decode"]["median_ms"] > 0  # the server's Server-Timing was read
     assert saturation["think_s"] == 0 and saturation["answers"] > 0
     assert figures["memory"]["rss_mb"] > 0 and len(figures["load_before"]) == 3
+    # CPU per answer: the server's processes (workers by default) include its HTTP process
+    assert figures["memory"]["processes"] >= 1 + commands.DEFAULT_WORKERS
+    assert 0 < load["http_process_cpu_ms_per_answer"] <= load["server_cpu_ms_per_answer"]
+    assert load["client_cpu_ms_per_answer"] > 0
     printed = capsys.readouterr().out
     assert "p95" in printed and "saturation" in printed
