@@ -72,7 +72,7 @@ def load_command(args: argparse.Namespace) -> int:
         return 2
     database = SpeechDatabase(shipped_database_dir())
     figures: dict = {"cpus": os.cpu_count(), "workers": args.workers,
-                     "load_before": load_average()}
+                     "load_before": load_average(), **code_version()}
     extra = ("--no-scene", "--workers", str(args.workers), *shlex.split(args.serve_args))
     figures["serve_args"] = list(extra)
     with tempfile.TemporaryDirectory(prefix="parlance-load-") as tmp:
@@ -110,10 +110,30 @@ def load_command(args: argparse.Namespace) -> int:
         finally:
             stop_server(proc)
     figures["load_after"] = load_average()
+    after = code_version()
+    if after.get("commit") != figures.get("commit") or \
+            after.get("changed_files") != figures.get("changed_files"):
+        figures["code_after"] = after  # the checkout changed during the run
     _print_load(figures, args)
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 0
+
+
+def code_version() -> dict:
+    """The commit measured and the tracked files changed since (a shared checkout moves)."""
+    import subprocess
+
+    root = pathlib.Path(__file__).resolve().parent.parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, text=True,
+                              capture_output=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, text=True, capture_output=True, timeout=10,
+                               check=True).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"commit": head, "changed_files": [line[3:] for line in dirty if line.strip()]}
 
 
 def _median_runs(runs: list[dict]) -> dict:
