@@ -97,6 +97,10 @@ def null_penalty(classifier: str, n_meanings: int, dim: int, n_signals: int, tie
     return 0.5 * k * np.log(n_signals)
 
 
+def _near_best(total: np.ndarray, nats: float) -> np.ndarray:
+    return total >= total[np.isfinite(total)].max() - nats
+
+
 class _Columns:
     """A (rows, meanings, columns) array that grows by columns and is reindexed by rows."""
 
@@ -439,6 +443,12 @@ class TaskPosterior:
         e^-focus of the best's, keep the bound. A long session's step then costs EM for a few
         classes, not for all. The scores are a function of the steps alone (the refresh is
         recomputed if the steps were added without scoring), so a replay gives the same belief.
+
+        The bound can be loose: EM from theta^0 on all the signals may find a better optimum than
+        the refresh's parameters (with 6 words per meaning q moved by 5e-3). So the classes that
+        were within twice ``focus`` of the best at the refresh run full EM too, whatever their
+        bound says now (a class 33 nats below at the refresh came within 8 of the best 21
+        signals later while its bound fell to 159 below).
         """
         r = refresh_point(self.n_learnt)
         log_z, weights = self._log_z.view, self._weights.view
@@ -452,9 +462,8 @@ class TaskPosterior:
         added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self._tied)
         scores = scores_r + added
         meanings = np.concatenate([meanings_r, meanings_w], axis=2)
-        total = self._log_other + scores
-        best = total[np.isfinite(total)].max()
-        focus = np.flatnonzero(total >= best - self.focus)
+        focus = np.flatnonzero(_near_best(self._log_other + scores, self.focus)
+                               | _near_best(self._log_other + scores_r, 2 * self.focus))
         w_focus = weights[focus]
         scores[focus], meanings[focus], self.em_iterations_, _ = self._em(data, log_z[focus], w_focus)
         weights[:] = meanings

@@ -11,7 +11,7 @@ goal and words for every variant.
   ``[{}]``): the top task's highest q after step 10, the runs confidently wrong (a wrong task
   above 0.9 after step 10), the iterations to q(ξ*) > 0.9 per run, and the mean "I can't tell
   yet" mass at steps 10, 20, 40.
-* ``gains``: per step, the score of the taught task and of the best other task with the
+* ``gains``: per step (with the first variant's options), the score of the taught task and of the best other task with the
   signals meaning something (without the BIC penalty) less that of "they mean nothing", with
   the penalty beside them: what the penalty must exceed for noise and stay below for speech.
 
@@ -37,7 +37,7 @@ def _source(kind: str):
 
 
 def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None,
-           mistakes: float = 0.0):
+           mistakes: float = 0.0, words: int = 1):
     import numpy as np
     from threadpoolctl import threadpool_limits
 
@@ -50,7 +50,7 @@ def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, e
         learner = Learner(LearnerConfig(frame=frame, **options))
         start, goal = int(rng.integers(624)), int(rng.integers(624))
         teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
-                                   assign_words(learner.frame, source.words, 1, rng), source,
+                                   assign_words(learner.frame, source.words, words, rng), source,
                                    mistakes=mistakes)
         state, rows = start, []
         for _ in range(iterations):
@@ -92,6 +92,7 @@ def main() -> None:
     parser.add_argument("variants", nargs="?", default="[{}]")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
+    parser.add_argument("--words", type=int, default=1, help="words per meaning")
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -103,13 +104,14 @@ def main() -> None:
     dump = {}
     if args.what == "gains":
         res = np.array(Parallel(n_jobs=args.jobs)(
-            delayed(_teach)(args.source, args.frame, (1, r), args.iterations, {}, _gain_row,
-                            args.mistakes)
+            delayed(_teach)(args.source, args.frame, (1, r), args.iterations,
+                            json.loads(args.variants)[0], _gain_row,
+                            args.mistakes, args.words)
             for r in range(args.runs)))                                  # (runs, steps, 3)
         for n in (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 80, 100, 150, 200):
             if n <= args.iterations:
                 g = res[:, n - 1]
-                print(f"{args.source} {args.frame} m={args.mistakes} n={n:3d}: taught task median {np.median(g[:, 0]):6.1f} "
+                print(f"{args.source} {args.frame} m={args.mistakes} w={args.words} n={n:3d}: taught task median {np.median(g[:, 0]):6.1f} "
                       f"min {g[:, 0].min():6.1f} | best other max {g[:, 1].max():6.1f} "
                       f"median {np.median(g[:, 1]):6.1f} | BIC {g[0, 2]:5.1f}")
         dump["gains"] = res.round(2).tolist()
@@ -118,12 +120,12 @@ def main() -> None:
             clock = time.time()
             res = np.array(Parallel(n_jobs=args.jobs)(
                 delayed(_teach)(args.source, args.frame, (0, r), args.iterations, options, _run_row,
-                            args.mistakes)
+                            args.mistakes, args.words)
                 for r in range(args.runs)))                              # (runs, steps, 4)
             q_true, q_top, wrong, unknown = res[..., 0], res[..., 1], res[..., 2] > 0, res[..., 3]
             hits = first_above(q_true, 0.9)
             late = slice(10, None)
-            print(f"{args.source} {args.frame} m={args.mistakes} {options}: top task's q after step 10 at most "
+            print(f"{args.source} {args.frame} m={args.mistakes} w={args.words} {options}: top task's q after step 10 at most "
                   f"{q_top[:, late].max():.3f}; runs confidently wrong after step 10: "
                   f"{int(((q_top > 0.9) & wrong)[:, late].any(axis=1).sum())}/{args.runs}; iterations to "
                   f"q(ξ*) > 0.9: median {np.median(hits)}, per run {hits.tolist()}; I can't tell yet at "

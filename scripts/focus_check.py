@@ -1,0 +1,54 @@
+"""Focused EM against full EM on the same closed-loop sessions (docs/design.md, "Speed").
+
+    python scripts/focus_check.py WORDS RUNS [FRAME]
+
+Run r (seeded by (1, r)) is taught by the default learner (focused EM) with the shipped speech
+database, WORDS words per meaning, 150 steps; a full-EM posterior (``focus=None``) scores the
+same steps. Prints, per run, the largest difference of q over every 5th step after step 50.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+
+def main() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from learner.agent import Learner, LearnerConfig
+    from learner.posterior import TaskPosterior
+    from learner.teacher import SimulatedTeacher, assign_words
+    from speech.source import DatabaseSource
+
+    words, runs = int(sys.argv[1]), int(sys.argv[2])
+    frame = sys.argv[3] if len(sys.argv) > 3 else "feedback"
+    source = DatabaseSource.from_dir(None)
+    worst = 0.0
+    with threadpool_limits(1):
+        for r in range(runs):
+            rng = np.random.default_rng((1, r))
+            learner = Learner(LearnerConfig(frame=frame))
+            state, goal = int(rng.integers(624)), int(rng.integers(624))
+            teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
+                                       assign_words(learner.frame, source.words, words, rng), source)
+            full = TaskPosterior(learner.optimal, learner.frame, start=learner.config.em_start, focus=None)
+            differences = []
+            for i in range(150):
+                action = learner.choose_action(state, rng)
+                nxt = int(learner.world.next_state[state, action])
+                answer = teacher.answer(state, action, nxt, rng)
+                learner.observe(state, action, nxt, answer.signal, answer.button)
+                full.add_step(state, action, nxt, answer.signal, None)
+                state = nxt
+                if i >= 50 and i % 5 == 0:
+                    differences.append(float(np.abs(learner.posterior_.posterior() - full.posterior()).max()))
+            worst = max(worst, max(differences))
+            print(f"{frame} {words} word(s) run {r}: max |q_focused - q_full| {max(differences):.1e}", flush=True)
+    print(f"{frame} {words} word(s), {runs} runs: worst {worst:.1e}")
+
+
+if __name__ == "__main__":
+    main()
