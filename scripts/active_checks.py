@@ -169,8 +169,10 @@ def _variants() -> dict:
                     else np.broadcast_to(np.eye(M), (tp.n_hypotheses, M, M)))
             info = table.information(w, read)
             info = info[nxt] if info.ndim == 1 else info
-            if progress == "vote":
+            if progress == "vote" or (progress == "drawn" and not tp.n_learnt):
                 towards = table.progress(w)
+            elif progress == "drawn" and tp.n_learnt:   # with words: one of the most likely tasks, drawn
+                towards = optimal[rng.choice(selection.most_likely_goals(w))].astype(float)
             elif progress == "moving":     # the vote, only for moves that go somewhere
                 towards = table.progress(w) * (nxt != np.arange(len(nxt))[:, None])
             else:                      # the most likely tasks' policy, ties shared
@@ -218,6 +220,7 @@ def _variants() -> dict:
         "vote-only": planned(information=0.0, weight=1.0),
         "top-task": planned(progress="top"),
         "moving-progress": planned(progress="moving"),
+        "drawn-task": planned(progress="drawn"),
         "identity-reading": planned(reading="identity"),
         "information-only": planned(weight=0.0),
         "one-step": one_step(1),
