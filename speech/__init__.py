@@ -3,7 +3,8 @@ databases that let simulated teachers speak real recordings.
 
 Pipeline (all parameters, with their reasons, in `speech.params`):
     decode.py     bytes/path -> checked mono float32 at 16 kHz, or AudioError (errors.py)
-    endpoint.py   trim silence from the clip's own noise floor; remove DC, fixed RMS
+    endpoint.py   trim silence from the clip's own noise floor, keeping weak fricatives and
+                  releases (energy above 2 kHz); remove DC, fixed RMS
     features.py   12 MFCC (c0 dropped, 25 ms / 10 ms, 100-4000 Hz, mean subtracted); DTW
                   (dtw.py, symmetric2, slope band) to the 20 base words in 3 voices; the
                   signal is log(1 + mean distance)           -> SignalExtractor, signal_of

@@ -108,9 +108,11 @@ def speaker_dirs(root) -> dict:
     return {c.name: c for c in children} if nested else {root.name: root}
 
 
-def check_database(path, extractor) -> dict:
+def check_database(path, extractor, seeds: int = 1) -> dict:
     """`separability` and `within_between` of one speaker's database, with its size, the
-    extraction time per recording (no cache) and the skipped takes."""
+    extraction time per recording (no cache) and the skipped takes. With seeds > 1, also the
+    accuracy for each of cross-validation seeds 0..seeds-1 (`accuracy_by_seed`): one take is
+    0.005 of a 192-take speaker, and the split alone moves the accuracy by about that."""
     import time
 
     from speech.database import SpeechDatabase
@@ -121,6 +123,9 @@ def check_database(path, extractor) -> dict:
     elapsed = time.perf_counter() - start
     n = sum(len(s) for s in loaded.signals.values())
     report = separability(loaded.signals)
+    if seeds > 1:
+        report["accuracy_by_seed"] = [report["accuracy"]] + [
+            separability(loaded.signals, seed)["accuracy"] for seed in range(1, seeds)]
     within, between = within_between(loaded.signals)
     report.update(
         database=str(db.path), words=len(loaded.signals), recordings=n,

@@ -41,10 +41,11 @@ SETTINGS = {
                       dtw_symmetric2=False, weak_edges=False, standardise=False),
     "one-voice": FrontEnd(voices=("en-gb",)),
     "no-slope": FrontEnd(dtw_band=0.0, dtw_symmetric2=False),
-    "strong-edges": FrontEnd(weak_edges=False),
-    "unstandardised": FrontEnd(standardise=False),
+    "standardised": FrontEnd(standardise=True),
+    "first-round": FrontEnd(weak_edges=False, standardise=False),
 }
 """default: this release; paper: the front-end before issue 12 (full band, no mean
-normalisation, one base voice, unconstrained symmetric1 DTW, no weak edges, log distances as
-they are); one-voice, no-slope, strong-edges and unstandardised: the default with one of its
-changes undone, to show what each adds (docs/speech.md)."""
+normalisation, one base voice, unconstrained symmetric1 DTW, no weak edges); one-voice,
+no-slope and first-round: the default with one of its changes undone, to show what each adds
+(first-round, without the weak edges, is issue 12's first front-end); standardised: the default
+with each signal standardised across the base words, measured and left out (docs/speech.md)."""

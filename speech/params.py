@@ -63,11 +63,12 @@ stands out of its noise, nothing is a weak edge. Measured with scripts/measure_e
 takes whose end is cut by more than 50 ms 0.56 -> 0.42, share of the word kept 0.855 -> 0.891;
 on the real recordings against WebRTC's VAD, codas cut 0.15 -> 0.10, onsets 0.06 -> 0.01;
 noise kept of the silence around the word 18 -> 21 ms (espeak), 16 -> 17 ms (noisy real
-takes). Without the 100 ms limit, breath and the long weak tails of some telephone prompts
-came in, and accuracy fell on fr-armelle (0.969 -> 0.911); with it, `parlance speech check
---compare strong-edges` over 5 cross-validation seeds: people mean 0.944 -> 0.956, worst
-speaker 0.898 -> 0.911, espeak 0.967 -> 0.976. Bridging gaps without the band cut more codas
-(0.49) for the same accuracy."""
+takes). `parlance speech check --compare first-round` over 5 cross-validation seeds: people
+mean 0.916 -> 0.930, worst speaker 0.873 -> 0.879, worst ratio 0.48 -> 0.47, espeak 0.967 ->
+0.965 (less than a take of 288); the learner (3 words per meaning, 30 paired runs on each of 4
+speakers) in the docs. Without the 100 ms limit, breath and the long weak tails of some
+telephone prompts came in and accuracy fell on fr-armelle (0.969 -> 0.911 with standardised
+signals). Bridging gaps without the band cut more codas (0.49) for about the same accuracy."""
 PAD_SECONDS = 0.03
 """30 ms of context kept on each side of the detected word (soft onsets and releases)."""
 TARGET_RMS = 0.1
@@ -126,21 +127,24 @@ The 1 keeps the signal finite for a recording identical to a base word (distance
 between different words are ~50-100, so it barely matters otherwise. Measured on the shipped
 database the check's accuracy is the same either way (0.941 log vs 0.944 raw)."""
 
-STANDARDISE_SIGNAL = True
-"""Each signal's 20 log distances are standardised (minus their mean, over their standard
-deviation, across the base words): what identifies a word is which base words it is nearer to
-than to the others, not how far it is from all of them, which grows with whatever the recording
-and the base words do not share (channel, noise, voice). Measured with `parlance speech check
---compare unstandardised` on the development set and the espeak database (issue 12,
-docs/speech.md): accuracy over 5 cross-validation seeds, people mean 0.930 -> 0.956, worst
-speaker 0.879 -> 0.911, worst same/different ratio 0.47 -> 0.42, espeak 0.965 -> 0.976.
-Measured before the weak edges' final form (seed 0): dividing the distances by their mean, or
-subtracting the mean log distance only, scored the same within a take (0.954 / 0.896, 0.951 /
-0.896 against 0.952 / 0.901); subtracting the minimum (0.938 / 0.875), ranks (0.934 / 0.859)
-and a softmin (0.948 / 0.891) less. (Standardising each dimension over a database instead changes
-nothing: the per-word Gaussian is invariant to a shift and scale per dimension.) The signal
-keeps the paper's shape, one value per base word; the learner's Gaussian, whose covariance has
-a floor, does not mind that the 20 values now sum to 0."""
+STANDARDISE_SIGNAL = False
+"""Standardising each signal's 20 log distances across the base words (minus their mean, over
+their standard deviation; `--frontend standardised`): off. It separates words better in
+`parlance speech check`, but the learner does not need fewer answers with it. The idea: how
+far a recording is from all base words grows with whatever it does not share with them
+(channel, noise, voice); which base words it is nearer to than to the others is the word.
+Measured (issue 12, docs/speech.md), without -> with: `speech check` accuracy over 5
+cross-validation seeds, people mean 0.930 -> 0.956, worst speaker 0.879 -> 0.911, speakers at
+0.93 or more 3 -> 6 of 7, worst same/different ratio 0.47 -> 0.42, espeak 0.965 -> 0.976; but
+answers until q > 0.9 (scripts/speech_learning.py, guidance, 3 words per meaning, 30 paired
+runs on each of es-co, it-carlo, fr-june and espeak) 47.0 -> 49.9 mean, 44 -> 46 median, 58
+runs of 120 slower and 50 faster (Wilcoxon p 0.08; fr-june 46.1 -> 54.9, p 0.01); with one word
+per meaning both 35. Other per-recording transforms (scripts/explore_signal_transforms.py,
+docs/speech/signal-transforms.txt; check accuracy, people mean / worst): minus the mean only
+0.955 / 0.916 (the learner, 10 runs: no better than without), distances over their mean 0.956 /
+0.914, a softmin 0.955 / 0.914; minus the minimum 0.945 / 0.900 and ranks 0.938 / 0.900.
+(Standardising each dimension over a database instead changes nothing for the check: the
+per-word Gaussian is invariant to a shift and scale per dimension.)"""
 
 # --- Base words (paper III-A.3) ----------------------------------------------------------
 BASE_WORDS = (

@@ -74,7 +74,12 @@ def test_every_real_speaker_has_a_same_over_different_word_distance_ratio_of_at_
         assert r["within_between_ratio"] <= 0.5, speaker
 
 
-BELOW_TARGET = {"es-co": "0.917 (0.911 over 5 cross-validation seeds)"}
+BELOW_TARGET = {
+    "es-co": "0.906 (0.904 over 5 cross-validation seeds)",
+    "fr-june": "0.896 (0.896)",
+    "it-carlo": "0.875 (0.879)",
+    "it-menardi": "0.917 (0.930)",
+}
 """Speakers for whom issue 12's accuracy target is not reached (docs/speech.md)."""
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 
 import librosa
@@ -18,13 +17,12 @@ from speech.params import BASE_VOICES, BASE_WORDS
 
 from .conftest import base_word, encode
 
-STEREO_48K_TOLERANCE = 0.1
-"""A stereo 48 kHz file and its mono 16 kHz version give signals within 0.1 of each other in
-every dimension (the signal is the log DTW distances standardised across the base words, whose
-spread is about 0.11: log distances within about 0.01, DTW distances within 1 %; on the shipped
-database two takes of one word differ by 0.25 per dimension on average and two words by 0.74):
-the resampler's filter and 16-bit rounding change the samples slightly, and may move the word's
-edge by a frame, nothing more."""
+STEREO_48K_TOLERANCE = 0.02
+"""A stereo 48 kHz file and its mono 16 kHz version give signals within 0.02 of each other in
+every dimension, i.e. DTW distances within 2 % (signals are log(1 + distance); two takes of one
+word typically differ by ~0.05 and two words by ~0.2): the resampler's filter and 16-bit
+rounding change the samples slightly, and may move the word's weak edge by a frame (0.0104 on
+grasp-03), nothing more."""
 
 
 @pytest.mark.parametrize("frontend", [SETTINGS["default"], SETTINGS["paper"]], ids=["default", "paper"])
@@ -56,18 +54,17 @@ def test_signal_is_20_finite_log_distances():
 
 
 def test_a_base_word_is_nearest_to_itself_and_at_distance_zero_with_its_own_voice_alone():
-    extractor = SignalExtractor.default()
-    one_voice = SignalExtractor.default(dataclasses.replace(SETTINGS["one-voice"], standardise=False))
+    extractor, one_voice = SignalExtractor.default(), SignalExtractor.default(SETTINGS["one-voice"])
     for i, name in enumerate(["error", "track", "nature"]):
         clip = encode(base_word(name))
         assert np.argmin(extractor.signal(clip)) == BASE_WORDS.index(name)
         assert one_voice.signal(clip)[BASE_WORDS.index(name)] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_the_signal_is_the_log_distances_standardised_across_the_base_words():
+def test_the_standardised_setting_standardises_the_log_distances_across_the_base_words():
     clip = encode(sf.read(shipped_database_dir() / "left" / "left-02.flac", dtype="float64")[0])
-    raw = SignalExtractor.default(SETTINGS["unstandardised"]).signal(clip)
-    signal = SignalExtractor.default().signal(clip)
+    raw = SignalExtractor.default().signal(clip)
+    signal = SignalExtractor.default(SETTINGS["standardised"]).signal(clip)
     assert signal.mean() == pytest.approx(0.0, abs=1e-12) and signal.std() == pytest.approx(1.0)
     np.testing.assert_allclose(signal, (raw - raw.mean()) / raw.std(), atol=1e-12)
     assert np.argmin(signal) == np.argmin(raw) and not np.allclose(raw, signal)

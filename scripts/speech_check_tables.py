@@ -1,0 +1,67 @@
+"""The per-speaker tables of docs/speech.md: every front-end setting on the development set and
+the shipped espeak database, scored exactly as `parlance speech check` scores.
+
+    python scripts/speech_check_tables.py [--devset DIR] [--seeds 5] [--out docs/speech]
+
+Writes OUT/per_speaker.csv (one row per setting and speaker: takes, skipped, accuracy with
+cross-validation seed 0, as `speech check` prints it, and its mean over --seeds seeds, the
+same/different distances and their ratio) and OUT/check.json (the full reports, per word).
+Equivalent, one setting at a time: `parlance speech check DIR --frontend S --json FILE`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+sys.path.insert(0, str(ROOT))
+from make_dev_set import default_out  # noqa: E402
+from speech.check import check_database, speaker_dirs  # noqa: E402
+from speech.database import shipped_database_dir  # noqa: E402
+from speech.features import SignalExtractor  # noqa: E402
+from speech.frontend import SETTINGS  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--devset", type=pathlib.Path, default=None, help="default: make_dev_set's")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "docs" / "speech")
+    args = parser.parse_args()
+    devset = args.devset or default_out()
+    speakers = {**speaker_dirs(devset), "espeak": shipped_database_dir()}
+    reports, rows = {}, []
+    for setting, frontend in SETTINGS.items():
+        extractor = SignalExtractor.default(frontend)
+        reports[setting] = {}
+        for speaker, path in speakers.items():
+            r = check_database(path, extractor, args.seeds)
+            r.pop("extraction_ms_per_recording")  # a timing, not a result: `parlance bench speech`
+            r["database"] = r["database"].replace(str(devset), "DEVSET").replace(str(ROOT) + "/", "")
+            reports[setting][speaker] = r
+            rows.append({"setting": setting, "speaker": speaker, "takes": r["recordings"],
+                         "skipped": len(r["skipped"]), "accuracy": round(r["accuracy"], 4),
+                         f"accuracy_mean_{args.seeds}_seeds": round(float(np.mean(r["accuracy_by_seed"])), 4),
+                         "within": round(r["within"], 4), "between": round(r["between"], 4),
+                         "ratio": round(r["within_between_ratio"], 4)})
+            print(" ".join(str(v) for v in rows[-1].values()), flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with open(args.out / "per_speaker.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    commands = {s: [f"parlance speech check ~/.cache/parlance/devset/speakers --frontend {s} --json FILE",
+                    f"parlance speech check --frontend {s} --json FILE"] for s in SETTINGS}
+    (args.out / "check.json").write_text(json.dumps({"commands": commands, "reports": reports}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
