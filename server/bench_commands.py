@@ -99,6 +99,14 @@ def load_command(args: argparse.Namespace) -> int:
                 for r in range(args.repeat)])
             figures["memory"] = memory_of(proc.pid)
             if args.stored:
+                # The reference for "with stored sessions" is measured just before storing them,
+                # after the saturation runs: the machine's own drift over the minutes of a bench
+                # (every part of an answer, decoding included, got 10-15 % slower late in a run)
+                # is then not counted as the stored sessions' cost.
+                figures["load_before_stored"] = _median_runs([
+                    run_load(base, database, teachers=args.teachers, think=args.think,
+                             seconds=args.seconds, seed=300 + r, server_pid=proc.pid)
+                    for r in range(args.repeat)])
                 store_sessions(base, database, sessions=args.stored, steps=args.stored_steps,
                                seed=7)
                 figures["stored"] = {"sessions": args.stored, "steps": args.stored_steps}
@@ -176,7 +184,12 @@ def _print_load(f: dict, args: argparse.Namespace) -> None:
               f"client {run.get('client_cpu_ms_per_answer', 0):.1f} ms")
     print(f"  server memory (with its worker processes): {f['memory']}")
     if "load_with_stored" in f:
+        if "load_before_stored" in f:
+            line("teachers again, just before storing", f["load_before_stored"])
         line(f"with {args.stored} stored sessions", f["load_with_stored"])
+        if "load_before_stored" in f:
+            ratio = f["load_with_stored"]["p95_ms"] / max(f["load_before_stored"]["p95_ms"], 1e-9)
+            print(f"  p95 with the stored sessions / just before: {ratio:.2f}")
         print(f"  server memory with them: {f['memory_with_stored']}")
     if "startup_s" in f:
         print(f"  start-up until /api/config answers: first {f['startup_s']['first']:.1f} s "

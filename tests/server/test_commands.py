@@ -146,9 +146,12 @@ def test_bench_load_teaches_a_real_server_with_several_teachers_and_writes_the_f
     out = tmp_path / "load.json"
     assert main(["bench", "load", "--teachers", "3", "--think", "0.2", "--seconds", "2",
                  "--repeat", "1", "--saturation-clients", "2", "--saturation-seconds", "1",
-                 "--json", str(out)]) == 0
+                 "--stored", "2", "--stored-steps", "2", "--json", str(out)]) == 0
     figures = json.loads(out.read_text())
     load, saturation = figures["load"], figures["saturation"]
+    # the stored sessions' runs, and their reference measured just before storing them
+    assert figures["load_before_stored"]["answers"] > 0 and figures["load_with_stored"]["answers"] > 0
+    assert figures["stored"] == {"sessions": 2, "steps": 2}
     assert load["teachers"] == 3 and load["errors"] == 0 and load["answers"] >= 3
     assert load["p50_ms"] <= load["p95_ms"] <= load["p99_ms"]
     assert set(load["where"]) == {"decode", "learner", "commit", "view", "http_and_client"}
@@ -160,4 +163,4 @@ def test_bench_load_teaches_a_real_server_with_several_teachers_and_writes_the_f
     assert 0 < load["http_process_cpu_ms_per_answer"] <= load["server_cpu_ms_per_answer"]
     assert load["client_cpu_ms_per_answer"] > 0
     printed = capsys.readouterr().out
-    assert "p95" in printed and "saturation" in printed
+    assert "p95" in printed and "saturation" in printed and "just before" in printed
