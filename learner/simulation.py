@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,9 +42,12 @@ class RunResult:
 
 
 def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | None = None,
-        goal: int | None = None, words: dict | None = None,
-        reused: ReusedModel | None = None) -> RunResult:
-    """Teach a random (or given) goal from a random (or given) start for ``iterations`` steps."""
+        goal: int | None = None, words: dict | None = None, reused: ReusedModel | None = None,
+        each_step: Callable[[Learner, tuple], None] | None = None) -> RunResult:
+    """Teach a random (or given) goal from a random (or given) start for ``iterations`` steps.
+
+    ``each_step(learner, step)`` is called after every answered step (state, action,
+    next_state, signal, button): measurement scripts read the learner there."""
     learner = Learner(config.learner, reused=reused)
     frame = get_frame(config.learner.frame)
     n = learner.world.n_states
@@ -59,7 +63,10 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
         action = learner.choose_action(state, rng)
         next_state = int(learner.world.next_state[state, action])
         answer = teacher.answer(state, action, next_state, rng)
-        learner.observe(state, action, next_state, answer.signal, answer.button)
+        step = (state, action, next_state, answer.signal, answer.button)
+        learner.observe(*step)
+        if each_step is not None:
+            each_step(learner, step)
         q = learner.posterior()
         q_true[t], top_goal[t] = q[goal], int(np.argmax(q))
         q_top[t], q_unknown[t] = q[top_goal[t]], learner.unknown_probability()

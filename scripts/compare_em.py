@@ -51,29 +51,24 @@ def history(case: str, r: int, options: dict | None = None):
 
     import numpy as np
 
-    from learner.agent import Learner
     from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
-    from learner.teacher import SimulatedTeacher
+    from learner.simulation import run
     from speech.source import DatabaseSource
 
     config = _curve(case)
     source = DatabaseSource.from_dir(None)
     start, goal = (int(v) for v in shared_rng(0, r).integers(624, size=2))  # as the runner draws them
-    rng = run_rng(0, config_key(config), r)
-    learner = Learner(replace(config.learner, **(options or {})))
-    teacher = SimulatedTeacher(learner.frame, learner.optimal[goal], run_words(config, source, 0, r),
-                               source, mistakes=config.mistakes, buttons=config.buttons)
-    state, steps, q, top = start, [], [], []
-    for _ in range(config.iterations):
-        action = learner.choose_action(state, rng)
-        nxt = int(learner.world.next_state[state, action])
-        answer = teacher.answer(state, action, nxt, rng)
-        steps.append((state, action, nxt, answer.signal, answer.button))
-        learner.observe(*steps[-1])
+    steps, q, top = [], [], []
+
+    def record(learner, step):
+        steps.append(step)
         posterior = learner.posterior()
         q.append(float(posterior[goal]))
         top.append(float(np.delete(posterior, goal).max()))
-        state = nxt
+
+    run(replace(config, learner=replace(config.learner, **(options or {}))), source,
+        run_rng(0, config_key(config), r), start=start, goal=goal,
+        words=run_words(config, source, 0, r), each_step=record)
     return goal, steps, q, top
 
 

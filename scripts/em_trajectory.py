@@ -15,30 +15,26 @@ import sys
 
 def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from dataclasses import replace
+
     import numpy as np
 
-    from learner.agent import Learner
     from learner.em import e_step, log_evidence, normalise
     from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
     from learner.experiments.specs import EXPERIMENTS
     from learner.models import GaussianModel
-    from learner.teacher import SimulatedTeacher
+    from learner.simulation import run
     from speech.source import DatabaseSource
 
     r, steps = int(sys.argv[1]), int(sys.argv[2])
     source = DatabaseSource.from_dir(None)
     config = next(c for c in EXPERIMENTS["fig6"].curves if c.label == "ε-greedy").config
     start, goal = (int(v) for v in shared_rng(0, r).integers(624, size=2))  # as the runner draws them
-    rng = run_rng(0, config_key(config), r)
-    learner = Learner(config.learner)
-    teacher = SimulatedTeacher(learner.frame, learner.optimal[goal], run_words(config, source, 0, r), source)
-    state = start
-    for _ in range(steps):
-        action = learner.choose_action(state, rng)
-        nxt = int(learner.world.next_state[state, action])
-        answer = teacher.answer(state, action, nxt, rng)
-        learner.observe(state, action, nxt, answer.signal, answer.button)
-        state = nxt
+    learners = []  # the session's learner (the same one each step), read after its T steps
+    run(replace(config, iterations=steps), source, run_rng(0, config_key(config), r), start=start,
+        goal=goal, words=run_words(config, source, 0, r),
+        each_step=lambda learner, _: learners.append(learner))
+    learner = learners[-1]
     q = learner.posterior()
     best = int(np.argmax(q))
     print(f"run {r}, step {steps}: taught task {goal} ({learner.world.render(goal)}) q = {q[goal]:.3f}; "

@@ -18,33 +18,31 @@ def main() -> None:
     import numpy as np
     from threadpoolctl import threadpool_limits
 
-    from learner.agent import Learner, LearnerConfig
+    from learner.agent import LearnerConfig
     from learner.posterior import TaskPosterior
-    from learner.teacher import SimulatedTeacher, assign_words
+    from learner.simulation import RunConfig, run
     from speech.source import DatabaseSource
 
     words, runs = int(sys.argv[1]), int(sys.argv[2])
     frame = sys.argv[3] if len(sys.argv) > 3 else "feedback"
     source = DatabaseSource.from_dir(None)
+    config = RunConfig(LearnerConfig(frame=frame), iterations=150, words_per_meaning=words)
     worst = 0.0
     with threadpool_limits(1):
         for r in range(runs):
-            rng = np.random.default_rng((1, r))
-            learner = Learner(LearnerConfig(frame=frame))
-            state, goal = int(rng.integers(624)), int(rng.integers(624))
-            teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
-                                       assign_words(learner.frame, source.words, words, rng), source)
-            full = TaskPosterior(learner.optimal, learner.frame, start=learner.config.em_start, focus=None)
-            differences = []
-            for i in range(150):
-                action = learner.choose_action(state, rng)
-                nxt = int(learner.world.next_state[state, action])
-                answer = teacher.answer(state, action, nxt, rng)
-                learner.observe(state, action, nxt, answer.signal, answer.button)
-                full.add_step(state, action, nxt, answer.signal, None)
-                state = nxt
+            full, differences = None, []
+
+            def compare(learner, step):
+                nonlocal full
+                if full is None:
+                    full = TaskPosterior(learner.optimal, learner.frame, start=learner.config.em_start,
+                                         focus=None)
+                full.add_step(*step[:4], None)
+                i = learner.n_steps - 1
                 if i >= 50 and i % 5 == 0:
                     differences.append(float(np.abs(learner.posterior_.posterior() - full.posterior()).max()))
+
+            run(config, source, np.random.default_rng((1, r)), each_step=compare)
             worst = max(worst, max(differences))
             print(f"{frame} {words} word(s) run {r}: max |q_focused - q_full| {max(differences):.1e}", flush=True)
     print(f"{frame} {words} word(s), {runs} runs: worst {worst:.1e}")

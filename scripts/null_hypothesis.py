@@ -38,28 +38,22 @@ def _source(kind: str):
 
 def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None,
            mistakes: float = 0.0, words: int = 1):
+    """One closed-loop session (:func:`learner.simulation.run`); ``each_step(learner, goal)``
+    gives a row per step."""
     import numpy as np
     from threadpoolctl import threadpool_limits
 
-    from learner.agent import Learner, LearnerConfig
-    from learner.teacher import SimulatedTeacher, assign_words
+    from learner.agent import LearnerConfig
+    from learner.simulation import RunConfig, run
 
     with threadpool_limits(1):
-        source = _source(kind)
         rng = np.random.default_rng(seed)
-        learner = Learner(LearnerConfig(frame=frame, **options))
         start, goal = int(rng.integers(624)), int(rng.integers(624))
-        teacher = SimulatedTeacher(learner.frame, learner.optimal[goal],
-                                   assign_words(learner.frame, source.words, words, rng), source,
-                                   mistakes=mistakes)
-        state, rows = start, []
-        for _ in range(iterations):
-            action = learner.choose_action(state, rng)
-            nxt = int(learner.world.next_state[state, action])
-            answer = teacher.answer(state, action, nxt, rng)
-            learner.observe(state, action, nxt, answer.signal, answer.button)
-            state = nxt
-            rows.append(each_step(learner, goal))
+        config = RunConfig(LearnerConfig(frame=frame, **options), iterations=iterations,
+                           words_per_meaning=words, mistakes=mistakes)
+        rows = []
+        run(config, _source(kind), rng, start=start, goal=goal,
+            each_step=lambda learner, _: rows.append(each_step(learner, goal)))
         return rows
 
 
