@@ -4,8 +4,11 @@ the shipped espeak database, scored exactly as `parlance speech check` scores.
     python scripts/speech_check_tables.py [--devset DIR] [--seeds 5] [--out docs/speech]
 
 Writes OUT/per_speaker.csv (one row per setting and speaker: takes, skipped, accuracy with
-cross-validation seed 0, as `speech check` prints it, and its mean over --seeds seeds, the
-same/different distances and their ratio) and OUT/check.json (the full reports, per word).
+cross-validation seed 0, as `speech check` prints it, and its mean over --seeds seeds; the same
+with a covariance per word (`own_covariance`) and with the learner's own instruction model,
+`learner.models.gaussian.GaussianModel` fitted on the known words (`learner_model`, a check that
+the check's shared covariance stands for the learner's); the same/different distances and
+their ratio) and OUT/check.json (the full reports, per word).
 Equivalent, one setting at a time: `parlance speech check DIR --frontend S --json FILE`.
 """
 
@@ -23,10 +26,26 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT))
 from make_dev_set import default_out  # noqa: E402
+from learner.models.gaussian import GaussianModel  # noqa: E402
 from speech.check import check_database, speaker_dirs  # noqa: E402
-from speech.database import shipped_database_dir  # noqa: E402
+from speech.database import SpeechDatabase, shipped_database_dir  # noqa: E402
 from speech.features import SignalExtractor  # noqa: E402
 from speech.frontend import SETTINGS  # noqa: E402
+
+
+def learner_model_accuracy(signals: dict, seed: int = 0) -> float:
+    """Cross-validated accuracy of the learner's Gaussian instruction model (its defaults: tied
+    covariance, the shrinkage prior), fitted with each take's word known, folds as the check's."""
+    from sklearn.model_selection import StratifiedKFold
+
+    words = sorted(signals)
+    X = np.concatenate([signals[w] for w in words])
+    y = np.concatenate([[i] * len(signals[w]) for i, w in enumerate(words)])
+    hits = 0
+    for train, test in StratifiedKFold(5, shuffle=True, random_state=seed).split(X, y):
+        model = GaussianModel().fit(X[train], np.eye(len(words))[y[train]])
+        hits += int(np.sum(model.log_likelihood(X[test]).argmax(axis=1) == y[test]))
+    return hits / len(y)
 
 
 def main() -> int:
@@ -43,12 +62,15 @@ def main() -> int:
         reports[setting] = {}
         for speaker, path in speakers.items():
             r = check_database(path, extractor, args.seeds)
+            signals = SpeechDatabase(path, extractor, cache=False).load().signals
             r.pop("extraction_ms_per_recording")  # a timing, not a result: `parlance bench speech`
             r["database"] = r["database"].replace(str(devset), "DEVSET").replace(str(ROOT) + "/", "")
             reports[setting][speaker] = r
             rows.append({"setting": setting, "speaker": speaker, "takes": r["recordings"],
                          "skipped": len(r["skipped"]), "accuracy": round(r["accuracy"], 4),
                          f"accuracy_mean_{args.seeds}_seeds": round(float(np.mean(r["accuracy_by_seed"])), 4),
+                         "own_covariance": round(r["accuracy_own_covariance"], 4),
+                         "learner_model": round(learner_model_accuracy(signals), 4),
                          "within": round(r["within"], 4), "between": round(r["between"], 4),
                          "ratio": round(r["within_between_ratio"], 4)})
             print(" ".join(str(v) for v in rows[-1].values()), flush=True)

@@ -1,9 +1,12 @@
 """How separable the words of a speech database are, as the learner would see them.
 
-A per-word Gaussian classifier (the paper's Gaussian Bayesian classifier, III-A.4: one mean and
-one covariance per word, equal priors), evaluated by stratified k-fold cross-validation. Each
-covariance is a Ledoit-Wolf shrinkage estimate, because a word has ~10 takes in 20 dimensions
-and a raw sample covariance would be singular.
+A Gaussian classifier (the paper's Gaussian Bayesian classifier, III-A.4: one mean per word,
+equal priors) evaluated by stratified k-fold cross-validation. Its words share one covariance,
+as the learner's instruction model does by default (`learner/models/gaussian.py`, tied): the
+check then measures what the learner can tell apart. A covariance per word is reported beside
+it (`accuracy_own_covariance`): with ~6 training takes of a word in 20 dimensions each is
+mostly shrinkage, and it underrates real speakers (docs/speech.md). Covariances are Ledoit-Wolf
+shrinkage estimates, because a raw sample covariance of so few takes would be singular.
 """
 
 from __future__ import annotations
@@ -18,13 +21,25 @@ FOLDS = 5
 
 
 class GaussianWords:
-    """Per-word Gaussian: fit(X, y) -> self; predict(X) -> most likely word."""
+    """Gaussian per word: fit(X, y) -> self; predict(X) -> most likely word. ``tied``: one
+    covariance shared by all words (the within-word scatter), else one per word."""
+
+    def __init__(self, tied: bool = True):
+        self.tied = tied
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> "GaussianWords":
         from sklearn.covariance import LedoitWolf
 
         self.classes_ = np.unique(y)
         self.means_, self.precisions_, self.log_dets_ = [], [], []
+        if self.tied:
+            self.means_ = [X[y == c].mean(axis=0) for c in self.classes_]
+            residuals = X - np.stack(self.means_)[np.searchsorted(self.classes_, y)]
+            est = LedoitWolf(assume_centered=True).fit(residuals)
+            log_det = np.linalg.slogdet(est.covariance_)[1]
+            self.precisions_ = [est.precision_] * len(self.classes_)
+            self.log_dets_ = [log_det] * len(self.classes_)
+            return self
         for c in self.classes_:
             est = LedoitWolf().fit(X[y == c])
             self.means_.append(est.location_)
@@ -44,7 +59,7 @@ class GaussianWords:
         return self.classes_[np.argmax(self.score_samples(X), axis=1)]
 
 
-def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0):
+def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0, tied: bool = True):
     """(true labels, predicted labels) over all takes, each predicted by a classifier trained
     on the other folds."""
     from sklearn.model_selection import StratifiedKFold
@@ -57,16 +72,18 @@ def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0):
         raise ValueError("every word needs at least 2 takes to cross-validate")
     predicted = np.empty_like(y)
     for train, test in StratifiedKFold(folds, shuffle=True, random_state=seed).split(X, y):
-        predicted[test] = GaussianWords().fit(X[train], y[train]).predict(X[test])
+        predicted[test] = GaussianWords(tied).fit(X[train], y[train]).predict(X[test])
     return y, predicted
 
 def separability(signals: dict[str, np.ndarray], seed: int = 0) -> dict:
-    """{"accuracy": over all words, "per_word": {word: accuracy},
-    "subsets": {"yes/no": ..., "left/right/grasp/release": ...} (classifiers trained on the
-    subset's words only; present when all its words are)}."""
+    """{"accuracy": over all words, "accuracy_own_covariance": the same with a covariance per
+    word, "per_word": {word: accuracy}, "subsets": {"yes/no": ..., "left/right/grasp/release":
+    ...} (classifiers trained on the subset's words only; present when all its words are)}."""
     y, predicted = cross_validated_predictions(signals, seed)
+    y_own, predicted_own = cross_validated_predictions(signals, seed, tied=False)
     report = {
         "accuracy": float(np.mean(y == predicted)),
+        "accuracy_own_covariance": float(np.mean(y_own == predicted_own)),
         "per_word": {w: float(np.mean(predicted[y == w] == w)) for w in sorted(signals)},
         "subsets": {},
     }

@@ -105,11 +105,12 @@ def check_command(args) -> int:
         print(f"{root}: {len(first)} speaker{'s' if len(first) != 1 else ''}, "
               f"front-end {' vs '.join(settings)}")
         print(f"{'speaker':14s} {'takes':>5s} {'skipped':>7s}   " + "   ".join(
-            f"{'accuracy':>8s} {'ratio':>5s} ({s})" for s in settings))
+            f"{'accuracy':>8s} {'own-cov':>7s} {'ratio':>5s} ({s})" for s in settings))
         for name in first:
             row = [reports[s][name] for s in settings]
             print(f"{name:14s} {row[0]['recordings']:5d} {len(row[0]['skipped']):7d}   " + "   ".join(
-                f"{r['accuracy']:8.3f} {r['within_between_ratio']:5.2f} {'':{len(s) + 2}s}"
+                f"{r['accuracy']:8.3f} {r['accuracy_own_covariance']:7.3f} {r['within_between_ratio']:5.2f} "
+                f"{'':{len(s) + 2}s}"
                 for r, s in zip(row, settings)).rstrip())
         for name, r in first.items():
             if r["skipped"]:
@@ -136,8 +137,9 @@ def _print_one(report) -> None:
     print(f"extraction: {report['extraction_ms_per_recording']:.1f} ms per recording (no cache)")
     print(f"signal distance, same word / different words: {report['within']:.3f} / "
           f"{report['between']:.3f} (ratio {report['within_between_ratio']:.2f})")
-    print(f"cross-validated accuracy, per-word Gaussian, all {report['words']} words: "
-          f"{report['accuracy']:.3f}")
+    print(f"cross-validated accuracy, Gaussian with one covariance for all words (as the learner), "
+          f"all {report['words']} words: {report['accuracy']:.3f} "
+          f"(a covariance per word: {report['accuracy_own_covariance']:.3f})")
     for name, accuracy in report["subsets"].items():
         print(f"  {name}: {accuracy:.3f}")
     print("per word:")

@@ -74,20 +74,6 @@ def test_every_real_speaker_has_a_same_over_different_word_distance_ratio_of_at_
         assert r["within_between_ratio"] <= 0.5, speaker
 
 
-BELOW_TARGET = {
-    "es-co": "0.906 (0.904 over 5 cross-validation seeds)",
-    "fr-june": "0.896 (0.896)",
-    "it-carlo": "0.875 (0.879)",
-    "it-menardi": "0.917 (0.930)",
-}
-"""Speakers for whom issue 12's accuracy target is not reached (docs/speech.md)."""
-
-
-@pytest.mark.parametrize("speaker", [
-    pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=f"issue 12's accuracy target is not reached "
-                                            f"on {s}: {BELOW_TARGET[s]} (docs/speech.md)"))
-    if s in BELOW_TARGET else s
-    for s in sorted(make_dev_set.SPEAKERS)
-])
+@pytest.mark.parametrize("speaker", sorted(make_dev_set.SPEAKERS))
 def test_every_real_speaker_reaches_a_cross_validated_accuracy_of_093(reports, speaker):
     assert reports["default"][speaker]["accuracy"] >= 0.93
