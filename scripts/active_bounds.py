@@ -13,9 +13,10 @@ answer under each code (learner.frames, learner.agent.LearnerConfig's alpha and 
 Answers until q(truth) > 0.9, per seeded trial, for a few ways of splitting the belief. It is
 the best of the strategies tried, an estimate of the ideal, not a proof of one.
 
-``no-null``: the real learner on the ``active`` experiment's feedback-words runs (same starts,
-goals, words and random streams as ``parlance experiment active``), with and without the null
-hypothesis, ε-greedy and uncertainty: how much of the gap to the ideal is "I can't tell yet".
+``no-null``: the real learner on the ``active`` experiment's feedback and guidance words runs
+(same starts, goals, words and random streams as ``parlance experiment active``), with and
+without the null hypothesis, ε-greedy and uncertainty: how much of the gap to the ideal is
+"I can't tell yet"; and feedback with one word for both meanings, which the null is for.
 """
 
 from __future__ import annotations
@@ -83,15 +84,30 @@ def split(w: np.ndarray, shares: tuple[float, ...], rng: np.random.Generator) ->
     return codes
 
 
-def answers_needed(likelihood: np.ndarray, teacher: np.ndarray, shares: tuple[float, ...],
+def purest_split(w: np.ndarray, likelihood: np.ndarray, rng: np.random.Generator,
+                 fractions: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5)) -> np.ndarray:
+    """Binary codes, the top share chosen per answer: the fraction whose split leaves the
+    purest belief expected after the answer (largest expected sum of squared masses)."""
+    best, best_codes = -1.0, None
+    for f in fractions:
+        codes = split(w, (f, 1 - f), rng)
+        joint = w[:, None] * likelihood[codes]           # (hypotheses, answers)
+        p = joint.sum(axis=0)
+        value = float(((joint / p) ** 2).sum(axis=0) @ p)
+        if value > best:
+            best, best_codes = value, codes
+    return best_codes
+
+
+def answers_needed(likelihood: np.ndarray, teacher: np.ndarray, shares: tuple[float, ...] | None,
                    rng: np.random.Generator, n: int = N_TASKS, cap: int = CAP) -> int:
-    """One trial: a uniformly drawn truth, a uniform start; answers until q(truth) > 0.9
+    """One trial: a uniformly drawn truth, a uniform belief; answers until q(truth) > 0.9
     (``cap`` + 1 if never). ``likelihood``/``teacher``: (codes, answers); ``shares``: the mass
-    the questioner gives each code."""
+    the questioner gives each code (None: chosen per answer, :func:`purest_split`)."""
     truth = int(rng.integers(n))
     w = np.full(n, 1.0 / n)
     for t in range(1, cap + 1):
-        codes = split(w, shares, rng)
+        codes = split(w, shares, rng) if shares else purest_split(w, likelihood, rng)
         answer = int(rng.choice(teacher.shape[1], p=teacher[codes[truth]]))
         w = w * likelihood[codes, answer]
         w /= w.sum()
@@ -100,13 +116,15 @@ def answers_needed(likelihood: np.ndarray, teacher: np.ndarray, shares: tuple[fl
     return cap + 1
 
 
-def strategies() -> dict[str, tuple[str, tuple[float, ...]]]:
-    """Name -> (likelihood case, shares). Binary: the top group's share f; four-way: the top
-    group's share f and the rest in equal thirds (f = 0.25: four equal groups)."""
-    out: dict[str, tuple[str, tuple[float, ...]]] = {}
+def strategies() -> dict[str, tuple[str, tuple[float, ...] | None]]:
+    """Name -> (likelihood case, shares). Binary: the top group's share f, or chosen per answer
+    ("adaptive"); four-way: the top group's share f and the rest in equal thirds (f = 0.25:
+    four equal groups)."""
+    out: dict[str, tuple[str, tuple[float, ...] | None]] = {}
     for case in ("buttons", "word"):
         for f in (0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5):
             out[f"{case} f={f}"] = (case, (f, 1 - f))
+        out[f"{case} adaptive"] = (case, None)
     for f in (0.1, 0.15, 0.2, 0.25, 0.4):
         out[f"guidance f={f}"] = ("guidance", (f, *(3 * [(1 - f) / 3])))
     out["guidance-pairs equal"] = ("guidance-pairs", 6 * (1 / 6,))
@@ -135,8 +153,7 @@ CASES = (
     ("feedback words", "word", 15, "31 / 31", "never"),
     ("guidance words", "guidance", 12, "28.5 / 35", "–"),
 )
-LIKELIHOOD = {"buttons": "0.82 / 0.18 (α ⊕ button error)", "word": "0.9 / 0.1 (α; a perfect word)",
-              "guidance": "0.9 / 0.033 (α, 1 of 4)"}
+LIKELIHOOD = {"buttons": "α ⊕ button error", "word": "α; a perfect word", "guidance": "α, 1 of 4"}
 NOTES = {"second task, reused words": "best case: a real reused model is less certain than a perfect word",
          "feedback words": "best case: the words already known; unknown words must first beat the null",
          "guidance words": "best case, words known; 6 two-action groups instead: median {pairs}"}
@@ -160,19 +177,20 @@ def table(results: dict[str, list[int]], noiseless: dict[str, list[int]], trials
             "| ideal median (p10–p90) | measured uncertainty / ε-greedy (20 runs) | oracle (40 runs) |",
             "|---|---|---|---|---|---|---|"]
     pairs = np.median(results["guidance-pairs equal"])
+    like = likelihoods()
     for label, case, target, measured, oracle in CASES:
         name = best(results, case)
         m, lo, hi = summary(results[name])
-        rows.append(f"| {label} | ≤ {target} | {LIKELIHOOD[case]} | {name.split(' ', 1)[1]} | "
+        rows.append(f"| {label} | ≤ {target} | {like[case].max():.2g} / {like[case].min():.2g} ({LIKELIHOOD[case]}) | {name.split(' ', 1)[1]} | "
                     f"{m:g} ({lo:g}–{hi:g}) | {measured} | {oracle} |")
     rows += ["", "Notes:"] + [f"- {k}: {v.format(pairs=f'{pairs:g}')}" for k, v in NOTES.items()]
-    like = likelihoods()
     odds = math.log(LEVEL / (1 - LEVEL) * (N_TASKS - 1))   # from 1 : 623 to 9 : 1
     need = {case: math.ceil(odds / math.log(like[case].max() / like[case].min())) for case in LIKELIHOOD}
     rows.append(f"- q(truth) > {LEVEL} needs every rival contradicted about this often (if all equally): "
                 + ", ".join(f"{case} {k}" for case, k in need.items()) + ".")
     rows += ["- f: the share of the belief's mass (most likely hypotheses first) given the first code;",
-             "  four-way: the rest in equal thirds. All strategies, median (p10–p90):"]
+             "  four-way: the rest in equal thirds; adaptive: f in 0.1-0.5 chosen per answer for the",
+             "  largest expected sum of squared masses after it. All strategies, median (p10–p90):"]
     rows += [f"    {k:22s} {summary(v)[0]:5g} ({summary(v)[1]:g}–{summary(v)[2]:g})" for k, v in results.items()]
     binary, four = noiseless["binary"], noiseless["four-way"]
     rows += [f"- Check, no noise (contradicted hypotheses drop out): halving needs {min(binary)}–{max(binary)} "
