@@ -3,9 +3,11 @@
     python scripts/null_hypothesis.py runs  SOURCE FRAME RUNS ITERATIONS [VARIANTS_JSON] [--out F]
     python scripts/null_hypothesis.py gains SOURCE FRAME RUNS ITERATIONS [--out F]
 
-SOURCE is ``noise`` (every word sounds the same: SyntheticSource(separation=0)) or ``speech``
-(the shipped database). Run r is seeded by (0, r) (runs) or (1, r) (gains): the same start,
-goal and words for every variant.
+SOURCE is ``noise`` (every word sounds the same: SyntheticSource(separation=0)), ``speech``
+(the shipped database, or ``--speech-dir DIR``) or ``one-word`` (recorded takes of one word,
+word r mod 24 of the database, whatever the meaning: a real teacher who says the same word
+every time). Run r is seeded by (0, r) (runs) or (1, r) (gains): the same start, goal and words
+for every variant.
 
 * ``runs``: closed-loop teaching, per variant (a JSON list of LearnerConfig overrides, default
   ``[{}]``): the top task's highest q after step 10, the runs confidently wrong (a wrong task
@@ -26,18 +28,29 @@ import os
 import time
 
 
-def _source(kind: str):
-    if kind == "speech":
+class OneWord:
+    """A database's takes of one word, drawn whatever word the teacher means."""
+
+    def __init__(self, source, word: str):
+        self.source, self.word, self.words = source, word, source.words
+
+    def draw(self, word, rng):
+        return self.source.draw(self.word, rng)
+
+
+def _source(kind: str, r: int = 0, speech_dir: str | None = None):
+    if kind in ("speech", "one-word"):
         from speech.source import DatabaseSource
 
-        return DatabaseSource.from_dir(None)
+        source = DatabaseSource.from_dir(speech_dir)
+        return source if kind == "speech" else OneWord(source, source.words[r % len(source.words)])
     from learner.teacher import SyntheticSource
 
     return SyntheticSource(separation=0.0)
 
 
 def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, each_step=None,
-           mistakes: float = 0.0, words: int = 1):
+           mistakes: float = 0.0, words: int = 1, speech_dir: str | None = None):
     """One closed-loop session (:func:`learner.simulation.run`); ``each_step(learner, goal)``
     gives a row per step."""
     import numpy as np
@@ -52,7 +65,7 @@ def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, e
         config = RunConfig(LearnerConfig(frame=frame, **options), iterations=iterations,
                            words_per_meaning=words, mistakes=mistakes)
         rows = []
-        run(config, _source(kind), rng, start=start, goal=goal,
+        run(config, _source(kind, seed[1], speech_dir), rng, start=start, goal=goal,
             each_step=lambda learner, _: rows.append(each_step(learner, goal)))
         return rows
 
@@ -79,7 +92,7 @@ def _gain_row(learner, goal):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", choices=["runs", "gains"])
-    parser.add_argument("source", choices=["noise", "speech"])
+    parser.add_argument("source", choices=["noise", "speech", "one-word"])
     parser.add_argument("frame", choices=["feedback", "guidance"])
     parser.add_argument("runs", type=int)
     parser.add_argument("iterations", type=int)
@@ -87,6 +100,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     parser.add_argument("--words", type=int, default=1, help="words per meaning")
+    parser.add_argument("--speech-dir", default=None, help="a database instead of the shipped one")
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -100,7 +114,7 @@ def main() -> None:
         res = np.array(Parallel(n_jobs=args.jobs)(
             delayed(_teach)(args.source, args.frame, (1, r), args.iterations,
                             json.loads(args.variants)[0], _gain_row,
-                            args.mistakes, args.words)
+                            args.mistakes, args.words, args.speech_dir)
             for r in range(args.runs)))                                  # (runs, steps, 3)
         for n in (5, 10, 15, 20, 25, 30, 35, 40, 50, 60, 80, 100, 150, 200):
             if n <= args.iterations:
@@ -114,7 +128,7 @@ def main() -> None:
             clock = time.time()
             res = np.array(Parallel(n_jobs=args.jobs)(
                 delayed(_teach)(args.source, args.frame, (0, r), args.iterations, options, _run_row,
-                            args.mistakes, args.words)
+                            args.mistakes, args.words, args.speech_dir)
                 for r in range(args.runs)))                              # (runs, steps, 4)
             q_true, q_top, wrong, unknown = res[..., 0], res[..., 1], res[..., 2] > 0, res[..., 3]
             hits = first_above(q_true, 0.9)

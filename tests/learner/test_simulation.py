@@ -35,6 +35,34 @@ def test_words_that_all_sound_the_same_never_make_the_robot_confident(frame, em)
         assert result.q_unknown[-1] > 0.5    # and the robot says it cannot tell yet
 
 
+class ReplayedTakes:
+    """A few fixed recordings of one sound, replayed at random whatever the meaning: how the
+    simulator's speech database (12 takes a word) serves a teacher who says one word."""
+
+    def __init__(self, takes: int, seed: int = 0):
+        self.takes = np.random.default_rng(seed).normal(size=(takes, 20))
+        self.words = SyntheticSource().words
+
+    def draw(self, word, rng):
+        return self.takes[rng.integers(len(self.takes))].copy()
+
+
+def test_one_sound_in_ever_new_takes_never_makes_the_robot_confident():
+    result = run(RunConfig(LearnerConfig(frame="guidance"), iterations=100), ReplayedTakes(1000),
+                 np.random.default_rng(0))
+    assert result.q_top[10:].max() < 0.1 and result.q_unknown[-1] > 0.9
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11: the null is one Gaussian for fresh signals; 12 takes "
+                   "replayed about 8 times each are fitted as 12 point masses, and a labelling of them "
+                   "beats it (with the shipped database's one word for both meanings: 20 of 20 guidance "
+                   "runs, 15 of 20 feedback; with 150 distinct takes 0 of 20: docs/design.md)")
+def test_one_sound_replayed_from_12_takes_never_makes_the_robot_confident():
+    result = run(RunConfig(LearnerConfig(frame="guidance"), iterations=100), ReplayedTakes(12),
+                 np.random.default_rng(0))
+    assert result.q_top[10:].max() < 0.9
+
+
 def test_known_buttons_alone_learn_the_task():
     config = RunConfig(LearnerConfig(use_words=False), iterations=120, buttons=1.0)
     result = run(config, SEPARATED, np.random.default_rng(4))
