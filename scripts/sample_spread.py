@@ -1,6 +1,6 @@
 """How much a 20-run figure moves with the sample of runs alone (docs/results/spread/).
 
-    python scripts/sample_spread.py run CASE --runs N [--first R] [--seed S]
+    python scripts/sample_spread.py run CASE --runs N [--first R] [--seed S] [--floor F]
     python scripts/sample_spread.py analyse [--boot B]
 
 A case is one curve of a committed experiment, run exactly as ``parlance experiment`` runs it
@@ -17,6 +17,9 @@ to 0.9, q(ξ*) at 100 and at the end, the commit), checking every run that that 
 docs/results/<experiment>/runs.csv also holds against it (to its 4 significant digits). The
 learner that runs is the one Python imports: point PYTHONPATH at a clean clone, or at a
 checkout of an older commit to measure that learner (its rows carry its commit).
+``--floor F`` runs the learner with the Gaussian prior's floor at F times the signals' centred
+spread instead of its default (``learner.models.gaussian.FLOOR``); its rows carry the commit
+as ``COMMIT floor=F``.
 ``analyse`` reads those files and prints, per case and commit, the figure over all runs (with
 its bootstrap 5-95 % interval), over the disjoint 20-run blocks (runs 0-19, 20-39, ...) and over
 B bootstrap samples of 20 runs drawn with replacement from all of them (seeded), and how many
@@ -76,7 +79,7 @@ def _commit() -> str:
     return source_commit(_learner_root())
 
 
-def run_case(case: str, runs: int, first: int, seed: int) -> int:
+def run_case(case: str, runs: int, first: int, seed: int, floor: float | None = None) -> int:
     """Run ``runs`` runs of ``case`` (one process, one BLAS thread) and append them to its csv."""
     from learner.experiments.runner import Task, limit_threads, simulate
     from learner.experiments.specs import get_experiment
@@ -86,8 +89,12 @@ def run_case(case: str, runs: int, first: int, seed: int) -> int:
     limit_threads()
     experiment, label, _ = CASES[case]
     curve = next(c for c in get_experiment(experiment).curves if c.label == label)
-    committed = _committed_runs(experiment, label) if seed == 0 else {}
+    committed = _committed_runs(experiment, label) if seed == 0 and floor is None else {}
     source, commit = DatabaseSource.from_dir(None), _commit()
+    if floor is not None:
+        import learner.models.gaussian
+
+        learner.models.gaussian.FLOOR, commit = floor, f"{commit} floor={floor:g}"
     path = OUT / f"{case}.csv"
     done = {int(r["run"]) for r in _read(path) if r["commit"] == commit} if path.exists() else set()
     if done & set(range(first, first + runs)):
@@ -179,12 +186,13 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--runs", type=int, required=True)
     r.add_argument("--first", type=int, default=0)
     r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--floor", type=float, default=None, help="the prior's floor, times the centred spread")
     a = sub.add_parser("analyse")
     a.add_argument("--boot", type=int, default=10000)
     args = p.parse_args(argv)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if args.command == "run":
-        return run_case(args.case, args.runs, args.first, args.seed)
+        return run_case(args.case, args.runs, args.first, args.seed, args.floor)
     return analyse(args.boot)
 
 
