@@ -28,24 +28,22 @@ sys.path.insert(0, str(ROOT))
 from make_dev_set import default_out  # noqa: E402
 from learner.models.gaussian import GaussianModel  # noqa: E402
 from speech.check import check_database, speaker_dirs  # noqa: E402
-from speech.database import SpeechDatabase, shipped_database_dir  # noqa: E402
+from speech.database import shipped_database_dir  # noqa: E402
 from speech.features import SignalExtractor  # noqa: E402
 from speech.frontend import SETTINGS  # noqa: E402
 
 
-def learner_model_accuracy(signals: dict, seed: int = 0) -> float:
-    """Cross-validated accuracy of the learner's Gaussian instruction model (its defaults: tied
-    covariance, the shrinkage prior), fitted with each take's word known, folds as the check's."""
-    from sklearn.model_selection import StratifiedKFold
+class LearnerWords:
+    """The learner's Gaussian instruction model (its defaults: tied covariance, the shrinkage
+    prior) fitted with each take's word known, as a classifier for the check's folds."""
 
-    words = sorted(signals)
-    X = np.concatenate([signals[w] for w in words])
-    y = np.concatenate([[i] * len(signals[w]) for i, w in enumerate(words)])
-    hits = 0
-    for train, test in StratifiedKFold(5, shuffle=True, random_state=seed).split(X, y):
-        model = GaussianModel().fit(X[train], np.eye(len(words))[y[train]])
-        hits += int(np.sum(model.log_likelihood(X[test]).argmax(axis=1) == y[test]))
-    return hits / len(y)
+    def fit(self, X: np.ndarray, y: np.ndarray) -> "LearnerWords":
+        self.classes_ = np.unique(y)
+        self.model = GaussianModel().fit(X, (y[:, None] == self.classes_).astype(float))
+        return self
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return self.classes_[self.model.log_likelihood(X).argmax(axis=1)]
 
 
 def main() -> int:
@@ -61,8 +59,7 @@ def main() -> int:
         extractor = SignalExtractor.default(frontend)
         reports[setting] = {}
         for speaker, path in speakers.items():
-            r = check_database(path, extractor, args.seeds)
-            signals = SpeechDatabase(path, extractor, cache=False).load().signals
+            r = check_database(path, extractor, args.seeds, also={"accuracy_learner_model": LearnerWords})
             r.pop("extraction_ms_per_recording")  # a timing, not a result: `parlance bench speech`
             r["database"] = r["database"].replace(str(devset), "DEVSET").replace(str(ROOT) + "/", "")
             reports[setting][speaker] = r
@@ -70,7 +67,7 @@ def main() -> int:
                          "skipped": len(r["skipped"]), "accuracy": round(r["accuracy"], 4),
                          f"accuracy_mean_{args.seeds}_seeds": round(float(np.mean(r["accuracy_by_seed"])), 4),
                          "own_covariance": round(r["accuracy_own_covariance"], 4),
-                         "learner_model": round(learner_model_accuracy(signals), 4),
+                         "learner_model": round(r["accuracy_learner_model"], 4),
                          "within": round(r["within"], 4), "between": round(r["between"], 4),
                          "ratio": round(r["within_between_ratio"], 4)})
             print(" ".join(str(v) for v in rows[-1].values()), flush=True)

@@ -59,9 +59,9 @@ class GaussianWords:
         return self.classes_[np.argmax(self.score_samples(X), axis=1)]
 
 
-def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0, tied: bool = True):
-    """(true labels, predicted labels) over all takes, each predicted by a classifier trained
-    on the other folds."""
+def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0, make=GaussianWords):
+    """(true labels, predicted labels) over all takes, each predicted by a classifier
+    ``make()`` (fit(X, y) -> self, predict(X)) trained on the other folds."""
     from sklearn.model_selection import StratifiedKFold
 
     words = sorted(signals)
@@ -72,25 +72,33 @@ def cross_validated_predictions(signals: dict[str, np.ndarray], seed: int = 0, t
         raise ValueError("every word needs at least 2 takes to cross-validate")
     predicted = np.empty_like(y)
     for train, test in StratifiedKFold(folds, shuffle=True, random_state=seed).split(X, y):
-        predicted[test] = GaussianWords(tied).fit(X[train], y[train]).predict(X[test])
+        predicted[test] = make().fit(X[train], y[train]).predict(X[test])
     return y, predicted
+
+
+def cross_validated_accuracy(signals: dict[str, np.ndarray], seed: int = 0, make=GaussianWords) -> float:
+    y, predicted = cross_validated_predictions(signals, seed, make)
+    return float(np.mean(y == predicted))
+
+
+def own_covariances() -> GaussianWords:
+    """The paper's III-A.4 classifier: a covariance per word."""
+    return GaussianWords(tied=False)
 
 def separability(signals: dict[str, np.ndarray], seed: int = 0) -> dict:
     """{"accuracy": over all words, "accuracy_own_covariance": the same with a covariance per
     word, "per_word": {word: accuracy}, "subsets": {"yes/no": ..., "left/right/grasp/release":
     ...} (classifiers trained on the subset's words only; present when all its words are)}."""
     y, predicted = cross_validated_predictions(signals, seed)
-    y_own, predicted_own = cross_validated_predictions(signals, seed, tied=False)
     report = {
         "accuracy": float(np.mean(y == predicted)),
-        "accuracy_own_covariance": float(np.mean(y_own == predicted_own)),
+        "accuracy_own_covariance": cross_validated_accuracy(signals, seed, own_covariances),
         "per_word": {w: float(np.mean(predicted[y == w] == w)) for w in sorted(signals)},
         "subsets": {},
     }
     for name, words in SUBSETS.items():
         if all(w in signals for w in words):
-            ys, ps = cross_validated_predictions({w: signals[w] for w in words}, seed)
-            report["subsets"][name] = float(np.mean(ys == ps))
+            report["subsets"][name] = cross_validated_accuracy({w: signals[w] for w in words}, seed)
     return report
 
 
@@ -125,11 +133,12 @@ def speaker_dirs(root) -> dict:
     return {c.name: c for c in children} if nested else {root.name: root}
 
 
-def check_database(path, extractor, seeds: int = 1) -> dict:
+def check_database(path, extractor, seeds: int = 1, also: dict | None = None) -> dict:
     """`separability` and `within_between` of one speaker's database, with its size, the
     extraction time per recording (no cache) and the skipped takes. With seeds > 1, also the
     accuracy for each of cross-validation seeds 0..seeds-1 (`accuracy_by_seed`): one take is
-    0.005 of a 192-take speaker, and the split alone moves the accuracy by about that."""
+    0.005 of a 192-take speaker, and the split alone moves the accuracy by about that. ``also``
+    ({key: classifier factory}): each one's accuracy (seed 0) as ``report[key]``."""
     import time
 
     from speech.database import SpeechDatabase
@@ -142,7 +151,9 @@ def check_database(path, extractor, seeds: int = 1) -> dict:
     report = separability(loaded.signals)
     if seeds > 1:
         report["accuracy_by_seed"] = [report["accuracy"]] + [
-            separability(loaded.signals, seed)["accuracy"] for seed in range(1, seeds)]
+            cross_validated_accuracy(loaded.signals, seed) for seed in range(1, seeds)]
+    for key, make in (also or {}).items():
+        report[key] = cross_validated_accuracy(loaded.signals, 0, make)
     within, between = within_between(loaded.signals)
     report.update(
         database=str(db.path), words=len(loaded.signals), recordings=n,
