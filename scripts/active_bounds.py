@@ -267,16 +267,16 @@ def _traced_run(shipped, null: bool, same_word: bool, r: int, source) -> dict:
     q(xi*) > 0.9 and the answers after the 10th at which another task was above 0.9."""
     from threadpoolctl import threadpool_limits
 
-    from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
-    from learner.simulation import first_above, run
+    from learner.experiments.runner import curve_run, run_words
+    from learner.simulation import first_above
 
     config = replace(shipped, learner=replace(shipped.learner, null=null))
-    start, goal = (int(v) for v in shared_rng(0, r).integers(N_TASKS, size=2))
     words = run_words(shipped, source, 0, r)
     if same_word:
         words = {meaning: words["correct"] for meaning in words}
     with threadpool_limits(1):
-        result = run(config, source, run_rng(0, config_key(shipped), r), start=start, goal=goal, words=words)
+        result = curve_run(config, source, 0, r, words=words, key=shipped)
+    goal = result.goal
     hit = first_above(result.q_true, LEVEL)
     wrong = [t for t in range(10, len(result.q_true)) if result.top_goal[t] != goal and result.q_top[t] > LEVEL]
     return {"run": r, "to_0.9": int(hit) if np.isfinite(hit) else None, "q_end": round(float(result.q_true[-1]), 4),

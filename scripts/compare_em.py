@@ -51,24 +51,20 @@ def history(case: str, r: int, options: dict | None = None):
 
     import numpy as np
 
-    from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
-    from learner.simulation import run
+    from learner.experiments.runner import curve_run
     from speech.source import DatabaseSource
 
     config = _curve(case)
-    source = DatabaseSource.from_dir(None)
-    start, goal = (int(v) for v in shared_rng(0, r).integers(624, size=2))  # as the runner draws them
-    steps, q, top = [], [], []
+    steps, beliefs = [], []
 
     def record(learner, step):
         steps.append(step)
-        posterior = learner.posterior()
-        q.append(float(posterior[goal]))
-        top.append(float(np.delete(posterior, goal).max()))
+        beliefs.append(learner.posterior())
 
-    run(replace(config, learner=replace(config.learner, **(options or {}))), source,
-        run_rng(0, config_key(config), r), start=start, goal=goal,
-        words=run_words(config, source, 0, r), each_step=record)
+    goal = curve_run(replace(config, learner=replace(config.learner, **(options or {}))),
+                     DatabaseSource.from_dir(None), 0, r, key=config, each_step=record).goal
+    q = [float(b[goal]) for b in beliefs]
+    top = [float(np.delete(b, goal).max()) for b in beliefs]
     return goal, steps, q, top
 
 

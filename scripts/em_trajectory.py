@@ -20,20 +20,16 @@ def main() -> None:
     import numpy as np
 
     from learner.em import e_step, log_evidence, normalise
-    from learner.experiments.runner import config_key, run_rng, run_words, shared_rng
+    from learner.experiments.runner import curve_run
     from learner.experiments.specs import EXPERIMENTS
     from learner.models import GaussianModel
-    from learner.simulation import run
     from speech.source import DatabaseSource
 
     r, steps = int(sys.argv[1]), int(sys.argv[2])
-    source = DatabaseSource.from_dir(None)
     config = next(c for c in EXPERIMENTS["fig6"].curves if c.label == "ε-greedy").config
-    start, goal = (int(v) for v in shared_rng(0, r).integers(624, size=2))  # as the runner draws them
     learners = []  # the session's learner (the same one each step), read after its T steps
-    run(replace(config, iterations=steps), source, run_rng(0, config_key(config), r), start=start,
-        goal=goal, words=run_words(config, source, 0, r),
-        each_step=lambda learner, _: learners.append(learner))
+    goal = curve_run(replace(config, iterations=steps), DatabaseSource.from_dir(None), 0, r, key=config,
+                     each_step=lambda learner, _: learners.append(learner)).goal
     learner = learners[-1]
     q = learner.posterior()
     best = int(np.argmax(q))

@@ -30,7 +30,7 @@ import numpy as np
 
 from learner.experiments.specs import Experiment
 from learner.frames import get_frame
-from learner.simulation import RunConfig, run
+from learner.simulation import RunConfig, RunResult, run
 from learner.teacher import assign_words
 from learner.world import default_world
 
@@ -61,6 +61,18 @@ def run_words(config: RunConfig, source, seed: int, r: int) -> dict:
     return assign_words(frame, source.words, config.words_per_meaning, rng)
 
 
+def curve_run(config: RunConfig, source, seed: int, r: int, *, words: dict | None = None,
+              key: RunConfig | None = None, each_step=None) -> RunResult:
+    """Run ``r`` of a curve exactly as :func:`simulate` runs it (its start, goal, words and
+    random stream), with the whole :class:`RunResult`, for scripts that read more than q(xi*).
+    ``key``: the configuration whose random stream the run draws from (default ``config``),
+    so that a variant of a curve can be taught with the curve's own moves and takes."""
+    start, goal = (int(v) for v in shared_rng(seed, r).integers(default_world().n_states, size=2))
+    words = run_words(config, source, seed, r) if words is None else words
+    return run(config, source, run_rng(seed, config_key(key or config), r), start=start, goal=goal,
+               words=words, each_step=each_step)
+
+
 @dataclass(frozen=True)
 class Task:
     """One run of one curve (fig9: one run of both phases)."""
@@ -89,13 +101,11 @@ def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
     clock = time.process_time()
     n_states = default_world().n_states
     with threadpool_limits(1):
-        share = shared_rng(task.seed, task.r)
-        start, goal = (int(v) for v in share.integers(n_states, size=2))
         first, *rest = task.configs
-        words = run_words(first, source, task.seed, task.r)
-        result = run(first, source, run_rng(task.seed, config_key(first), task.r),
-                     start=start, goal=goal, words=words)
-        out = {task.curves[0]: result.q_true}
+        result = curve_run(first, source, task.seed, task.r)
+        goal, out = result.goal, {task.curves[0]: result.q_true}
+        share = shared_rng(task.seed, task.r)
+        share.integers(n_states, size=2)  # past the first task's start and goal
         for label, config in zip(task.curves[1:], rest):  # fig9: a new task, the classifier reused
             new_start, new_goal = (int(v) for v in share.integers(n_states, size=2))
             while new_goal == goal:
