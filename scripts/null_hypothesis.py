@@ -11,7 +11,7 @@ for every variant.
 
 * ``runs``: closed-loop teaching, per variant (a JSON list of LearnerConfig overrides, default
   ``[{}]``): the top task's highest q after step 10, the runs confidently wrong (a wrong task
-  above 0.9 after step 10), the iterations to q(ξ*) > 0.9 per run, and the mean "I can't tell
+  above 0.9 after step 10; with noise or one word, any task), the iterations to q(ξ*) > 0.9 per run, and the mean "I can't tell
   yet" mass at steps 10, 20, 40.
 * ``gains``: per step (with the first variant's options), the score of the taught task and of the best other task with the
   signals meaning something (without the BIC penalty) less that of "they mean nothing", with
@@ -131,6 +131,8 @@ def main() -> None:
                             args.mistakes, args.words, args.speech_dir)
                 for r in range(args.runs)))                              # (runs, steps, 4)
             q_true, q_top, wrong, unknown = res[..., 0], res[..., 1], res[..., 2] > 0, res[..., 3]
+            if args.source != "speech":  # words that carry no meaning: no task is right
+                wrong = np.ones_like(wrong)
             hits = first_above(q_true, 0.9)
             late = slice(10, None)
             print(f"{args.source} {args.frame} m={args.mistakes} w={args.words} {options}: top task's q after step 10 at most "
