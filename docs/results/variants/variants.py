@@ -14,6 +14,7 @@ takes as run r of the committed figure, until their beliefs differ.
     python variants.py closed CASE FIRST N TAG OUT.jsonl   # closed loop, the knobs as set
     python variants.py replay CASE FIRST N OUT.jsonl       # the current learner's runs (closed), rescored with PCW=30 (replay)
     python variants.py mixture FIRST N OUT.jsonl           # K Gaussians per meaning on Table I's histories
+    python variants.py clusters FIRST N OUT.jsonl          # a word-cluster model on Table I's histories
     python variants.py trajectory CASE R AT                # EM's scores at answer AT of run R, uncapped
     python variants.py table runs.jsonl                    # the summary table (README.md)
 
@@ -180,6 +181,61 @@ def mixture(first: int, n: int, out: str) -> None:
             f.flush()
 
 
+def cluster_scores(log_z: np.ndarray, cluster: np.ndarray, K: int, iters: int = 50) -> np.ndarray:
+    """Per class (log_z: (classes, M, n)), the log evidence of a word-cluster model: every
+    meaning a categorical over K clusters of the signals (uniform Dirichlet, MAP by EM from z).
+    The clusters are the same for every hypothesis, so a labelling cannot reshape them."""
+    from scipy.special import logsumexp
+
+    onehot = np.eye(K)[cluster]
+    z = np.exp(log_z)
+    W = np.nan_to_num(z / z.sum(1, keepdims=True), nan=1.0 / log_z.shape[1])
+    prev = None
+    for _ in range(iters):
+        counts = W @ onehot + 1.0
+        a = log_z + np.log(counts / counts.sum(2, keepdims=True))[:, :, cluster]
+        total = logsumexp(a, axis=1)
+        score = total.sum(1)
+        W = np.exp(a - total[:, None, :])
+        if prev is not None and np.abs(score - prev).max() < 1e-4:
+            break
+        prev = score
+    return score
+
+
+def clusters(first: int, n: int, out: str) -> None:
+    """At answer 100 of Table I's 6-word runs: the taught task's margin over the best other
+    class, with the learner's Gaussian and with the word-cluster model (k-means on the
+    standardised signals, K = 8, 12, 16, 24), and q(ξ*) under the cluster model alone."""
+    from sklearn.cluster import KMeans
+
+    from learner.agent import Learner
+    from speech.source import DatabaseSource
+
+    config, source = _curve("table1-gaussian-6"), DatabaseSource.from_dir(None)
+    with open(out, "a") as f:
+        for r in range(first, first + n):
+            goal, steps, beliefs = _history(config, source, r)
+            learner = Learner(config.learner)
+            for step in steps[:100]:
+                learner.observe(*step)
+            tp = learner.posterior_
+            ll, cls = tp.log_likelihood(), tp.class_of
+            taught = int(cls[goal])
+            per_class = np.array([ll[np.flatnonzero(cls == c)[0]] for c in range(tp.n_classes)])
+            margins = {"gaussian": per_class[taught] - np.delete(per_class, taught).max()}
+            X = tp.signals
+            for K in (8, 12, 16, 24):
+                cluster = KMeans(K, n_init=5, random_state=0).fit_predict((X - X.mean(0)) / X.std(0))
+                score = cluster_scores(tp._log_z.view, cluster, K)
+                margins[f"clusters K={K}"] = score[taught] - np.delete(score, taught).max()
+                per_task = score[cls]  # q(ξ*) under this model alone: uniform prior, no null
+                margins[f"q clusters K={K}"] = float(np.exp(per_task[goal] - np.logaddexp.reduce(per_task)))
+            f.write(json.dumps(["table1-gaussian-6", "clusters", "replay", r, float(beliefs[99, goal]),
+                                {k: round(float(v), 2) for k, v in margins.items()}]) + "\n")
+            f.flush()
+
+
 def trajectory(case: str, r: int, at: int) -> None:
     """At answer ``at`` of run r (the learner as it is): EM's score from theta^0 (the unambiguous
     steps, as the learner starts) and after 5, 20 and 200 iterations, for the taught task and
@@ -211,7 +267,7 @@ def trajectory(case: str, r: int, at: int) -> None:
 
 def table(path: str) -> None:
     rows = [json.loads(line) for line in open(path)]
-    runs = [r for r in rows if r[1] != "mixture"]
+    runs = [r for r in rows if r[1] not in ("mixture", "clusters")]
     groups = {}
     for r in runs:
         groups.setdefault(tuple(r[:3]), []).append(r)
@@ -223,6 +279,18 @@ def table(path: str) -> None:
               f"{int(np.isinf(to).sum())} | {int((q100 < 0.5).sum())} | {int((wrong > 0.9).sum())} |")
     for r in (r for r in rows if r[1] == "mixture"):
         print(f"mixture, run {r[3]}: q(100) {r[4]:.3f}, taught task's margin (nats) {r[5]}")
+    cl = [r for r in rows if r[1] == "clusters"]
+    if cl:
+        print(f"\nclusters, {len(cl)} histories: the taught task's margin over the best other class at answer 100 (nats)")
+        print("| model | taught task first | margin: min / median | where q(100) < 0.5: taught task first |")
+        print("|---|---|---|---|")
+        for model in (k for k in cl[0][5] if not k.startswith("q ")):
+            m = np.array([r[5][model] for r in cl])
+            lost = np.array([r[4] < 0.5 for r in cl])
+            print(f"| {model} | {int((m > 0).sum())} of {len(m)} | {m.min():.1f} / {np.median(m):.1f} | "
+                  f"{int((m[lost] > 0).sum())} of {int(lost.sum())} |")
+        print("\nmean q(ξ*) at 100: the learner " + f"{np.mean([r[4] for r in cl]):.3f}" + "".join(
+            f"; {k[2:]} alone {np.mean([r[5][k] for r in cl]):.3f}" for k in cl[0][5] if k.startswith("q ")))
 
 
 if __name__ == "__main__":
@@ -236,5 +304,6 @@ if __name__ == "__main__":
          "replay": lambda c, f, n, o: replay(c, int(f), int(n), o),
          "mixture": lambda f, n, o: mixture(int(f), int(n), o),
          "trajectory": lambda c, r, a: trajectory(c, int(r), int(a)),
+         "clusters": lambda f, n, o: clusters(int(f), int(n), o),
          "table": table}[what](*args)
     print(f"({time.process_time() - clock:.0f} CPU s)", file=sys.stderr)
