@@ -151,20 +151,26 @@ def mixture_score(X: np.ndarray, Z: np.ndarray, K: int, kappa: float = 0.01, nu:
     return float(score)
 
 
-def mixture(first: int, n: int, out: str) -> None:
-    """At answer 100 of Table I's 6-word runs: the taught task's margin over the best of the 20
-    classes the learner scores highest, with a Gaussian per meaning and with K per meaning."""
+def _table1_at_100(first: int, n: int):
+    """Table I's 6-word runs taught by the learner as it is: per run, its goal, q(ξ*) at 100
+    and the task posterior after answer 100."""
     from learner.agent import Learner
     from speech.source import DatabaseSource
 
     config, source = _curve("table1-gaussian-6"), DatabaseSource.from_dir(None)
+    for r in range(first, first + n):
+        goal, steps, beliefs = _history(config, source, r)
+        learner = Learner(config.learner)
+        for step in steps[:100]:
+            learner.observe(*step)
+        yield r, goal, float(beliefs[99, goal]), learner.posterior_
+
+
+def mixture(first: int, n: int, out: str) -> None:
+    """At answer 100 of Table I's 6-word runs: the taught task's margin over the best of the 20
+    classes the learner scores highest, with a Gaussian per meaning and with K per meaning."""
     with open(out, "a") as f:
-        for r in range(first, first + n):
-            goal, steps, beliefs = _history(config, source, r)
-            learner = Learner(config.learner)
-            for step in steps[:100]:
-                learner.observe(*step)
-            tp = learner.posterior_
+        for r, goal, q100, tp in _table1_at_100(first, n):
             ll, cls = tp.log_likelihood(), tp.class_of
             taught = int(cls[goal])
             candidates = list(dict.fromkeys([taught] + [int(cls[k]) for k in np.argsort(-ll)]))[:21]
@@ -176,7 +182,7 @@ def mixture(first: int, n: int, out: str) -> None:
                     Z = np.stack([t[code] for t, code in zip(tp._tables, tp._class_codes[:, c])])[tp._learnt_steps]
                     score[c] = mixture_score(tp.signals, Z, K)
                 margins[f"K={K}"] = score[taught] - max(v for c, v in score.items() if c != taught)
-            f.write(json.dumps(["table1-gaussian-6", "mixture", "replay", r, float(beliefs[99, goal]),
+            f.write(json.dumps(["table1-gaussian-6", "mixture", "replay", r, q100,
                                 {k: round(float(v), 2) for k, v in margins.items()}]) + "\n")
             f.flush()
 
@@ -209,17 +215,8 @@ def clusters(first: int, n: int, out: str) -> None:
     standardised signals, K = 8, 12, 16, 24), and q(ξ*) under the cluster model alone."""
     from sklearn.cluster import KMeans
 
-    from learner.agent import Learner
-    from speech.source import DatabaseSource
-
-    config, source = _curve("table1-gaussian-6"), DatabaseSource.from_dir(None)
     with open(out, "a") as f:
-        for r in range(first, first + n):
-            goal, steps, beliefs = _history(config, source, r)
-            learner = Learner(config.learner)
-            for step in steps[:100]:
-                learner.observe(*step)
-            tp = learner.posterior_
+        for r, goal, q100, tp in _table1_at_100(first, n):
             ll, cls = tp.log_likelihood(), tp.class_of
             taught = int(cls[goal])
             per_class = np.array([ll[np.flatnonzero(cls == c)[0]] for c in range(tp.n_classes)])
@@ -231,7 +228,7 @@ def clusters(first: int, n: int, out: str) -> None:
                 margins[f"clusters K={K}"] = score[taught] - np.delete(score, taught).max()
                 per_task = score[cls]  # q(ξ*) under this model alone: uniform prior, no null
                 margins[f"q clusters K={K}"] = float(np.exp(per_task[goal] - np.logaddexp.reduce(per_task)))
-            f.write(json.dumps(["table1-gaussian-6", "clusters", "replay", r, float(beliefs[99, goal]),
+            f.write(json.dumps(["table1-gaussian-6", "clusters", "replay", r, q100,
                                 {k: round(float(v), 2) for k, v in margins.items()}]) + "\n")
             f.flush()
 
