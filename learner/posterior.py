@@ -310,6 +310,13 @@ class TaskPosterior:
             out[self._learnt_steps] += np.einsum("c,cmn->nm", mass, self._meanings - known)
         return out
 
+    def hypothesis_z(self, hypothesis: int, learnt: bool = False) -> np.ndarray:
+        """z of one hypothesis times the known likelihoods (Eq. 6), (steps, meanings); with
+        ``learnt``, only the steps whose signal is learnt, the rows of :attr:`signals`."""
+        c = self.class_of[hypothesis]
+        Z = np.stack([t[code] for t, code in zip(self._tables, self._class_codes[:, c])])
+        return Z[self._learnt_steps] if learnt else Z
+
     def hypothesis_fit(self, hypothesis: int):
         """(model, W) of one hypothesis by the plain Algorithm 1 (with ``warm_start``, from the
         weights the engine ended the previous step with).
@@ -319,7 +326,7 @@ class TaskPosterior:
         """
         self.log_likelihood()
         c = self.class_of[hypothesis]
-        Z = np.stack([t[code] for t, code in zip(self._tables, self._class_codes[:, c])])
+        Z = self.hypothesis_z(hypothesis)
         with np.errstate(invalid="ignore"):
             W = np.nan_to_num(normalise(Z), nan=1.0 / self.n_meanings)
         model = None

@@ -13,16 +13,35 @@ import os
 import sys
 
 
+def score_trajectory(X, Z, iterations: int, start: str = "z") -> list[float]:
+    """EM's penalised evidence of one hypothesis (signals X, z times known likelihoods Z) from
+    theta^0 (fitted on z, or on its unambiguous rows) and after each of ``iterations``
+    iterations, uncapped: learner.em's single-model EM, one score per step."""
+    import numpy as np
+
+    from learner.em import e_step, log_evidence, normalise
+    from learner.engines.common import unambiguous
+    from learner.models import GaussianModel
+
+    log_z, w, model, scores = np.log(Z), normalise(Z), GaussianModel(), []
+    if start == "unambiguous":
+        w = w * unambiguous(w, axis=1)[:, None]
+    for _ in range(iterations + 1):
+        model.fit(X, w)
+        ll = model.log_likelihood(X)
+        scores.append(log_evidence(ll, log_z) + model.log_prior())
+        w = e_step(ll, log_z)
+    return scores
+
+
 def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from dataclasses import replace
 
     import numpy as np
 
-    from learner.em import e_step, log_evidence, normalise
     from learner.experiments.runner import curve_run
     from learner.experiments.specs import EXPERIMENTS
-    from learner.models import GaussianModel
     from speech.source import DatabaseSource
 
     r, steps = int(sys.argv[1]), int(sys.argv[2])
@@ -39,14 +58,7 @@ def main() -> None:
     tp = learner.posterior_
     X = tp.signals
     for k in dict.fromkeys((goal, best)):
-        c = tp.class_of[k]
-        Z = np.stack([t[code] for t, code in zip(tp._tables, tp._class_codes[:, c])])[tp._learnt_steps]
-        log_z, w, model, scores = np.log(Z), normalise(Z), GaussianModel(), []
-        for _ in range(60):
-            model.fit(X, w)
-            ll = model.log_likelihood(X)
-            scores.append(log_evidence(ll, log_z) + model.log_prior())
-            w = e_step(ll, log_z)
+        scores = score_trajectory(X, tp.hypothesis_z(k, learnt=True), 59)
         print(f"hypothesis {k}: score from z, then after 1..11 iterations " + " ".join(f"{s:.0f}" for s in scores[:12])
               + f"; after 60: {scores[-1]:.1f}")
 

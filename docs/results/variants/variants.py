@@ -30,6 +30,7 @@ import os
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -179,8 +180,7 @@ def mixture(first: int, n: int, out: str) -> None:
             for K in (2, 3, 6):
                 score = {}
                 for c in candidates:
-                    Z = np.stack([t[code] for t, code in zip(tp._tables, tp._class_codes[:, c])])[tp._learnt_steps]
-                    score[c] = mixture_score(tp.signals, Z, K)
+                    score[c] = mixture_score(tp.signals, tp.hypothesis_z(first_of[c], learnt=True), K)
                 margins[f"K={K}"] = score[taught] - max(v for c, v in score.items() if c != taught)
             f.write(json.dumps(["table1-gaussian-6", "mixture", "replay", r, q100,
                                 {k: round(float(v), 2) for k, v in margins.items()}]) + "\n")
@@ -236,11 +236,11 @@ def clusters(first: int, n: int, out: str) -> None:
 def trajectory(case: str, r: int, at: int) -> None:
     """At answer ``at`` of run r (the learner as it is): EM's score from theta^0 (the unambiguous
     steps, as the learner starts) and after 5, 20 and 200 iterations, for the taught task and
-    the three the learner scores highest (learner.em's single-model EM, no cap)."""
-    from learner.em import e_step, log_evidence, normalise
-    from learner.engines.common import unambiguous
-    from learner.models import GaussianModel
+    the three the learner scores highest (scripts/em_trajectory.py's uncapped EM)."""
     from speech.source import DatabaseSource
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "scripts"))
+    from em_trajectory import score_trajectory
 
     config, source = _curve(case), DatabaseSource.from_dir(None)
     learners = []
@@ -249,15 +249,7 @@ def trajectory(case: str, r: int, at: int) -> None:
     ll = tp.log_likelihood()
     print(f"run {r}, answer {at}: taught task {goal}, q = {learners[-1].posterior()[goal]:.3f}")
     for k in dict.fromkeys([goal, *(int(k) for k in np.argsort(-ll)[:3])]):
-        c = tp.class_of[k]
-        Z = np.stack([t[code] for t, code in zip(tp._tables, tp._class_codes[:, c])])[tp._learnt_steps]
-        log_z, first = np.log(Z), normalise(Z)
-        w, model, scores = first * unambiguous(first, axis=1)[:, None], GaussianModel(), []
-        for _ in range(201):
-            model.fit(tp.signals, w)
-            lik = model.log_likelihood(tp.signals)
-            scores.append(log_evidence(lik, log_z) + model.log_prior())
-            w = e_step(lik, log_z)
+        scores = score_trajectory(tp.signals, tp.hypothesis_z(k, learnt=True), 200, "unambiguous")
         print(f"  task {k}{' (taught)' if k == goal else ''}: from theta^0 {scores[0]:.1f}, after 5 "
               f"{scores[5]:.1f}, 20 {scores[20]:.1f}, 200 {scores[200]:.1f}")
 
