@@ -77,9 +77,17 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
     before = page.evaluate(belief_values)
     played, latencies = [], []
     # The first answers may leave the belief exactly where it was: with a handful of signals,
-    # one Gaussian for all of them is every hypothesis's best fit. Speak until it moves.
+    # one Gaussian for all of them is every hypothesis's best fit. Speak until it moves, and
+    # until the top task is off 1/624: while "they mean nothing" holds, the tasks' values can
+    # differ from the start in their last bit only, which changes the list but not the belief.
+    uniform = str(1 / 624)
+
+    def unmoved() -> bool:
+        return (page.evaluate(belief_values) == before
+                or page.get_by_test_id("confidence").get_attribute("data-value") == uniform)
+
     n = -1
-    while n < 2 or (page.evaluate(belief_values) == before and n < 11):
+    while n < 2 or (unmoved() and n < 11):
         n += 1
         session = session_of(live_server, session_id)
         word = feedback_word(session)
@@ -113,7 +121,7 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
     assert history.get_by_role("button", name=re.compile("Play your word")).count() == answered
     assert history.locator(".chip").count() == answered
     assert page.evaluate(belief_values) != before
-    assert page.get_by_test_id("confidence").get_attribute("data-value") != str(1 / 624)
+    assert page.get_by_test_id("confidence").get_attribute("data-value") != uniform
 
     for n, word in enumerate(played):
         got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio")
