@@ -7,12 +7,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from learner.frames import Frame, get_frame
-from learner.planning import optimal_actions
-from learner.posterior import TaskPosterior
-from learner.reuse import ReusedModel
-from learner.selection import get_strategy
-from learner.world import default_world
+from parlance.learner.frames import Frame, get_frame
+from parlance.learner.planning import optimal_actions
+from parlance.learner.posterior import TaskPosterior
+from parlance.learner.reuse import ReusedModel
+from parlance.learner.selection import get_strategy
+from parlance.learner.world import default_world
 
 
 @dataclass(frozen=True)

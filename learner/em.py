@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
-from learner.engines.common import unambiguous
+from parlance.learner.engines.common import unambiguous
 
 
 def log_evidence(ll: np.ndarray, log_z: np.ndarray) -> float:

@@ -41,12 +41,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner import linalg
-from learner.em import e_step, fit_em, normalise
-from learner.engines import discriminative, gaussian
-from learner.engines.common import logsumexp_meanings
-from learner.frames import Frame, known_signal_likelihood
-from learner.models import GaussianModel, gaussian_params, gaussian_prior, make_model
+from parlance.learner import linalg
+from parlance.learner.em import e_step, fit_em, normalise
+from parlance.learner.engines import discriminative, gaussian
+from parlance.learner.engines.common import logsumexp_meanings
+from parlance.learner.frames import Frame, known_signal_likelihood
+from parlance.learner.models import GaussianModel, gaussian_params, gaussian_prior, make_model
 
 SCORES = ("batch", "prequential")
 EM_OPTIONS = ("full", "none")

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from learner.models import make_model
+from parlance.learner.models import make_model
 
 
 @dataclass

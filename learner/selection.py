@@ -9,8 +9,8 @@ from typing import Callable
 
 import numpy as np
 
-from learner import active
-from learner.world import default_world
+from parlance.learner import active
+from parlance.learner.world import default_world
 
 Strategy = Callable[..., int]
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from learner.agent import Learner, LearnerConfig
-from learner.frames import get_frame
-from learner.reuse import ReusedModel
-from learner.teacher import SimulatedTeacher, assign_words
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import get_frame
+from parlance.learner.reuse import ReusedModel
+from parlance.learner.teacher import SimulatedTeacher, assign_words
 
 
 @dataclass(frozen=True)

@@ -32,11 +32,11 @@ import scipy.fft  # noqa: E402
 from numba import njit  # noqa: E402
 
 from make_dev_set import default_out  # noqa: E402
-from speech import endpoint  # noqa: E402
-from speech.check import separability, within_between  # noqa: E402
-from speech.decode import decode  # noqa: E402
-from speech.features import BASE_DIR  # noqa: E402
-from speech.params import BASE_WORDS  # noqa: E402
+from parlance.speech import endpoint  # noqa: E402
+from parlance.speech.check import separability, within_between  # noqa: E402
+from parlance.speech.decode import decode  # noqa: E402
+from parlance.speech.features import BASE_DIR  # noqa: E402
+from parlance.speech.params import BASE_WORDS  # noqa: E402
 
 V3 = ["en-gb", "en-us", "en+f3"]
 V7 = V3 + ["en-us+f2", "en-sc", "en+m7", "en-gb+f4"]
@@ -135,7 +135,7 @@ def signals_function(fe, voices_dir):
         if band or symmetric2:
             d = np.array([dtw(x, b, band, symmetric2) for b in bases])
         else:  # the paper's pattern: path-length normalisation, the product's kernel
-            from speech.dtw import dtw_distances
+            from parlance.speech.dtw import dtw_distances
 
             d = dtw_distances(x, np.concatenate(bases), np.cumsum([0] + [len(b) for b in bases]))
         d = d.reshape(len(voices), len(BASE_WORDS))

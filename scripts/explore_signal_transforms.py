@@ -22,10 +22,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT))
 from make_dev_set import default_out  # noqa: E402
-from speech.check import separability, speaker_dirs, within_between  # noqa: E402
-from speech.database import SpeechDatabase, shipped_database_dir  # noqa: E402
-from speech.features import SignalExtractor  # noqa: E402
-from speech.frontend import SETTINGS  # noqa: E402
+from parlance.speech.check import separability, speaker_dirs, within_between  # noqa: E402
+from parlance.speech.database import SpeechDatabase, shipped_database_dir  # noqa: E402
+from parlance.speech.features import SignalExtractor  # noqa: E402
+from parlance.speech.frontend import SETTINGS  # noqa: E402
 
 
 def softmin(x: np.ndarray, temperature: float = 0.1) -> np.ndarray:

@@ -25,7 +25,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from speech.params import BASE_VOICES, BASE_WORDS  # noqa: E402
+from parlance.speech.params import BASE_VOICES, BASE_WORDS  # noqa: E402
 
 VOICE = BASE_VOICES[0]
 SPEED_WPM = 150

@@ -42,7 +42,7 @@ import soundfile as sf
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from make_speech_database import pink_noise  # noqa: E402
-from speech.params import SAMPLE_RATE  # noqa: E402
+from parlance.speech.params import SAMPLE_RATE  # noqa: E402
 
 SOUNDS = "usr/share/asterisk/sounds"
 SPEAKERS = {

@@ -32,7 +32,7 @@ import numpy as np
 import soundfile as sf
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from speech.params import BASE_WORDS, SAMPLE_RATE  # noqa: E402
+from parlance.speech.params import BASE_WORDS, SAMPLE_RATE  # noqa: E402
 
 WORDS = (
     "yes", "no", "good", "bad", "left", "right", "grasp", "release",

@@ -41,10 +41,10 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import make_dev_set  # noqa: E402
 import make_speech_database  # noqa: E402
-from speech import endpoint  # noqa: E402
-from speech.database import shipped_database_dir  # noqa: E402
-from speech.decode import decode  # noqa: E402
-from speech.params import FRAME_LENGTH, HOP_LENGTH, SAMPLE_RATE  # noqa: E402
+from parlance.speech import endpoint  # noqa: E402
+from parlance.speech.database import shipped_database_dir  # noqa: E402
+from parlance.speech.decode import decode  # noqa: E402
+from parlance.speech.params import FRAME_LENGTH, HOP_LENGTH, SAMPLE_RATE  # noqa: E402
 
 MODE = 3
 """WebRTC VAD aggressiveness 0-3; 3, the strictest, because at 2 it calls the added room noise
@@ -87,7 +87,7 @@ def vad_bias() -> tuple[int, int]:
     shipped base words padded with 0.5 s of digital silence."""
     import soundfile as sf
 
-    from speech.features import BASE_DIR
+    from parlance.speech.features import BASE_DIR
 
     offsets = []
     for path in sorted(BASE_DIR.glob("*/*.flac")):

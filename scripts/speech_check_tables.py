@@ -26,11 +26,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT))
 from make_dev_set import default_out  # noqa: E402
-from learner.models.gaussian import GaussianModel  # noqa: E402
-from speech.check import check_database, speaker_dirs  # noqa: E402
-from speech.database import shipped_database_dir  # noqa: E402
-from speech.features import SignalExtractor  # noqa: E402
-from speech.frontend import SETTINGS  # noqa: E402
+from parlance.learner.models.gaussian import GaussianModel  # noqa: E402
+from parlance.speech.check import check_database, speaker_dirs  # noqa: E402
+from parlance.speech.database import shipped_database_dir  # noqa: E402
+from parlance.speech.features import SignalExtractor  # noqa: E402
+from parlance.speech.frontend import SETTINGS  # noqa: E402
 
 
 class LearnerWords:

@@ -8,13 +8,13 @@ exceptions in `errors` are the interface's failure cases; the server maps them t
 Nothing here knows about learning: states and actions are integers, signals float arrays.
 """
 
-from sessions.errors import (
+from parlance.sessions.errors import (
     ArchiveError, ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound,
     StepConflict, StepNotFound, StoreUnusable,
 )
-from sessions.records import NewStep, Pending, SessionRecord, StepRecord
-from sessions.schema import SCHEMA_VERSION
-from sessions.store import SessionStore
+from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
+from parlance.sessions.schema import SCHEMA_VERSION
+from parlance.sessions.store import SessionStore
 
 __all__ = [
     "ArchiveError", "ModelNotFound", "NoRecording", "NothingToUndo", "SessionError", "SessionNotFound",

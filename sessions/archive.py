@@ -16,8 +16,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sessions.errors import ArchiveError
-from sessions.records import NewStep, Pending, SessionRecord, StepRecord
+from parlance.sessions.errors import ArchiveError
+from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
 
 FORMAT = "parlance-session"
 VERSION = 1

@@ -15,7 +15,7 @@ import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from sessions.errors import SessionError, StoreUnusable
+from parlance.sessions.errors import SessionError, StoreUnusable
 
 SCHEMA_VERSION = 2
 DATABASE_NAME = "parlance.sqlite3"

@@ -23,12 +23,12 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from sessions.errors import (
+from parlance.sessions.errors import (
     ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound, StepConflict,
     StepNotFound, StoreUnusable,
 )
-from sessions.records import NewStep, Pending, SessionRecord, StepRecord
-from sessions.schema import (
+from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
+from parlance.sessions.schema import (
     DATABASE_NAME, advice, check_usable, set_up, transaction,
 )
 

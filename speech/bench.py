@@ -25,7 +25,7 @@ _CHILD_COLD = """
 import sys, time
 clip = sys.stdin.buffer.read()
 t = time.perf_counter()
-from speech.features import signal_of
+from parlance.speech.features import signal_of
 t_import = time.perf_counter() - t
 t = time.perf_counter()
 signal_of(clip)
@@ -37,8 +37,8 @@ def bench_clip() -> bytes:
     """A 1.5 s FLAC: a shipped take of "release" centred in pink-ish noise 30 dB down."""
     import soundfile as sf
 
-    from speech.database import shipped_database_dir
-    from speech.params import SAMPLE_RATE
+    from parlance.speech.database import shipped_database_dir
+    from parlance.speech.params import SAMPLE_RATE
 
     word, _ = sf.read(shipped_database_dir() / "release" / "release-00.flac", dtype="float64")
     n = int(1.5 * SAMPLE_RATE)
@@ -62,9 +62,9 @@ def run(runs: int = 5, warm_runs: int = 50) -> dict:
         imports.append(float(out[0]))
         colds.append(float(out[1]))
 
-    from speech.dtw import _dtw_many
-    from speech.features import SignalExtractor
-    from speech.frontend import SETTINGS
+    from parlance.speech.dtw import _dtw_many
+    from parlance.speech.features import SignalExtractor
+    from parlance.speech.frontend import SETTINGS
 
     start = time.perf_counter()
     extractor = SignalExtractor.default()

@@ -120,7 +120,7 @@ def speaker_dirs(root) -> dict:
     only sub-folders) is one speaker per sub-folder."""
     import pathlib
 
-    from speech.errors import DatabaseError
+    from parlance.speech.errors import DatabaseError
 
     root = pathlib.Path(root)
     if not root.is_dir():
@@ -141,7 +141,7 @@ def check_database(path, extractor, seeds: int = 1, also: dict | None = None) ->
     ({key: classifier factory}): each one's accuracy (seed 0) as ``report[key]``."""
     import time
 
-    from speech.database import SpeechDatabase
+    from parlance.speech.database import SpeechDatabase
 
     db = SpeechDatabase(path, extractor, cache=False)
     start = time.perf_counter()

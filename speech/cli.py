@@ -11,7 +11,7 @@ import json
 import pathlib
 import sys
 
-from speech.frontend import SETTINGS
+from parlance.speech.frontend import SETTINGS
 
 
 def register(sub, bench) -> None:
@@ -49,7 +49,7 @@ def _base_dir_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _extractor(args, setting: str = "default"):
-    from speech.features import SignalExtractor
+    from parlance.speech.features import SignalExtractor
 
     frontend = SETTINGS[setting]
     if args.base_dir:
@@ -60,7 +60,7 @@ def _extractor(args, setting: str = "default"):
 def features_command(args) -> int:
     import numpy as np
 
-    from speech.errors import AudioError, DatabaseError
+    from parlance.speech.errors import AudioError, DatabaseError
 
     try:
         extractor = _extractor(args)
@@ -81,9 +81,9 @@ def features_command(args) -> int:
 
 
 def check_command(args) -> int:
-    from speech.check import check_database, speaker_dirs
-    from speech.database import format_skipped, shipped_database_dir
-    from speech.errors import DatabaseError
+    from parlance.speech.check import check_database, speaker_dirs
+    from parlance.speech.database import format_skipped, shipped_database_dir
+    from parlance.speech.errors import DatabaseError
 
     root = args.dir or shipped_database_dir()
     settings = [args.frontend] + ([args.compare] if args.compare and args.compare != args.frontend else [])
@@ -123,13 +123,13 @@ def check_command(args) -> int:
 
 
 def _skipped(report):
-    from speech.database import Skipped
+    from parlance.speech.database import Skipped
 
     return [Skipped(**s) for s in report["skipped"]]
 
 
 def _print_one(report) -> None:
-    from speech.database import format_skipped
+    from parlance.speech.database import format_skipped
 
     print(f"database {report['database']}: {report['words']} words, {report['recordings']} recordings")
     if report["skipped"]:
@@ -148,7 +148,7 @@ def _print_one(report) -> None:
 
 
 def bench_command(args) -> int:
-    from speech.bench import run
+    from parlance.speech.bench import run
 
     figures = run(runs=args.runs)
     print(f"import speech.features: {figures['import_s']:.2f} s (median of {args.runs} processes)")

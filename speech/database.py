@@ -16,8 +16,8 @@ import pathlib
 
 import numpy as np
 
-from speech.errors import AudioError, DatabaseError
-from speech.params import AUDIO_SUFFIXES
+from parlance.speech.errors import AudioError, DatabaseError
+from parlance.speech.params import AUDIO_SUFFIXES
 
 MIN_TAKES = 2
 """Fewest usable takes of a word: cross-validation (and a word's spread) needs two."""
@@ -99,7 +99,7 @@ class SpeechDatabase:
     @property
     def extractor(self):
         if self._extractor is None:
-            from speech.features import SignalExtractor
+            from parlance.speech.features import SignalExtractor
 
             self._extractor = SignalExtractor.default()
         return self._extractor
@@ -113,7 +113,7 @@ class SpeechDatabase:
     def load_word(self, word: str) -> tuple[np.ndarray, tuple[Skipped, ...]]:
         """((usable takes, 20) signals of `word` in file-name order, the skipped takes).
         Raises `DatabaseError` naming the word if fewer than `MIN_TAKES` takes are usable."""
-        from speech.cache import SignalCache
+        from parlance.speech.cache import SignalCache
 
         extractor = self.extractor
         cache = SignalCache(extractor.fingerprint) if self._cache else None

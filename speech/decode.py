@@ -14,9 +14,9 @@ import os
 import numpy as np
 import soundfile as sf
 
-from speech import endpoint
-from speech.errors import AudioError
-from speech.params import MAX_SECONDS, MIN_SPEECH_SECONDS, RESAMPLE_TYPE, SAMPLE_RATE, SILENCE_DBFS
+from parlance.speech import endpoint
+from parlance.speech.errors import AudioError
+from parlance.speech.params import MAX_SECONDS, MIN_SPEECH_SECONDS, RESAMPLE_TYPE, SAMPLE_RATE, SILENCE_DBFS
 
 __all__ = ["decode", "prepare", "MAX_SECONDS", "MIN_SPEECH_SECONDS", "SAMPLE_RATE"]
 

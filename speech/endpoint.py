@@ -15,7 +15,7 @@ import functools
 import numpy as np
 import scipy.signal
 
-from speech.params import (
+from parlance.speech.params import (
     EDGE_BAND_HZ, EDGE_GAP_FRAMES, EDGE_MARGIN_DB, EDGE_MAX_FRAMES, EDGE_RUN_FRAMES, FLOOR_MARGIN_DB,
     FRAME_LENGTH, HOP_LENGTH, LOW_MARGIN_DB, MAX_RANGE_DB, MIN_DROP_DB, NOISE_PERCENTILE, PAD_SECONDS,
     SAMPLE_RATE, SMOOTH_FRAMES, TARGET_RMS, WEAK_EDGES,

@@ -25,12 +25,12 @@ from librosa import filters as _filters, power_to_db as _power_to_db, stft as _s
 from librosa.core import audio as _audio  # noqa: F401  (resample)
 from librosa.util import utils as _utils  # noqa: F401
 
-from speech import endpoint
-from speech.decode import Audio, decode, prepare
-from speech.dtw import dtw_distances
-from speech.errors import AudioError, DatabaseError
-from speech.frontend import DEFAULT, FrontEnd
-from speech.params import (
+from parlance.speech import endpoint
+from parlance.speech.decode import Audio, decode, prepare
+from parlance.speech.dtw import dtw_distances
+from parlance.speech.errors import AudioError, DatabaseError
+from parlance.speech.frontend import DEFAULT, FrontEnd
+from parlance.speech.params import (
     AUDIO_SUFFIXES, BASE_WORDS, FINGERPRINT, LOG_SIGNAL, MFCC_HOP, N_BASE, N_FFT, N_MELS, N_MFCC,
     SAMPLE_RATE, WIN_LENGTH,
 )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from speech.params import (
+from parlance.speech.params import (
     BASE_VOICES, CEPSTRAL_MEAN_NORMALISATION, DTW_BAND, DTW_SYMMETRIC2, FMAX, FMIN, STANDARDISE_SIGNAL,
     WEAK_EDGES,
 )

@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
 
 class DatabaseSource:

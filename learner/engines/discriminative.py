@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
-from learner.em import normalise
+from parlance.learner.em import normalise
 
 
 def em_scores(model, X: np.ndarray, fixed: tuple[np.ndarray, np.ndarray] | None,

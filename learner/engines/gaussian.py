@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learner import linalg
-from learner.engines.common import evidence_and_weights, logsumexp_meanings, unambiguous
-from learner.models.gaussian import gaussian_log_prior, gaussian_params
+from parlance.learner import linalg
+from parlance.learner.engines.common import evidence_and_weights, logsumexp_meanings, unambiguous
+from parlance.learner.models.gaussian import gaussian_log_prior, gaussian_params
 
 STARTS = ("z", "unambiguous")
 

@@ -21,10 +21,10 @@ from typing import Protocol
 
 import numpy as np
 
-from learner.models.gaussian import (GaussianModel, gaussian_log_density, gaussian_log_prior,
+from parlance.learner.models.gaussian import (GaussianModel, gaussian_log_density, gaussian_log_prior,
                                      gaussian_params, gaussian_prior)
-from learner.models.logistic import LogisticModel
-from learner.models.svm import SVMModel, platt_sigmoid
+from parlance.learner.models.logistic import LogisticModel
+from parlance.learner.models.svm import SVMModel, platt_sigmoid
 
 
 class InstructionModel(Protocol):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.models.discriminative import LOG_FLOOR, _Discriminative
+from parlance.learner.models.discriminative import LOG_FLOOR, _Discriminative
 
 
 def _newton_logistic(X: np.ndarray, Y: np.ndarray, C: float, tol: float = 1e-10,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.models import libsvm
-from learner.models.discriminative import LOG_FLOOR, _Discriminative
+from parlance.learner.models import libsvm
+from parlance.learner.models.discriminative import LOG_FLOOR, _Discriminative
 
 
 def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, np.ndarray]:

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from learner.agent import Learner, LearnerConfig
-from learner.reuse import ReusedModel
-from learner.selection import epsilon_greedy, greedy, most_likely_goals
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.reuse import ReusedModel
+from parlance.learner.selection import epsilon_greedy, greedy, most_likely_goals
 
 
 def test_observe_checks_its_input_before_changing_anything():

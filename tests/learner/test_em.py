@@ -1,7 +1,7 @@
 import numpy as np
 
-from learner.em import e_step, fit_em
-from learner.models import GaussianModel
+from parlance.learner.em import e_step, fit_em
+from parlance.learner.models import GaussianModel
 
 
 def _data(rng, flip=0.1):

@@ -8,9 +8,9 @@ import argparse
 import numpy as np
 import pytest
 
-from learner.experiments import cli, runner
-from learner.experiments.specs import get_experiment
-from learner.teacher import SyntheticSource
+from parlance.learner.experiments import cli, runner
+from parlance.learner.experiments.specs import get_experiment
+from parlance.learner.teacher import SyntheticSource
 
 distributed = pytest.importorskip("distributed")
 
@@ -54,7 +54,7 @@ def test_the_command_with_a_scheduler_writes_the_local_results(tmp_path, cluster
 
 
 def test_an_unreachable_scheduler_is_a_message_and_exit_1(tmp_path, capsys, monkeypatch):
-    from server.commands import free_port
+    from parlance.server.cli.process import free_port
 
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT", "1s")
     address = f"tcp://127.0.0.1:{free_port()}"

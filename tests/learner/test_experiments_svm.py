@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learner.models import SVMModel
+from parlance.learner.models import SVMModel
 
 
 @pytest.mark.parametrize("n, seed", [(8, 1), (40, 2), (150, 3)])
@@ -18,7 +18,7 @@ def test_the_fast_svm_is_svc_up_to_where_platt_sigmoid_is_fitted(n, seed):
     fast = SVMModel().fit(X, np.eye(2)[y])
     K = fast.features(X, X)
     svc = SVC(C=0.1, kernel="precomputed").fit(K, y)
-    from learner.models.svm import _decision
+    from parlance.learner.models.svm import _decision
 
     assert np.allclose(_decision(fast.estimator_._fitted, K), -svc.decision_function(K), atol=1e-10)
     p = fast.estimator_.predict_proba(K)[:, 1]
@@ -31,7 +31,7 @@ def test_the_fast_svm_is_svc_up_to_where_platt_sigmoid_is_fitted(n, seed):
 def test_platt_sigmoid_is_the_maximum_likelihood_fit_on_smoothed_targets():
     from scipy.optimize import minimize
 
-    from learner.models import platt_sigmoid
+    from parlance.learner.models import platt_sigmoid
 
     rng = np.random.default_rng(6)
     f = rng.normal(size=50)
@@ -69,7 +69,7 @@ def _labelled(rng, n):
 def test_the_newton_logistic_regression_is_scikit_learns(n, seed):
     from sklearn.linear_model import LogisticRegression
 
-    from learner.models import LogisticModel
+    from parlance.learner.models import LogisticModel
 
     X, y = _labelled(np.random.default_rng(seed), n)
     ours = LogisticModel().fit(X, np.eye(2)[y])
@@ -79,7 +79,7 @@ def test_the_newton_logistic_regression_is_scikit_learns(n, seed):
 
 @pytest.mark.parametrize("make", ["svm", "logreg"])
 def test_many_models_at_once_are_the_models_one_by_one(make):
-    from learner.models import make_model
+    from parlance.learner.models import make_model
 
     rng = np.random.default_rng(5)
     X, _ = _labelled(rng, 25)

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from learner.frames import FEEDBACK, GUIDANCE, get_frame, known_signal_likelihood
-from learner.planning import optimal_actions
+from parlance.learner.frames import FEEDBACK, GUIDANCE, get_frame, known_signal_likelihood
+from parlance.learner.planning import optimal_actions
 
 
 def test_feedback_meanings_follow_optimality():

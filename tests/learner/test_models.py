@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from learner.models import GaussianModel, LogisticModel, SVMModel, gaussian_params, make_model
+from parlance.learner.models import GaussianModel, LogisticModel, SVMModel, gaussian_params, make_model
 
 
 def _two_clusters(rng, n=40):

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from learner.planning import optimal_actions, plan, value_iteration
-from learner.world import default_world
+from parlance.learner.planning import optimal_actions, plan, value_iteration
+from parlance.learner.world import default_world
 
 
 @pytest.fixture(scope="module")

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from learner import active
-from learner.agent import Learner, LearnerConfig
-from learner.frames import FEEDBACK, GUIDANCE
-from learner.selection import STRATEGIES, get_strategy, uncertainty
-from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+from parlance.learner import active
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK, GUIDANCE
+from parlance.learner.selection import STRATEGIES, get_strategy, uncertainty
+from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
 
 def _two_goals_and_a_state(optimal):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from learner.agent import Learner, LearnerConfig
-from learner.simulation import RunConfig, first_above, run, simulate_runs, summarise
-from learner.teacher import SyntheticSource
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.simulation import RunConfig, first_above, run, simulate_runs, summarise
+from parlance.learner.teacher import SyntheticSource
 
 SEPARATED = SyntheticSource(separation=6.0, seed=0)
 

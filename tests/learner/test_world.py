@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from learner.world import ACTIONS, COLOURS, GRASP, LEFT, RELEASE, RIGHT, State, default_world
+from parlance.learner.world import ACTIONS, COLOURS, GRASP, LEFT, RELEASE, RIGHT, State, default_world
 
 
 @pytest.fixture(scope="module")

@@ -30,7 +30,7 @@ def test_the_learners_noise_makes_the_ideal_need_more_answers_than_without_noise
 
 
 def test_a_button_is_read_with_the_teachers_alpha_and_the_buttons_error_from_the_learner():
-    from learner.agent import LearnerConfig
+    from parlance.learner.agent import LearnerConfig
 
     config = LearnerConfig()
     wrong_looking = config.alpha * (1 - config.button_error) + (1 - config.alpha) * config.button_error

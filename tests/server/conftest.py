@@ -15,9 +15,9 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from fastapi.testclient import TestClient
 
-from server.app import create_app
-from server.settings import Settings
-from speech.database import SpeechDatabase, shipped_database_dir
+from parlance.server.http.app import create_app
+from parlance.server.settings import Settings
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
 
 @pytest.fixture(scope="session")

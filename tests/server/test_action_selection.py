@@ -1,4 +1,4 @@
-"""The robot's action selection chosen per session (server/service.py, sessions/store.py)."""
+"""The robot's action selection chosen per session (server/teaching/service.py, sessions/store.py)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import sqlite3
 
 from fastapi.testclient import TestClient
 
-from learner.selection import STRATEGIES
-from server.app import create_app
-from server.settings import DEFAULT_ACTION_SELECTION, Settings
+from parlance.learner.selection import STRATEGIES
+from parlance.server.http.app import create_app
+from parlance.server.settings import DEFAULT_ACTION_SELECTION, Settings
 from tests.server.conftest import answer, new_session
 
 

@@ -1,5 +1,5 @@
 """Every bad input gets a 4xx with a sentence for the person, and leaves the session exactly
-as it was (server/routes.py, server/service.py, server/limits.py, server/app.py)."""
+as it was (server/http/routes.py, server/teaching/service.py, server/http/limits.py, server/http/app.py)."""
 
 from __future__ import annotations
 

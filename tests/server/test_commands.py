@@ -1,5 +1,5 @@
-"""`parlance serve` and the benchmarks `parlance bench server` and `load` (server/commands.py,
-server/bench_commands.py), and the scene wiring of the app's lifespan (server/app.py)."""
+"""`parlance serve` and the benchmarks `parlance bench server` and `load` (server/cli/serve.py,
+server/cli/bench.py), and the scene wiring of the app's lifespan (server/http/app.py)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import warnings
 
 import pytest
 
-from server import commands
-from server.app import create_app
-from server.cli import build_parser, main
-from server.settings import Settings
+from parlance.server.cli import serve as commands
+from parlance.server.http.app import create_app
+from parlance.server.cli.main import build_parser, main
+from parlance.server.settings import Settings
 from tests.server.conftest import answer, new_session
 
 with warnings.catch_warnings():
@@ -111,9 +111,9 @@ class FakeScene:
 
 
 def test_the_scene_starts_with_the_app_and_is_shown_every_move(monkeypatch, tmp_path, word):
-    import server.scene
+    from parlance.server.scene import robots
 
-    monkeypatch.setattr(server.scene, "SceneServer", FakeScene)
+    monkeypatch.setattr(robots, "SceneServer", FakeScene)
     app = create_app(Settings(data_dir=tmp_path, scene=True, viser_port=9000, warm_up=False))
     with TestClient(app) as client:
         scene = FakeScene.instances[-1]

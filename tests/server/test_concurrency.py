@@ -8,8 +8,8 @@ import threading
 import httpx
 import pytest
 
-from server.commands import free_port, start_server, stop_server
-from server.scripted import ScriptedTeacher
+from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.scripted import ScriptedTeacher
 
 
 @pytest.fixture(scope="module")

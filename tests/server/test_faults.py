@@ -1,6 +1,6 @@
 """Faults of the store and the data directory: a clear message naming the path and what to do,
 a non-zero exit where the server cannot start, and not a byte of existing data changed
-(sessions/store.py, server/learners.py, server/commands.py)."""
+(sessions/store.py, server/teaching/learners.py, server/cli/serve.py)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import sys
 
 import pytest
 
-from server.commands import free_port
-from sessions import Pending, SessionStore
+from parlance.server.cli.process import free_port
+from parlance.sessions import Pending, SessionStore
 from tests.server.conftest import answer, new_session, snapshot
 from tests.sessions.test_store import make, step
 
@@ -81,7 +81,7 @@ def _stored_sessions(data_dir) -> None:
 
 def _serve(data_dir) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "server.cli", "serve", "--no-scene", "--port", str(free_port()),
+        [sys.executable, "-m", "parlance.server.cli", "serve", "--no-scene", "--port", str(free_port()),
          "--data-dir", str(data_dir)], capture_output=True, text=True, timeout=120)
 
 
@@ -130,7 +130,7 @@ def test_a_store_that_cannot_write_its_directory_says_so_before_touching_the_fil
         return real(self, content)
 
     monkeypatch.setattr(pathlib.Path, "write_bytes", refuse)
-    from sessions import StoreUnusable
+    from parlance.sessions import StoreUnusable
 
     with pytest.raises(StoreUnusable, match="Cannot write to the data directory .*Permission denied"):
         SessionStore(data).open()

@@ -1,15 +1,15 @@
-"""The learners in memory (server/learners.py): bounded by their arrays' bytes, replayed from
+"""The learners in memory (server/teaching/learners.py): bounded by their arrays' bytes, replayed from
 the store when missing, at the cost of one EM (the posterior evaluated once), not one per step."""
 
 from __future__ import annotations
 
 import pytest
 
-from learner.agent import Learner, LearnerConfig
-from server import schemas
-from server.learners import SessionLocks, learner_nbytes
-from server.service import TeachingService
-from sessions import SessionNotFound, SessionStore
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.server.teaching import schemas
+from parlance.server.teaching.learners import SessionLocks, learner_nbytes
+from parlance.server.teaching.service import TeachingService
+from parlance.sessions import SessionNotFound, SessionStore
 
 BUTTONS = ["correct", "wrong", "wrong", "correct", "wrong", "correct", "correct", "wrong"] * 3
 

@@ -1,5 +1,5 @@
 """A real server killed with SIGKILL in the middle of teaching restarts on the same data dir
-with every acknowledged step and the same belief (sessions/store.py, server/service.py)."""
+with every acknowledged step and the same belief (sessions/store.py, server/teaching/service.py)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import time
 import httpx
 import pytest
 
-from server.commands import free_port, start_server, stop_server
-from server.scripted import ScriptedTeacher
+from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.scripted import ScriptedTeacher
 from tests.server.conftest import assert_same_belief
 
 pytestmark = pytest.mark.slow

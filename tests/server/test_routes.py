@@ -1,4 +1,4 @@
-"""Every route of the API, as a client uses it (server/routes.py, server/app.py)."""
+"""Every route of the API, as a client uses it (server/http/routes.py, server/http/app.py)."""
 
 from __future__ import annotations
 
@@ -152,7 +152,7 @@ def test_export_then_import_gives_the_same_session_under_a_new_id(client, word):
 def test_the_page_is_served_at_the_root_after_the_api(client):
     import pathlib
 
-    import webui
+    from parlance import webui
 
     index = pathlib.Path(webui.__file__).parent / "index.html"
     r = client.get("/")

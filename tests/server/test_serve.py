@@ -1,6 +1,6 @@
 """`parlance serve` as a real process: it says where it listens only once it answers, a busy
 port is reported with what to do, and a refused upload's 413 reaches clients that send the
-whole body before reading (server/commands.py, server/limits.py)."""
+whole body before reading (server/cli/serve.py, server/http/limits.py)."""
 
 from __future__ import annotations
 
@@ -18,17 +18,18 @@ import httpx
 import pytest
 import uvicorn
 
-from server.app import create_app
-from server.commands import free_port, listen, stop_server
-from server.service import TeachingService
-from server.settings import Settings
-from sessions import SessionStore
+from parlance.server.http.app import create_app
+from parlance.server.cli.process import free_port, stop_server
+from parlance.server.cli.serve import listen
+from parlance.server.teaching.service import TeachingService
+from parlance.server.settings import Settings
+from parlance.sessions import SessionStore
 
 BIG = 6 * 2**20  # over the 5 MB cap of a recording
 
 
 def serve(port: int, data_dir, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "server.cli", "serve", "--no-scene", "--port", str(port),
+    return [sys.executable, "-m", "parlance.server.cli", "serve", "--no-scene", "--port", str(port),
             "--data-dir", str(data_dir), *extra]
 
 

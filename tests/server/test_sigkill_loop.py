@@ -1,7 +1,7 @@
 """SIGKILL at random moments while four teachers answer, 20 times over on one data dir: no
 acknowledged answer is lost, and each belief after the restart is the acknowledged one
 (sessions/store.py: one step, one transaction, committed before the answer returns;
-server/service.py: the belief is a pure function of the stored steps).
+server/teaching/service.py: the belief is a pure function of the stored steps).
 
 The server is a forked child running the service directly (no HTTP, buttons only), so a
 cycle costs a fraction of a second; tests/server/test_restart.py does one kill through HTTP.
@@ -19,9 +19,9 @@ import time
 import numpy as np
 import pytest
 
-from server.service import TeachingService
-from server import schemas
-from sessions import SessionStore, StepConflict
+from parlance.server.teaching.service import TeachingService
+from parlance.server.teaching import schemas
+from parlance.sessions import SessionStore, StepConflict
 
 KILLS = 20
 TEACHERS = 4

@@ -1,11 +1,11 @@
-"""Whole teachings through the API by a scripted teacher (server/scripted.py): words from the
+"""Whole teachings through the API by a scripted teacher (server/cli/scripted.py): words from the
 shipped speech database, reuse of a session's words, and buttons only."""
 
 from __future__ import annotations
 
 import pytest
 
-from server.scripted import ScriptedTeacher
+from parlance.server.cli.scripted import ScriptedTeacher
 from tests.server.conftest import assert_same_belief, new_session
 
 pytestmark = pytest.mark.slow

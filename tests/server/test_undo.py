@@ -1,4 +1,4 @@
-"""Withdrawing the latest answer: POST /api/sessions/{id}/undo (server/service.py)."""
+"""Withdrawing the latest answer: POST /api/sessions/{id}/undo (server/teaching/service.py)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""What the API shows of a session's belief (server/views.py)."""
+"""What the API shows of a session's belief (server/teaching/views.py)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Learners and speech in worker processes (server/workers.py): the same answers as in one
+"""Learners and speech in worker processes (server/teaching/workers.py): the same answers as in one
 process, sessions pinned to workers in turn, errors as the same types, a dead worker restarted."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import threading
 
 import pytest
 
-from server import schemas
-from server.service import TeachingService
-from server.workers import WorkerDied, WorkerPool
-from sessions import SessionNotFound, SessionStore, StepConflict
+from parlance.server.teaching import schemas
+from parlance.server.teaching.service import TeachingService
+from parlance.server.teaching.workers import WorkerDied, WorkerPool
+from parlance.sessions import SessionNotFound, SessionStore, StepConflict
 
 pytestmark = pytest.mark.slow
 
@@ -31,7 +31,7 @@ def stores(tmp_path_factory):
 
 
 def teach(service, seed, word=None, buttons=BUTTONS):
-    from server.service import Recording
+    from parlance.server.teaching.service import Recording
 
     v = service.create(schemas.SessionCreate(frame="feedback", modality="both", seed=seed))
     for b in buttons:
@@ -40,7 +40,7 @@ def teach(service, seed, word=None, buttons=BUTTONS):
 
 
 def test_workers_answer_exactly_as_the_server_process_does(stores, word):
-    from speech.features import SignalExtractor
+    from parlance.speech.features import SignalExtractor
 
     local, pooled, pool = stores
     local.host.extractor = SignalExtractor.default()

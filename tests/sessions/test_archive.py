@@ -9,8 +9,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from sessions import ArchiveError, Pending, SessionStore
-from sessions.archive import read_archive, write_archive
+from parlance.sessions import ArchiveError, Pending, SessionStore
+from parlance.sessions.archive import read_archive, write_archive
 from tests.sessions.test_store import make, step
 
 

@@ -8,11 +8,11 @@ import threading
 import numpy as np
 import pytest
 
-from sessions import (
+from parlance.sessions import (
     SCHEMA_VERSION, NewStep, NoRecording, Pending, SessionError, SessionNotFound, SessionStore,
     StepConflict, StepNotFound,
 )
-from sessions.errors import ModelNotFound
+from parlance.sessions.errors import ModelNotFound
 
 
 @pytest.fixture

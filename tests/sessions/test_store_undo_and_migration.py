@@ -7,7 +7,7 @@ import sqlite3
 
 import pytest
 
-from sessions import (
+from parlance.sessions import (
     SCHEMA_VERSION, NothingToUndo, Pending, SessionStore, StepConflict, StoreUnusable,
 )
 from tests.sessions.test_store import make, step
@@ -97,7 +97,7 @@ def test_a_schema_1_file_is_migrated_in_place_and_its_sessions_read_as_before(tm
 
 
 def test_a_failed_migration_leaves_the_file_as_it_was(tmp_path, monkeypatch):
-    from sessions import schema
+    from parlance.sessions import schema
 
     data = tmp_path / "data"
     _schema_1_file(data)

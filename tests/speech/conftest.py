@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-import speech
-from speech.params import SAMPLE_RATE
+from parlance import speech
+from parlance.speech.params import SAMPLE_RATE
 
 BASE_DIR = pathlib.Path(speech.__file__).parent / "data" / "base" / "en-gb"
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from speech.check import GaussianWords, separability
+from parlance.speech.check import GaussianWords, separability
 
 
 def _words_with_a_shared_loud_direction(seed=0, words=12, takes=8, dim=20):

@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from speech import cli
-from speech.database import shipped_database_dir
+from parlance.speech import cli
+from parlance.speech.database import shipped_database_dir
 
 
 def run(argv):
@@ -93,9 +93,9 @@ def test_check_of_a_folder_of_speakers_reports_each_speaker_with_its_skipped_tak
 
 
 def test_check_compares_two_front_end_settings_side_by_side(capsys, tmp_path):
-    from speech.check import check_database
-    from speech.features import SignalExtractor
-    from speech.frontend import SETTINGS
+    from parlance.speech.check import check_database
+    from parlance.speech.features import SignalExtractor
+    from parlance.speech.frontend import SETTINGS
 
     db = copy_speaker(tmp_path / "one")
     out = tmp_path / "check.json"

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from speech.check import within_between
-from speech.database import SpeechDatabase, shipped_database_dir
-from speech.errors import DatabaseError
-from speech.params import BASE_WORDS
+from parlance.speech.check import within_between
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.errors import DatabaseError
+from parlance.speech.params import BASE_WORDS
 
 REQUIRED = ("yes", "no", "good", "bad", "left", "right", "grasp", "release")
 
@@ -79,7 +79,7 @@ def test_signals_are_cached_by_file_content(tmp_path, monkeypatch):
 
 
 def test_a_rejected_recording_is_skipped_with_its_reason_and_is_not_cached(tmp_path):
-    from speech.cache import SignalCache
+    from parlance.speech.cache import SignalCache
 
     small_db(tmp_path, words=("yes",), takes=2)
     sf.write(tmp_path / "yes" / "bad.wav", np.zeros(16000), 16000)

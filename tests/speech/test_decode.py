@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from speech.decode import MAX_SECONDS, MIN_SPEECH_SECONDS, decode, prepare
-from speech.errors import AudioError
-from speech.params import SAMPLE_RATE
+from parlance.speech.decode import MAX_SECONDS, MIN_SPEECH_SECONDS, decode, prepare
+from parlance.speech.errors import AudioError
+from parlance.speech.params import SAMPLE_RATE
 
 from .conftest import base_word, encode, tone
 
@@ -73,7 +73,7 @@ def test_rejects_under_a_tenth_of_a_second_of_speech():
 def test_a_take_just_under_the_limit_is_quoted_rounded_down_so_the_message_agrees_with_itself(
     monkeypatch, measured, quoted
 ):
-    import speech.decode
+    from parlance.speech import decode
 
     monkeypatch.setattr(speech.decode.endpoint, "speech_seconds", lambda samples: measured)
     with pytest.raises(AudioError) as info:

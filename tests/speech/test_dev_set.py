@@ -27,9 +27,9 @@ pytestmark = pytest.mark.skipif(
 @pytest.fixture(scope="module")
 def reports():
     """{setting: {speaker: speech check report}} for the default and the paper's front-end."""
-    from speech.check import check_database, speaker_dirs
-    from speech.features import SignalExtractor
-    from speech.frontend import SETTINGS
+    from parlance.speech.check import check_database, speaker_dirs
+    from parlance.speech.features import SignalExtractor
+    from parlance.speech.frontend import SETTINGS
 
     speakers = speaker_dirs(DEV_SET)
     return {s: {name: check_database(path, SignalExtractor.default(SETTINGS[s]))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from speech.dtw import dtw_distance, dtw_distances
+from parlance.speech.dtw import dtw_distance, dtw_distances
 
 
 def textbook_dtw(x, y, band=0.0, symmetric2=False):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from speech import endpoint
-from speech.params import SAMPLE_RATE, TARGET_RMS
+from parlance.speech import endpoint
+from parlance.speech.params import SAMPLE_RATE, TARGET_RMS
 
 from .conftest import base_word
 

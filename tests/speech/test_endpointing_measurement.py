@@ -10,8 +10,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from speech.database import shipped_database_dir
-from speech.decode import decode
+from parlance.speech.database import shipped_database_dir
+from parlance.speech.decode import decode
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 spec = importlib.util.spec_from_file_location("measure_endpointing",

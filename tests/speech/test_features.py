@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from speech.database import shipped_database_dir
-from speech.errors import AudioError, DatabaseError
-from speech.features import N_BASE, SAMPLE_RATE, SignalExtractor, mfcc, signal_of
-from speech.frontend import SETTINGS
-from speech.params import BASE_VOICES, BASE_WORDS
+from parlance.speech.database import shipped_database_dir
+from parlance.speech.errors import AudioError, DatabaseError
+from parlance.speech.features import N_BASE, SAMPLE_RATE, SignalExtractor, mfcc, signal_of
+from parlance.speech.frontend import SETTINGS
+from parlance.speech.params import BASE_VOICES, BASE_WORDS
 
 from .conftest import base_word, encode
 

@@ -26,7 +26,7 @@ def load(name):
 
 
 def test_base_words_of_every_voice_are_reproducible(tmp_path):
-    from speech.params import BASE_VOICES
+    from parlance.speech.params import BASE_VOICES
 
     script = load("make_base_words")
     assert sorted(p.name for p in (DATA / "base").iterdir()) == sorted(BASE_VOICES)

@@ -6,8 +6,8 @@ import pickle
 
 import numpy as np
 
-from speech.database import SpeechDatabase, shipped_database_dir
-from speech.source import DatabaseSource
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.source import DatabaseSource
 
 
 def test_draw_returns_one_take_of_the_word():

@@ -51,8 +51,8 @@ class LiveServer:
         """``tls``: (key, certificate) to serve over https, as `serve --ssl-*` does."""
         import uvicorn
 
-        from server.app import create_app
-        from server.settings import Settings
+        from parlance.server.http.app import create_app
+        from parlance.server.settings import Settings
 
         self.port = _free_port()
         self.scheme = "https" if tls else "http"

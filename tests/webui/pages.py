@@ -8,8 +8,8 @@ import time
 
 import httpx
 
-from learner.planning import optimal_actions
-from learner.world import ACTIONS, default_world
+from parlance.learner.planning import optimal_actions
+from parlance.learner.world import ACTIONS, default_world
 from tests.webui.conftest import read_wav
 
 GOAL = 100  # the task the simulated teacher has in mind

@@ -10,8 +10,8 @@ import httpx
 import numpy as np
 import pytest
 
-from learner.planning import optimal_actions
-from learner.world import ACTIONS, default_world
+from parlance.learner.planning import optimal_actions
+from parlance.learner.world import ACTIONS, default_world
 from tests.webui.conftest import read_wav, similarity
 from tests.webui.pages import (
     GOAL,

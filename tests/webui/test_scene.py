@@ -1,4 +1,4 @@
-"""server/scene_pose.py and server/scene.py: a state becomes a pose, an action a few key poses, a
+"""server/scene/pose.py and server/scene/robots.py: a state becomes a pose, an action a few key poses, a
 websocket path a session; every cube stays in view; a session's animation thread ends when idle.
 
 (These live with the page tests because the scene is what the page shows.)
@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 import viser
 
-from learner.world import ACTIONS, default_world
-from server import scene, viser_adapter
-from server import scene_pose as pose_maths
-from server.scene import SceneServer
-from server.scene_pose import (
+from parlance.learner.world import ACTIONS, default_world
+from parlance.server.scene import robots as scene
+from parlance.server.scene import viser_adapter
+from parlance.server.scene import pose as pose_maths
+from parlance.server.scene.robots import SceneServer
+from parlance.server.scene.pose import (
     arm_points,
     cube_visibility,
     frames,

@@ -1,4 +1,4 @@
-"""webui/scene-frame.js and server/scene_routes.py: the embedded scene is served on the page's own
+"""webui/scene-frame.js and server/scene/relay.py: the embedded scene is served on the page's own
 origin (so https gives wss and postMessage stays in one origin), viser's developer panel is not
 shown over it, and "Reset view" puts the camera back."""
 
@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from server.scene_pose import CAMERA_POSITION
+from parlance.server.scene.pose import CAMERA_POSITION
 from tests.webui.pages import start_session
 
 pytestmark = pytest.mark.browser

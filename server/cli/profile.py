@@ -1,5 +1,5 @@
 """Where an answer's time goes inside the server, without HTTP or a client:
-``python -m server.answer_profile [--answers 120] [--profile FILE]``.
+``python -m server.cli.profile [--answers 120] [--profile FILE]``.
 
 One session (feedback frame, words from the shipped speech database) is taught through the
 ASGI app called directly, its sync endpoints run inline (so cProfile, with ``--profile``,
@@ -37,11 +37,11 @@ def main(argv: list[str] | None = None) -> int:
 
     fastapi.routing.run_in_threadpool = _inline
     fastapi.dependencies.utils.run_in_threadpool = _inline
-    from server.app import create_app
-    from server.scripted import ScriptedTeacher
-    from server.service import TeachingService
-    from server.settings import Settings
-    from speech.database import SpeechDatabase, shipped_database_dir
+    from parlance.server.http.app import create_app
+    from parlance.server.cli.scripted import ScriptedTeacher
+    from parlance.server.teaching.service import TeachingService
+    from parlance.server.settings import Settings
+    from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
     app = create_app(Settings(data_dir=tempfile.mkdtemp(prefix="parlance-profile-"), workers=0))
     inner: list[tuple[float, dict]] = []

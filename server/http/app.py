@@ -17,16 +17,17 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from server import routes, scene_routes
-from server.learners import warm_up_learners
-from server.limits import BodyLimit
-from server.service import BadRequest, TeachingService
-from server.settings import Settings
-from sessions import ArchiveError, SessionError, SessionStore, StepConflict
-from sessions.errors import (
+from parlance.server.http import routes
+from parlance.server.scene import relay as scene_routes
+from parlance.server.teaching.learners import warm_up_learners
+from parlance.server.http.limits import BodyLimit
+from parlance.server.teaching.service import BadRequest, TeachingService
+from parlance.server.settings import Settings
+from parlance.sessions import ArchiveError, SessionError, SessionStore, StepConflict
+from parlance.sessions.errors import (
     ModelNotFound, NoRecording, NothingToUndo, SessionNotFound, StepNotFound,
 )
-from speech.errors import AudioError
+from parlance.speech.errors import AudioError
 
 DESCRIPTION = """Teach a robot arm a pick-and-place task with your own words.
 
@@ -49,7 +50,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
             store = SessionStore(settings.data_dir).open()
             host = _learner_host(settings, store)
             if settings.scene:
-                from server.scene import SceneServer
+                from parlance.server.scene.robots import SceneServer
 
                 scene = SceneServer(port=settings.viser_port, host=settings.host)
                 app.state.viser_port = scene.start()
@@ -84,13 +85,13 @@ def _learner_host(settings: Settings, store: SessionStore):
     """Learners and speech in ``settings.workers`` worker processes, or (0) in this one,
     warmed up (compiled, first calls paid) before the server says it is ready."""
     if settings.workers > 0:
-        from server.workers import WorkerPool
+        from parlance.server.teaching.workers import WorkerPool
 
         return WorkerPool(settings.workers, settings.data_dir, settings.learner_memory_bytes,
                           warm_up=settings.warm_up)
-    from server.host import LocalHost
-    from server.service import make_learner, reused_from_dict
-    from speech.features import SignalExtractor
+    from parlance.server.teaching.host import LocalHost
+    from parlance.server.teaching.factory import make_learner, reused_from_dict
+    from parlance.speech.features import SignalExtractor
 
     extractor = SignalExtractor.default()
     if settings.warm_up:
@@ -102,7 +103,7 @@ def _learner_host(settings: Settings, store: SessionStore):
 
 def _webui_dir() -> str:
     """The installed `webui` package's folder (a real directory: it ships in the wheel)."""
-    import webui
+    from parlance import webui
 
     if getattr(webui, "__file__", None):
         return str(pathlib.Path(webui.__file__).parent)

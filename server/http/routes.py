@@ -7,13 +7,13 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, File, Form, Request, Response, UploadFile, status
 
-from learner.frames import FRAMES
-from learner.selection import STRATEGIES
-from learner.world import ACTIONS, COLOURS, default_world
-from server import schemas
-from server.service import MODALITIES, Recording, TeachingService, content_type_of
-from server.settings import DEFAULT_ACTION_SELECTION, MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES
-from speech.decode import MAX_SECONDS
+from parlance.learner.frames import FRAMES
+from parlance.learner.selection import STRATEGIES
+from parlance.learner.world import ACTIONS, COLOURS, default_world
+from parlance.server.teaching import schemas
+from parlance.server.teaching.service import MODALITIES, Recording, TeachingService, content_type_of
+from parlance.server.settings import DEFAULT_ACTION_SELECTION, MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES
+from parlance.speech.decode import MAX_SECONDS
 from starlette.exceptions import HTTPException
 
 router = APIRouter(prefix="/api")

@@ -13,9 +13,9 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from learner import cli as learner_cli
-    from speech import cli as speech_cli
-    from server import commands as server_commands
+    from parlance.learner import cli as learner_cli
+    from parlance.speech import cli as speech_cli
+    from parlance.server.cli import serve as server_commands
 
     parser = argparse.ArgumentParser(
         prog="parlance",

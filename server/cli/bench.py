@@ -1,5 +1,5 @@
 """`parlance bench server` (one teacher, answer after answer) and `parlance bench load` (many
-teachers at once, `server.loadbench`), each against a real `parlance serve` child process."""
+teachers at once, `server.cli.loadbench`), each against a real `parlance serve` child process."""
 
 from __future__ import annotations
 
@@ -11,15 +11,15 @@ import shlex
 import sys
 import tempfile
 
-from server.commands import free_port, start_server, stop_server
+from parlance.server.cli.process import free_port, start_server, stop_server
 
 
 def bench_command(args: argparse.Namespace) -> int:
     import httpx
     import numpy as np
 
-    from server.scripted import ScriptedTeacher
-    from speech.database import SpeechDatabase, shipped_database_dir
+    from parlance.server.cli.scripted import ScriptedTeacher
+    from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
     database = SpeechDatabase(shipped_database_dir())
     with tempfile.TemporaryDirectory(prefix="parlance-bench-") as tmp:
@@ -61,9 +61,9 @@ def bench_command(args: argparse.Namespace) -> int:
 
 
 def load_command(args: argparse.Namespace) -> int:
-    """`parlance bench load`: see `server.loadbench`."""
-    from server.loadbench import load_average, memory_of, run_load, store_sessions
-    from speech.database import SpeechDatabase, shipped_database_dir
+    """`parlance bench load`: see `server.cli.loadbench`."""
+    from parlance.server.cli.loadbench import load_average, memory_of, run_load, store_sessions
+    from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
     if min(args.teachers, args.saturation_clients, args.repeat) < 1 or args.seconds <= 0 \
             or args.saturation_seconds <= 0 or args.think < 0 or args.stored < 0:

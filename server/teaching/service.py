@@ -2,7 +2,7 @@
 (the algorithm) and `speech` (recording -> signal), and owns the threads' locks.
 
 One learner per session lives in memory, in this process or in a worker process
-(`server.host`), and is rebuilt by replaying the stored steps when it is missing (after a
+(`server.teaching.host`), and is rebuilt by replaying the stored steps when it is missing (after a
 restart, an undo, or evicted), so a session's belief is a pure function of its stored steps. The robot's randomness is seeded per step
 (``default_rng([seed, n])``), so the replayed robot chose exactly what the original did.
 
@@ -20,19 +20,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learner.frames import FRAMES
-from learner.planning import plan
-from learner.selection import STRATEGIES
-from learner.world import ACTIONS, default_world
-from server import schemas
-from server.errors import BadRequest
-from server.imports import MODALITIES, check_archive, replay_archive
-from server.host import LocalHost
-from server.learners import DEFAULT_MEMORY_BYTES, SessionLocks
-from server.settings import DEFAULT_ACTION_SELECTION
-from server.views import Views, action_selection_of, inputs
-from sessions import NewStep, Pending, SessionRecord, SessionStore, StepConflict
-from sessions.archive import read_archive, write_archive
+from parlance.learner.frames import FRAMES
+from parlance.learner.planning import plan
+from parlance.learner.selection import STRATEGIES
+from parlance.learner.world import ACTIONS, default_world
+from parlance.server.teaching import schemas
+from parlance.server.teaching.errors import BadRequest
+from parlance.server.teaching.factory import make_learner, reused_from_dict
+from parlance.server.teaching.imports import MODALITIES, check_archive, replay_archive
+from parlance.server.teaching.host import LocalHost
+from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, SessionLocks
+from parlance.server.settings import DEFAULT_ACTION_SELECTION
+from parlance.server.teaching.views import Views, action_selection_of, inputs
+from parlance.sessions import NewStep, Pending, SessionRecord, SessionStore, StepConflict
+from parlance.sessions.archive import read_archive, write_archive
 
 __all__ = ["BadRequest", "MODALITIES", "Recording", "TeachingService", "content_type_of"]
 
@@ -315,19 +316,3 @@ def _new_id(store: SessionStore) -> str:
         candidate = uuid.uuid4().hex[:12]
         if not store.exists(candidate):
             return candidate
-
-
-def make_learner(frame: str, modality: str, reused, action_selection: str = "egreedy"):
-    """A session's empty learner (the app's configuration of `learner.agent.Learner`)."""
-    from learner.agent import Learner, LearnerConfig
-
-    uses_words, uses_buttons = inputs(modality)
-    config = LearnerConfig(frame=frame, use_words=uses_words, use_buttons=uses_buttons,
-                           action_selection=action_selection)
-    return Learner(config, reused=reused)
-
-
-def reused_from_dict(d: dict):
-    from learner.reuse import ReusedModel
-
-    return ReusedModel.from_dict(d)

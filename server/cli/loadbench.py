@@ -1,7 +1,7 @@
 """`parlance bench load`: many simulated teachers at once against a real `parlance serve`.
 
 Each teacher is a thread with its own HTTP connection and session (feedback frame, words: a
-recording of its word from the shipped speech database, as `server.scripted` chooses it). It
+recording of its word from the shipped speech database, as `server.cli.scripted` chooses it). It
 answers, thinks for ``think`` seconds (uniform in [0.5, 1.5] x think, seeded), and answers
 again, until the run's time is up. The figures: latency percentiles of the instruction POST,
 errors, the offered rate (teachers / think time) and the achieved one, and where a step's time
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import httpx
 import numpy as np
 
-from server.scripted import ScriptedTeacher
+from parlance.server.cli.scripted import ScriptedTeacher
 
 PARTS = ("decode", "learner", "commit", "view")
 
@@ -98,8 +98,8 @@ def run_load(base: str, database, *, teachers: int, think: float, seconds: float
              seed: int = 0, server_pid: int | None = None) -> dict:
     """``teachers`` threads for ``seconds`` (after all have their session); the figures of
     their answers (and the CPU they cost the server ``server_pid`` and this client)."""
-    from learner.planning import optimal_actions
-    from learner.world import default_world
+    from parlance.learner.planning import optimal_actions
+    from parlance.learner.world import default_world
 
     optimal_actions(default_world())  # the teachers' planning, once, before the clock starts
     samples: list[Sample] = []

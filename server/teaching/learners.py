@@ -18,9 +18,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from server.settings import LEARNER_MEMORY_BYTES
-from sessions import SessionNotFound, SessionRecord, SessionStore
-from speech.params import N_BASE
+from parlance.server.settings import LEARNER_MEMORY_BYTES
+from parlance.sessions import SessionNotFound, SessionRecord, SessionStore
+from parlance.speech.params import N_BASE
 
 DEFAULT_MEMORY_BYTES = LEARNER_MEMORY_BYTES
 MEASURE_EVERY = 8
@@ -162,8 +162,8 @@ class SessionLocks:
 def warm_up_learners() -> None:
     """Pay the learner's one-off costs (imports, first calls, planning tables) at start-up, so
     that the first teacher's first answer is as fast as the rest: two steps in each frame."""
-    from learner.frames import FRAMES
-    from server.service import make_learner
+    from parlance.learner.frames import FRAMES
+    from parlance.server.teaching.factory import make_learner
 
     rng = np.random.default_rng(0)
     for frame in FRAMES:

@@ -20,8 +20,8 @@ from fastapi import APIRouter, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import HTMLResponse
 from pydantic import BaseModel, Field
 
-from server import viser_adapter
-from server.scene import scene_path
+from parlance.server.scene import viser_adapter
+from parlance.server.scene.robots import scene_path
 
 router = APIRouter(tags=["scene"])
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from learner.world import ACTIONS, State
+from parlance.learner.world import ACTIONS, State
 
 # Geometry.
 CUBE = 0.07

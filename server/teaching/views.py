@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.frames import FRAMES
-from learner.world import ACTIONS, State, World
-from server import schemas
-from server.errors import BadRequest
-from sessions import SessionRecord, StepRecord
+from parlance.learner.frames import FRAMES
+from parlance.learner.world import ACTIONS, State, World
+from parlance.server.teaching import schemas
+from parlance.server.teaching.errors import BadRequest
+from parlance.sessions import SessionRecord, StepRecord
 
 TOP_GOALS = 5
 

@@ -1,7 +1,7 @@
-"""The 3D scene (viser): each session's robot, drawn from the poses of :mod:`server.scene_pose`.
+"""The 3D scene (viser): each session's robot, drawn from the poses of :mod:`server.scene.pose`.
 
 Each page shows its own session's robot. The page embeds viser's client (served by
-``server/scene_routes.py`` on the page's own origin) whose websocket address names the session
+``server/scene/relay.py`` on the page's own origin) whose websocket address names the session
 (``/scene/session/<id>``, proxied to viser's ``/session/<id>``, see :func:`scene_path`); on
 connect we read that path and build the scene for that client only (``client.scene``). Every
 client watching a session is animated together; a client that connects later starts from the
@@ -20,9 +20,9 @@ import time
 
 import viser
 
-from learner.world import COLOURS, State, default_world
-from server import viser_adapter
-from server.scene_pose import (
+from parlance.learner.world import COLOURS, State, default_world
+from parlance.server.scene import viser_adapter
+from parlance.server.scene.pose import (
     CAMERA_LOOK_AT,
     CAMERA_POSITION,
     CARRY_Z,
@@ -52,7 +52,7 @@ def _rgb(hex_colour: str) -> tuple[int, int, int]:
 
 def _colours() -> dict:
     """The page's colours (``webui/colours.json``, the one place they are defined) as RGB."""
-    import webui
+    from parlance import webui
 
     path = pathlib.Path(next(iter(webui.__path__))) / "colours.json"
     data = json.loads(path.read_text(encoding="utf-8"))

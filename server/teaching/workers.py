@@ -19,11 +19,11 @@ import importlib
 import multiprocessing
 import threading
 
-from server.host import LocalHost
+from parlance.server.teaching.host import LocalHost
 
 
-PRELOAD = ["server.workers", "server.service", "server.learners", "speech.features", "librosa",
-           "sklearn.svm", "learner.agent"]
+PRELOAD = ["parlance.server.teaching.workers", "parlance.server.teaching.service", "parlance.server.teaching.learners", "parlance.speech.features", "librosa",
+           "sklearn.svm", "parlance.learner.agent"]
 """Imported once by the fork server, before it forks the workers."""
 
 
@@ -194,10 +194,10 @@ def _serve(conn, data_dir: str, memory_bytes: int, warm_up: bool) -> None:
 
 
 def _make_host(data_dir: str, memory_bytes: int, warm_up: bool) -> LocalHost:
-    from server.learners import warm_up_learners
-    from server.service import make_learner, reused_from_dict
-    from sessions import SessionStore
-    from speech.features import SignalExtractor
+    from parlance.server.teaching.learners import warm_up_learners
+    from parlance.server.teaching.factory import make_learner, reused_from_dict
+    from parlance.sessions import SessionStore
+    from parlance.speech.features import SignalExtractor
 
     store = SessionStore(data_dir).open()
     extractor = SignalExtractor.default()

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from learner.frames import FRAMES
-from learner.selection import STRATEGIES
-from learner.world import ACTIONS, World
-from server.errors import BadRequest
-from sessions import NewStep, SessionRecord
-from sessions.archive import Archive
-from speech.params import N_BASE
+from parlance.learner.frames import FRAMES
+from parlance.learner.selection import STRATEGIES
+from parlance.learner.world import ACTIONS, World
+from parlance.server.teaching.errors import BadRequest
+from parlance.sessions import NewStep, SessionRecord
+from parlance.sessions.archive import Archive
+from parlance.speech.params import N_BASE
 
 MODALITIES = ("words", "buttons", "both")
 

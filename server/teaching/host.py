@@ -14,9 +14,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from server.learners import DEFAULT_MEMORY_BYTES, LearnerCache
-from server.views import action_selection_of
-from sessions import SessionRecord, SessionStore
+from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, LearnerCache
+from parlance.server.teaching.views import action_selection_of
+from parlance.sessions import SessionRecord, SessionStore
 
 
 class LocalHost:

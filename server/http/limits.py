@@ -15,7 +15,7 @@ import re
 from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from server.settings import MAX_FORM_OVERHEAD, MAX_IMPORT_BYTES, MAX_JSON_BYTES, MAX_UPLOAD_BYTES
+from parlance.server.settings import MAX_FORM_OVERHEAD, MAX_IMPORT_BYTES, MAX_JSON_BYTES, MAX_UPLOAD_BYTES
 
 MAX_DRAIN_BYTES = 64 * 2**20
 """The most of a refused body read (and discarded) so that its sender can read the 413."""

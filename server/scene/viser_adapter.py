@@ -48,7 +48,7 @@ def check(server: viser.ViserServer) -> None:
     if not isinstance(live, dict):
         raise ViserIncompatible(
             f"viser {viser.__version__} no longer keeps its websocket connections where "
-            "server/viser_adapter.py reads them: the scene cannot tell sessions apart."
+            "server/scene/viser_adapter.py reads them: the scene cannot tell sessions apart."
         )
     if not client_build().is_file():
         raise ViserIncompatible(f"viser's client page is missing ({client_build()}).")

@@ -1,5 +1,5 @@
-"""`parlance serve` (the product's main command), and starting and stopping it as a child
-process (for the benchmarks in `server.bench_commands` and the tests)."""
+"""`parlance serve`, the product's main command: its options, binding the socket, and running
+uvicorn until stopped (the `bench` subcommands register here too, beside `serve`)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,10 @@ import ipaddress
 import os
 import pathlib
 import socket
-import subprocess
 import sys
-import time
 
-from server.settings import LEARNER_MEMORY_BYTES
+from parlance.server.settings import LEARNER_MEMORY_BYTES
+
 
 def _cores() -> int:
     try:
@@ -28,7 +27,7 @@ process, with a lower p95 too (docs/load/README.md)."""
 
 
 def register(sub, bench) -> None:
-    from server import bench_commands  # it imports this module's process helpers
+    from parlance.server.cli import bench as bench_commands  # it imports this module's process helpers
 
     serve = sub.add_parser(
         "serve", help="start the teaching server (web page, API and 3D scene)",
@@ -127,9 +126,9 @@ def serve_command(args: argparse.Namespace) -> int:
                   "from another computer, words will not record. Start with --ssl-keyfile and "
                   "--ssl-certfile to serve over HTTPS.", file=sys.stderr)
 
-    from server.app import create_app
-    from server.settings import Settings
-    from sessions import SessionError, SessionStore
+    from parlance.server.http.app import create_app
+    from parlance.server.settings import Settings
+    from parlance.sessions import SessionError, SessionStore
 
     try:
         sock = listen(args.host, args.port)
@@ -210,46 +209,3 @@ def run_until_stopped(app, sock: socket.socket, ready: str, args: argparse.Names
     finally:
         sock.close()
     return 0 if server.started else 1
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
-                 extra: tuple[str, ...] = ("--no-scene",),
-                 env: dict | None = None) -> tuple[subprocess.Popen, float]:
-    """Start ``parlance serve`` as a child process; return it and the seconds until
-    /api/config answered. Raises RuntimeError if it dies or does not answer in time."""
-    import httpx
-
-    command = [sys.executable, "-m", "server.cli", "serve", "--port", str(port),
-               "--data-dir", str(data_dir), *extra]
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            env=None if env is None else {**os.environ, **env})
-    url = f"http://127.0.0.1:{port}/api/config"
-    while True:
-        if proc.poll() is not None:
-            raise RuntimeError(f"the server exited with code {proc.returncode}: "
-                               f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
-        try:
-            if httpx.get(url, timeout=1.0).status_code == 200:
-                return proc, time.perf_counter() - t0
-        except httpx.TransportError:
-            pass
-        if time.perf_counter() - t0 > timeout:
-            proc.kill()
-            raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
-        time.sleep(0.05)
-
-
-def stop_server(proc: subprocess.Popen) -> None:
-    proc.terminate()
-    try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import httpx
 import numpy as np
 
-from learner.frames import FRAMES, intended_meaning
-from learner.planning import optimal_actions
-from learner.world import ACTIONS, default_world
+from parlance.learner.frames import FRAMES, intended_meaning
+from parlance.learner.planning import optimal_actions
+from parlance.learner.world import ACTIONS, default_world
 
 WORDS = {
     "feedback": {"correct": "good", "wrong": "bad"},

@@ -1,0 +1,1 @@
+"""The `parlance` command: `serve`, the benchmarks, and the scripted teacher they use."""

@@ -1,0 +1,54 @@
+"""A `parlance serve` as a child process: start it on a free port, wait until it answers, stop it
+(for the benchmarks in `server.cli.bench` and the tests)."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import socket
+import subprocess
+import sys
+import time
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
+                 extra: tuple[str, ...] = ("--no-scene",),
+                 env: dict | None = None) -> tuple[subprocess.Popen, float]:
+    """Start ``parlance serve`` as a child process; return it and the seconds until
+    /api/config answered. Raises RuntimeError if it dies or does not answer in time."""
+    import httpx
+
+    command = [sys.executable, "-m", "parlance.server.cli", "serve", "--port", str(port),
+               "--data-dir", str(data_dir), *extra]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            env=None if env is None else {**os.environ, **env})
+    url = f"http://127.0.0.1:{port}/api/config"
+    while True:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the server exited with code {proc.returncode}: "
+                               f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
+        try:
+            if httpx.get(url, timeout=1.0).status_code == 200:
+                return proc, time.perf_counter() - t0
+        except httpx.TransportError:
+            pass
+        if time.perf_counter() - t0 > timeout:
+            proc.kill()
+            raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
+        time.sleep(0.05)
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
