@@ -93,7 +93,7 @@ def source_file(folder: pathlib.Path, word: str) -> pathlib.Path:
 def take(source: pathlib.Path, rng: np.random.Generator | None, noise: bool = True) -> np.ndarray:
     """One take at 16 kHz: the recording itself (rng None) or a perturbed copy of it. With
     noise False, the same take without its room noise (the same draws, so the same tempo,
-    pitch and silences): the reference scripts/measure_endpointing.py measures boundaries on."""
+    pitch and silences): the reference docs/speech/measure_endpointing.py measures boundaries on."""
     effects = [] if rng is None else [
         "tempo", "-s", f"{rng.uniform(0.90, 1.12):.3f}", "pitch", f"{rng.uniform(-120, 120):.0f}",
     ]

@@ -52,7 +52,7 @@ assert not set(WORDS) & set(BASE_WORDS)
 def draws(rng: np.random.Generator) -> dict:
     """A take's random choices, before its noise (whose draws depend on the take's length): the
     speaking style, the sox effects, and the silence before and after the word in samples (so
-    scripts/measure_endpointing.py knows each shipped take's true word edges)."""
+    docs/speech/measure_endpointing.py knows each shipped take's true word edges)."""
     d = {"ending": str(rng.choice(["", ".", "!", "?"])), "speed": int(rng.integers(125, 196)),
          "pitch": int(rng.integers(25, 76))}
     d["effects"] = [

@@ -58,7 +58,7 @@ such frames in a row, by at most 10 frames (100 ms) each side. Room noise is mos
 low-frequency and, above 2 kHz, weak and steady (a 25 ms frame varies by about a dB), while
 fricatives and releases are strongest there and sit in the noise of the whole band. The band's
 threshold has no cap under its peak (unlike the whole band's, `MIN_DROP_DB`): if the band never
-stands out of its noise, nothing is a weak edge. Measured with scripts/measure_endpointing.py
+stands out of its noise, nothing is a weak edge. Measured with docs/speech/measure_endpointing.py
 (docs/speech.md), without -> with: on the shipped espeak database, against exact word edges,
 takes whose end is cut by more than 50 ms 0.56 -> 0.42, share of the word kept 0.855 -> 0.891;
 on the real recordings against WebRTC's VAD, codas cut 0.15 -> 0.10, onsets 0.06 -> 0.01;
@@ -100,7 +100,7 @@ the base words and the teacher do not share. With the 4 kHz band and one base vo
 accuracy over the 7 real speakers went 0.829 -> 0.873 (espeak database 0.955 -> 0.944). With
 everything else kept (three voices, DTW band), it is worth 0.823 -> 0.875 on the worst speaker,
 0.909 -> 0.914 on the mean and 0.555 -> 0.476 on the worst ratio, for 0.972 -> 0.969 on espeak
-(scripts/explore_frontend.py). Mean-and-variance normalisation has the best mean (0.935) but
+(docs/speech/explore_frontend.py). Mean-and-variance normalisation has the best mean (0.935) but
 the worst speaker falls to 0.844, the worst ratio rises to 0.55 and espeak to 0.941; delta
 features changed nothing (within a take): both left out. Before issue 12 (one espeak speaker
 only) it was off: on the shipped database alone it made no difference."""
@@ -136,10 +136,10 @@ far a recording is from all base words grows with whatever it does not share wit
 Measured (issue 12, docs/speech.md), without -> with: `speech check` accuracy over 5
 cross-validation seeds, people mean 0.930 -> 0.956, worst speaker 0.879 -> 0.911, speakers at
 0.93 or more 3 -> 6 of 7, worst same/different ratio 0.47 -> 0.42, espeak 0.965 -> 0.976; but
-answers until q > 0.9 (scripts/speech_learning.py, guidance, 3 words per meaning, 30 paired
+answers until q > 0.9 (docs/speech/speech_learning.py, guidance, 3 words per meaning, 30 paired
 runs on each of es-co, it-carlo, fr-june and espeak) 47.0 -> 49.9 mean, 44 -> 46 median, 58
 runs of 120 slower and 50 faster (Wilcoxon p 0.08; fr-june 46.1 -> 54.9, p 0.01); with one word
-per meaning both 35. Other per-recording transforms (scripts/explore_signal_transforms.py,
+per meaning both 35. Other per-recording transforms (docs/speech/explore_signal_transforms.py,
 docs/speech/signal-transforms.txt; check accuracy, people mean / worst): minus the mean only
 0.955 / 0.916 (the learner, 10 runs: no better than without), distances over their mean 0.956 /
 0.914, a softmin 0.955 / 0.914; minus the minimum 0.945 / 0.900 and ranks 0.938 / 0.900.
@@ -160,7 +160,7 @@ variant); the distance to a base word is the mean of the distances to its three 
 signal depends less on one synthetic voice's quirks. Measured with the product (`parlance speech
 check --frontend one-voice`, docs/speech.md): one voice, people 0.907 mean / 0.865 worst,
 espeak 0.972; three voices 0.914 / 0.875, espeak 0.969: small, but 5 of 7 speakers gain and
-one loses a take. Seven voices (scripts/explore_frontend.py) added nothing (0.914 / 0.870);
+one loses a take. Seven voices (docs/speech/explore_frontend.py) added nothing (0.914 / 0.870);
 the minimum over voices instead of the mean scored the same on people (0.865 vs 0.863 mean,
 before the DTW band) but lost on espeak (0.934 vs 0.962). Per-base-word standardisation of the distances
 (by the base words' distances to each other) changed nothing: the per-word Gaussian is

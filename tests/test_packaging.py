@@ -59,8 +59,12 @@ def test_the_code_imports_only_the_installed_name():
     import re
 
     offenders = []
-    for top in (*TOPS, "tests", "scripts"):
+    # docs/results/variants and null/mixture run on clones of older commits (their READMEs say which)
+    pinned = ("docs/results/variants/", "docs/results/null/mixture/")
+    for top in (*TOPS, "tests", "scripts", "docs"):
         for path in (ROOT / top).rglob("*.py"):
+            if path.relative_to(ROOT).as_posix().startswith(pinned):
+                continue
             for n, line in enumerate(path.read_text().splitlines(), 1):
                 if re.match(rf"\s*(from|import) ({'|'.join(TOPS)})(\.|\s|$)", line):
                     offenders.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")

@@ -1,4 +1,4 @@
-"""scripts/measure_endpointing.py: its exact word edges for the shipped takes are right, and
+"""docs/speech/measure_endpointing.py: its exact word edges for the shipped takes are right, and
 its reference detector (WebRTC's VAD, webrtcvad-wheels, the test extra) has the bias it
 subtracts."""
 
@@ -15,7 +15,7 @@ from parlance.speech.decode import decode
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 spec = importlib.util.spec_from_file_location("measure_endpointing",
-                                              ROOT / "scripts" / "measure_endpointing.py")
+                                              ROOT / "docs" / "speech" / "measure_endpointing.py")
 measure_endpointing = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(measure_endpointing)
 

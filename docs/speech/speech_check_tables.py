@@ -1,7 +1,7 @@
 """The per-speaker tables of docs/speech.md: every front-end setting on the development set and
 the shipped espeak database, scored exactly as `parlance speech check` scores.
 
-    python scripts/speech_check_tables.py [--devset DIR] [--seeds 5] [--out docs/speech]
+    python docs/speech/speech_check_tables.py [--devset DIR] [--seeds 5] [--out docs/speech]
 
 Writes OUT/per_speaker.csv (one row per setting and speaker: takes, skipped, accuracy with
 cross-validation seed 0, as `speech check` prints it, and its mean over --seeds seeds; the same
@@ -22,9 +22,8 @@ import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-sys.path.insert(0, str(ROOT))
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))  # the build tools (make_dev_set, ...)
 from make_dev_set import default_out  # noqa: E402
 from parlance.learner.models.gaussian import GaussianModel  # noqa: E402
 from parlance.speech.check import check_database, speaker_dirs  # noqa: E402

@@ -1,7 +1,7 @@
 """Replay run R of Fig. 6's ε-greedy curve for T steps, then print EM's score per iteration
 from z for the taught task and for the most likely one.
 
-    python scripts/em_trajectory.py R T          # e.g. 12 100, or 15 250
+    python docs/results/em/em_trajectory.py R T          # e.g. 12 100, or 15 250
 
 docs/design.md ("What goes wrong in long guidance runs") quotes its output: where the taught
 task needs more than the learner's 5 iterations to overtake a wrong one.

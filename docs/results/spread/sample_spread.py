@@ -1,7 +1,7 @@
 """How much a 20-run figure moves with the sample of runs alone (docs/results/spread/).
 
-    python scripts/sample_spread.py run CASE --runs N [--first R] [--seed S] [--floor F]
-    python scripts/sample_spread.py analyse [--boot B]
+    python docs/results/spread/sample_spread.py run CASE --runs N [--first R] [--seed S] [--floor F]
+    python docs/results/spread/sample_spread.py analyse [--boot B]
 
 A case is one curve of a committed experiment, run exactly as ``parlance experiment`` runs it
 (:func:`learner.experiments.runner.simulate` on the curve's own configuration), so run r of
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 OUT = ROOT / "docs" / "results" / "spread"
 CASES = {  # case -> (experiment, curve label, figure)
     "fig7-full-em-20": ("fig7", "full EM, 20% mistakes", "median to 0.9"),
@@ -55,7 +55,9 @@ BLOCK = 20
 
 def _learner_root() -> Path:
     """The checkout whose learner runs (PYTHONPATH may point at a clean clone)."""
-    return Path(__import__("learner").__file__).resolve().parents[1]
+    import importlib
+
+    return Path(importlib.import_module("parlance.learner").__file__).resolve().parents[1]
 
 
 def _committed_runs(experiment: str, label: str) -> dict[int, np.ndarray]:
@@ -71,7 +73,7 @@ def _committed_runs(experiment: str, label: str) -> dict[int, np.ndarray]:
 def _commit() -> str:
     try:
         from parlance.learner.experiments.report import source_commit
-    except ImportError:  # an older learner (scripts/sample_spread.py run on a checkout of it)
+    except ImportError:  # an older learner (docs/results/spread/sample_spread.py run on a checkout of it)
         import subprocess
 
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=_learner_root(),

@@ -1,7 +1,7 @@
 """Measure our endpointing (speech/endpoint.py), with and without its weak edges, against word
 boundaries we know and against an independent detector, WebRTC's VAD.
 
-    python scripts/measure_endpointing.py [DIR ...] [--csv FILE]    # needs webrtcvad-wheels (test extra)
+    python docs/speech/measure_endpointing.py [DIR ...] [--csv FILE]    # needs webrtcvad-wheels (test extra)
 
 DIR: a development set (DIR/<speaker>/<word>/*.wav, scripts/make_dev_set.py; default
 $PARLANCE_DEVSET_DIR or ~/.cache/parlance/devset/speakers) or a database (the shipped one:
@@ -37,8 +37,8 @@ import zlib
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "scripts"))  # the build tools
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2]))
 import make_dev_set  # noqa: E402
 import make_speech_database  # noqa: E402
 from parlance.speech import endpoint  # noqa: E402

@@ -1,7 +1,7 @@
 """Measurements behind the null hypothesis ("the signals carry no meaning", docs/design.md).
 
-    python scripts/null_hypothesis.py runs  SOURCE FRAME RUNS ITERATIONS [VARIANTS_JSON] [--out F]
-    python scripts/null_hypothesis.py gains SOURCE FRAME RUNS ITERATIONS [--out F]
+    python docs/results/null/null_hypothesis.py runs  SOURCE FRAME RUNS ITERATIONS [VARIANTS_JSON] [--out F]
+    python docs/results/null/null_hypothesis.py gains SOURCE FRAME RUNS ITERATIONS [--out F]
 
 SOURCE is ``noise`` (every word sounds the same: SyntheticSource(separation=0)), ``speech``
 (the shipped database, or ``--speech-dir DIR``) or ``one-word`` (recorded takes of one word,

@@ -1,9 +1,9 @@
 """Checks behind docs/results/active (issue 10), from the repository root with OMP_NUM_THREADS=1:
 
-    python scripts/active_checks.py experiment NAME OUT   # parlance experiment NAME --runs 20 --out OUT, plus runs.csv
-    python scripts/active_checks.py bounds                # the geometric floor on answers to q(xi*) > 0.9
-    python scripts/active_checks.py wrong [FILE.json]     # any run confidently wrong after step 10?
-    python scripts/active_checks.py compare CASE RUNS [FILE.json] [VARIANT ...]
+    python docs/results/active/active_checks.py experiment NAME OUT   # parlance experiment NAME --runs 20 --out OUT, plus runs.csv
+    python docs/results/active/active_checks.py bounds                # the geometric floor on answers to q(xi*) > 0.9
+    python docs/results/active/active_checks.py wrong [FILE.json]     # any run confidently wrong after step 10?
+    python docs/results/active/active_checks.py compare CASE RUNS [FILE.json] [VARIANT ...]
                                                           # strategy variants on the runner's seeds
 
 ``wrong`` reruns the ε-greedy and uncertainty runs of ``active`` and every run of

@@ -1,6 +1,6 @@
 """Measure front-end candidates for issue 12 on the development set and the espeak database.
 
-    python scripts/explore_frontend.py [--out docs/speech/candidates.txt]
+    python docs/speech/explore_frontend.py [--out docs/speech/candidates.txt]
 
 A prototype of speech/features.py with every candidate as a switch (mel band, cepstral mean or
 mean-and-variance normalisation, deltas, base words in several espeak-ng voices reduced by mean
@@ -24,9 +24,8 @@ import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-sys.path.insert(0, str(ROOT))
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))  # the build tools (make_dev_set, ...)
 import librosa  # noqa: E402
 import scipy.fft  # noqa: E402
 from numba import njit  # noqa: E402

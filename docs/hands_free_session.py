@@ -6,7 +6,7 @@ listens by itself after each move. After
 one click (hands-free on) there is no key or mouse input. Prints one line per answer (step,
 word, the step count the page showed, the robot's belief in the goal) and a summary:
 
-    .venv/bin/python scripts/hands_free_session.py [--answers 80] [--goal 100] [--seeds 1 2]
+    .venv/bin/python docs/hands_free_session.py [--answers 80] [--goal 100] [--seeds 1 2]
                                                    [--json FILE]
 
 Each session (one per seed) stops once the robot's belief in the taught goal passes 0.9 (after
@@ -23,7 +23,6 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 import httpx  # noqa: E402
 

@@ -1,7 +1,7 @@
 """Measure per-recording transforms of the signal (issue 12): how each recording's 20 log DTW
 distances are normalised before the classifier sees them.
 
-    python scripts/explore_signal_transforms.py [--devset DIR] [--seeds 5] [--out FILE]
+    python docs/speech/explore_signal_transforms.py [--devset DIR] [--seeds 5] [--out FILE]
 
 The signals are made once per speaker with the default front-end (log distances as they are,
 speech/frontend.py); each transform is then scored as `parlance speech check` scores (per-word
@@ -18,9 +18,8 @@ import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-sys.path.insert(0, str(ROOT))
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))  # the build tools (make_dev_set, ...)
 from make_dev_set import default_out  # noqa: E402
 from parlance.speech.check import separability, speaker_dirs, within_between  # noqa: E402
 from parlance.speech.database import SpeechDatabase, shipped_database_dir  # noqa: E402

@@ -1,4 +1,4 @@
-"""scripts/active_bounds.py: the ideal world-free questioner of docs/results/active/bounds.txt
+"""docs/results/active/active_bounds.py: the ideal world-free questioner of docs/results/active/bounds.txt
 counts right without noise and reads the learner's own likelihoods."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pathlib
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-spec = importlib.util.spec_from_file_location("active_bounds", ROOT / "scripts" / "active_bounds.py")
+spec = importlib.util.spec_from_file_location("active_bounds", ROOT / "docs" / "results" / "active" / "active_bounds.py")
 bounds = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(bounds)
 

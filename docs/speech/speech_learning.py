@@ -1,6 +1,6 @@
 """How many answers the learner needs with each front-end, per speaker of the development set.
 
-    python scripts/speech_learning.py [--frame guidance] [--words-per-meaning 1] [--runs 8]
+    python docs/speech/speech_learning.py [--frame guidance] [--words-per-meaning 1] [--runs 8]
                                       [--iterations 150] [--speakers A,B] [--out FILE]
 
 For each speaker (and the shipped espeak database) and each front-end setting (default,
@@ -20,9 +20,8 @@ import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "scripts"))
-sys.path.insert(0, str(ROOT))
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))  # the build tools (make_dev_set, ...)
 from make_dev_set import default_out  # noqa: E402
 
 
@@ -50,7 +49,7 @@ def main() -> int:
 
     config = RunConfig(LearnerConfig(frame=args.frame), iterations=args.iterations,
                        words_per_meaning=args.words_per_meaning)
-    results = {"command": " ".join(["python", "scripts/speech_learning.py", *sys.argv[1:]]),
+    results = {"command": " ".join(["python", "docs/speech/speech_learning.py", *sys.argv[1:]]),
                "frame": args.frame, "words_per_meaning": args.words_per_meaning, "runs": args.runs, "iterations": args.iterations, "speakers": {}}
     settings = args.settings.split(",")
     print(f"{'speaker':12s} " + " ".join(f"{s + ': median to q>0.9 (reached)':>36s}" for s in settings))

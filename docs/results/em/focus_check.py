@@ -1,6 +1,6 @@
 """Focused EM against full EM on the same closed-loop sessions (docs/design.md, "Speed").
 
-    python scripts/focus_check.py WORDS RUNS [FRAME]
+    python docs/results/em/focus_check.py WORDS RUNS [FRAME]
 
 Run r (seeded by (1, r)) is taught by the default learner (focused EM) with the shipped speech
 database, WORDS words per meaning, 150 steps; a full-EM posterior (``focus=None``) scores the

@@ -1,8 +1,8 @@
 """How few answers could any robot need? Bounds behind docs/design.md ("Active teaching"), issue 10.
 From the repository root, with OMP_NUM_THREADS=1:
 
-    python scripts/active_bounds.py ideal [TRIALS] [SEED]   # docs/results/active/bounds.txt, bounds.json
-    python scripts/active_bounds.py no-null [RUNS] [FILE]   # docs/results/active/bounds-no-null.json
+    python docs/results/active/active_bounds.py ideal [TRIALS] [SEED]   # docs/results/active/bounds.txt, bounds.json
+    python docs/results/active/active_bounds.py no-null [RUNS] [FILE]   # docs/results/active/bounds-no-null.json
 
 ``ideal``: a questioner free of the world. Each answer may split the 624 task hypotheses in any
 way it likes (not only "is action a optimal in state s", which is all the world offers): it gives
@@ -32,7 +32,7 @@ import numpy as np
 N_TASKS = 624
 LEVEL = 0.9
 CAP = 200          # answers after which a trial counts as never
-OUT = Path(__file__).resolve().parents[1] / "docs" / "results" / "active"
+OUT = Path(__file__).resolve().parents[3] / "docs" / "results" / "active"
 
 
 # -- the learner's likelihood of an answer under each code ---------------------------------------
@@ -171,7 +171,7 @@ def best(results: dict[str, list[int]], case: str) -> str:
 
 def table(results: dict[str, list[int]], noiseless: dict[str, list[int]], trials: int, seed: int) -> str:
     rows = [f"Ideal world-free questioner: answers until q(truth) > {LEVEL}, {trials} trials, seed {seed}",
-            "(python scripts/active_bounds.py ideal; per-trial counts in bounds.json).",
+            "(python docs/results/active/active_bounds.py ideal; per-trial counts in bounds.json).",
             "Each answer may split the 624 hypotheses in any way; truthful teacher; the learner's likelihoods.",
             "", "| case | target | likelihood of the answer: agreeing / contradicted | best split "
             "| ideal median (p10–p90) | measured uncertainty / ε-greedy (20 runs) | oracle (40 runs) |",
@@ -288,5 +288,5 @@ if __name__ == "__main__":
     command, *rest = sys.argv[1:] or ["ideal"]
     commands = {"ideal": ideal, "no-null": no_null}
     if command not in commands or len(rest) > 2:
-        sys.exit("usage: python scripts/active_bounds.py ideal [TRIALS] [SEED] | no-null [RUNS] [FILE.json]")
+        sys.exit("usage: python docs/results/active/active_bounds.py ideal [TRIALS] [SEED] | no-null [RUNS] [FILE.json]")
     sys.exit(commands[command](*rest))

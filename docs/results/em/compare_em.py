@@ -1,6 +1,6 @@
 """Compare learner variants (EM start and cap, the null) on the experiments' hardest Gaussian cases.
 
-    python scripts/compare_em.py [--runs 10] [--jobs 2] [--mode replay|closed] [--cases fig6,...]
+    python docs/results/em/compare_em.py [--runs 10] [--jobs 2] [--mode replay|closed] [--cases fig6,...]
                                  [--variants "name;name"] [--out FILE.json]
 
 Two modes, both on the experiment runner's own runs r (same start, goal, words and randomness
