@@ -75,7 +75,7 @@ def test_a_take_just_under_the_limit_is_quoted_rounded_down_so_the_message_agree
 ):
     from parlance.speech import decode
 
-    monkeypatch.setattr(speech.decode.endpoint, "speech_seconds", lambda samples: measured)
+    monkeypatch.setattr(decode.endpoint, "speech_seconds", lambda samples: measured)
     with pytest.raises(AudioError) as info:
         prepare(tone(0.5), SAMPLE_RATE)
     assert f"only {quoted} s of speech" in str(info.value)

@@ -96,7 +96,7 @@ def run_case(case: str, runs: int, first: int, seed: int, floor: float | None = 
     if floor is not None:
         from parlance.learner.models import gaussian
 
-        learner.models.gaussian.FLOOR, commit = floor, f"{commit} floor={floor:g}"
+        gaussian.FLOOR, commit = floor, f"{commit} floor={floor:g}"
     path = OUT / f"{case}.csv"
     done = {int(r["run"]) for r in _read(path) if r["commit"] == commit} if path.exists() else set()
     if done & set(range(first, first + runs)):
