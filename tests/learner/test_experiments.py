@@ -10,11 +10,11 @@ import csv
 import numpy as np
 import pytest
 
-from learner.experiments import cli
-from learner.experiments.report import CURVE_COLUMNS, TABLE_COLUMNS, first_above, mean_sem, median_first_above
-from learner.experiments.runner import run_experiment
-from learner.experiments.specs import EXPERIMENTS, NAMES, get_experiment
-from learner.teacher import SyntheticSource
+from parlance.learner.experiments import cli
+from parlance.learner.experiments.report import CURVE_COLUMNS, TABLE_COLUMNS, first_above, mean_sem, median_first_above
+from parlance.learner.experiments.runner import run_experiment
+from parlance.learner.experiments.specs import EXPERIMENTS, NAMES, get_experiment
+from parlance.learner.teacher import SyntheticSource
 
 
 def _parse(argv):
