@@ -83,7 +83,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 ref = ReferencePosterior(optimal, FEEDBACK, **options)
                 ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
                 if ref._warm:
-                    ref.weights = [fast._weights.view[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
+                    ref.weights = [fast.em_weights()[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
                                    for k in range(len(optimal))]
                 if options["score"] == "prequential":
                     ref._scored = done - 1

@@ -36,8 +36,14 @@ class ReferencePosterior:
 
     def add_step(self, state, action, next_state, signal=None, button=None) -> None:
         self.steps.append((state, action, next_state, signal, button))
-        if self.em == "full" and signal is not None and self._warm:
-            self.log_likelihood()  # EM is warm-started at every step, as in the fast path
+        if self._warm and any(st[3] is not None for st in self.steps):
+            # EM is warm-started at every step, as in the fast path: each step's EM starts
+            # from the weights the previous step's ended with, and a query starts from them too.
+            self.weights = self._scores()[1]
+
+    def log_likelihood(self) -> np.ndarray:
+        """log L_k for every hypothesis, each refitted from scratch on all the steps."""
+        return self._scores()[0]
 
     def _z(self, k: int) -> np.ndarray:
         table = self.frame.code_table(self.alpha)
@@ -48,12 +54,14 @@ class ReferencePosterior:
                 z[i] *= known_signal_likelihood(self.frame, button, self.button_error)
         return z
 
-    def log_likelihood(self) -> np.ndarray:
-        """log L_k for every hypothesis, each refitted from scratch on all the steps."""
+    def _scores(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """log L_k of every hypothesis and the EM weights each ended with (the warm start of
+        the next step); the prequential running sums advance over the signals not yet scored."""
         words = [i for i, st in enumerate(self.steps) if st[3] is not None]
         other = [i for i in range(len(self.steps)) if i not in set(words)]
         X = np.array([self.steps[i][3] for i in words], dtype=float)
         out = np.empty(self.optimal.shape[0])
+        weights = list(self.weights)
         for k in range(self.optimal.shape[0]):
             z = self._z(k)
             total = float(np.log(z[other].sum(axis=1)).sum())
@@ -61,8 +69,8 @@ class ReferencePosterior:
                 init = None
                 if self._warm:
                     init = np.vstack([self.weights[k], normalise(z[words[len(self.weights[k]):]])])
-                _, self.weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
-                                                max_iter=self.max_iter, init=init, start=self.start)
+                _, weights[k], ev = fit_em(self._model(), X, z[words], em=self.em, tol=self.tol,
+                                           max_iter=self.max_iter, init=init, start=self.start)
                 total += ev
             elif words:  # prequential: each new signal scored by the one-step model of those before it
                 for t in range(self._scored, len(words)):
@@ -76,7 +84,7 @@ class ReferencePosterior:
         if self.null and words and self.score == "batch":
             out -= null_penalty(self.classifier, len(self.frame.meanings), X.shape[1], len(words),
                                 self.model_params.get("tied", True))
-        return out
+        return out, weights
 
     def null_log_likelihood(self) -> np.ndarray:
         """log L(xi_k, the words mean nothing): every step's known evidence under xi_k, and one

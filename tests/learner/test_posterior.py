@@ -264,3 +264,29 @@ def test_focused_em_s_belief_is_a_function_of_the_steps_alone(optimal, long_hist
         replay.add_step(*step)
     np.testing.assert_allclose(replay.posterior(), live.posterior(), rtol=0, atol=1e-12)
     np.testing.assert_allclose(replay.log_likelihood(), live.log_likelihood(), rtol=1e-12)
+
+
+def _ask_everything(tp):
+    tp.log_likelihood(), tp.null_log_likelihood(), tp.posterior(), tp.null_probability()
+    tp.meaning_probabilities(), tp.meaning_agreement(0), tp.em_weights(), tp.em_iterations_
+    tp.hypothesis_fit(5)
+
+
+@pytest.mark.parametrize("options", [dict(), dict(warm_start=True), dict(em="none"),
+                                     dict(start="unambiguous", warm_start=True)],
+                         ids=["default", "warm", "one-step", "warm-unambiguous"])
+def test_asking_between_steps_changes_nothing_the_later_steps_give(optimal, options):
+    """A query is a function of the steps: a session asked everything after every step (button
+    steps included, where warm-started EM used to run again from its own output) ends with the
+    scores, belief and weights of one never asked, to the last bit."""
+    steps = _random_steps(np.random.default_rng(12), FEEDBACK, 16, p_signal=0.7)
+    asked, silent = TaskPosterior(optimal, FEEDBACK, **options), TaskPosterior(optimal, FEEDBACK, **options)
+    for step in steps:
+        asked.add_step(*step)
+        _ask_everything(asked)
+        _ask_everything(asked)
+        silent.add_step(*step)
+    assert np.array_equal(asked.log_likelihood(), silent.log_likelihood())
+    assert np.array_equal(asked.null_log_likelihood(), silent.null_log_likelihood())
+    assert np.array_equal(asked.em_weights(), silent.em_weights())
+    assert np.array_equal(asked.meaning_probabilities(), silent.meaning_probabilities())

@@ -1,0 +1,99 @@
+"""The plug-in EM score (``score="batch"``, the paper's): each class's theta_k is fitted on all
+the learnt signals by EM (Algorithm 1, Eq. 3 and 4), and the same signals score it,
+
+    log L_k = sum_i log sum_j p(n_i | j, theta_k) z_ij^k + log p(theta_k)     (Eq. 2, 5, 6)
+
+EM runs each step from theta^0 (``start``: fitted on z as Algorithm 2 says, or on the steps
+whose z names one meaning) and stops when no score changes by more than ``tol``, or after
+``max_iter`` iterations; ``em="none"`` is the paper's one step (theta fitted once from z).
+``warm`` also tries, for the Gaussian, the weights each class ended the previous step with and
+keeps the better start. The engines (:mod:`learner.engines`) do the work for all classes at
+once; long sessions focus EM on the classes near the best (:mod:`.refresh`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from learner.engines import discriminative, gaussian
+from learner.models import gaussian_prior, make_model
+from learner.posterior.refresh import FocusedEM
+from learner.posterior.statistics import RunningStatistics
+
+
+@dataclass
+class EMScores:
+    """One update's plug-in scores per class (C,): ``scores`` (without the steps whose signal
+    is not learnt, and without the null's penalty), the null's score of the learnt signals,
+    p(meaning | signal) under each class's final model and the weights it was fitted on
+    (both (C, M, n)), EM's active classes per iteration and the discriminative fits."""
+
+    scores: np.ndarray
+    null: float
+    meanings: np.ndarray
+    weights: np.ndarray
+    em_iterations: list[int]
+    fits: int | None = None
+
+
+class PluginEM:
+    """Configured once per posterior; :meth:`scores` is a function of the steps it is given
+    (and of the refresh cache, itself a function of the steps)."""
+
+    def __init__(self, classifier: str, em: str, model_params: dict, fixed, *, tol: float,
+                 max_iter: int, start: str, warm: bool, null: bool, focus: float | None,
+                 tied: bool, kappa: float, nu: float, n_meanings: int):
+        self.classifier, self.em, self.model_params, self.fixed = classifier, em, model_params, fixed
+        self.tol, self.max_iter, self.start, self.warm, self.null = tol, max_iter, start, warm, null
+        self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
+        self.focused = None if focus is None else FocusedEM(focus, tied)
+
+    def take(self, parent: np.ndarray) -> None:
+        if self.focused is not None:
+            self.focused.take(parent)
+
+    def new_model(self):
+        return make_model(self.classifier, **self.model_params)
+
+    def scores(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
+               log_other: np.ndarray, stats: RunningStatistics | None) -> EMScores:
+        """``X`` the learnt signals (n, D), ``log_z`` (C, M, n), ``weights`` (C, M, n) a copy of
+        the weights EM may start from (the previous step's, with ``warm``; overwritten),
+        ``log_other`` the classes' other evidence (which decides where EM focuses)."""
+        if self.classifier != "gaussian":
+            scores, meanings, fits = discriminative.em_scores(
+                self.new_model(), X, self.fixed, log_z, weights, em=self.em, tol=self.tol,
+                max_iter=self.max_iter)
+            return EMScores(scores, 0.0, meanings, weights, [], fits)  # p(n | z) / p(n) = 1 without meaning
+        n = len(X)
+
+        def data_at(r: int) -> gaussian.GaussianData:
+            """The first ``r`` learnt signals (and the reused ones) with the prior they give."""
+            Xr = X[:r]
+            every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
+            prior_mean, prior_cov = gaussian_prior(every)
+            fixed = None if self.fixed is None else (self.fixed[0] - origin, self.fixed[1])
+            return gaussian.GaussianData(Xr - origin, fixed, prior_mean - origin, prior_cov,
+                                         self.kappa, self.nu, self.n_meanings)
+
+        def em(data, log_z_, weights_):
+            return gaussian.em_scores(data, log_z_, weights_, tied=self.tied, start=self.start,
+                                      warm=self.warm, tol=self.tol, max_iter=self.max_iter)
+
+        data = data_at(n)
+        null = gaussian.null_score(data) if self.null else 0.0
+        if self.em == "none":
+            every = X if self.fixed is None else np.vstack([self.fixed[0], X])
+            mu, cov = stats.params(*gaussian_prior(every))
+            scores, meanings = gaussian.one_step_scores(data, log_z, mu, cov, self.tied)
+            return EMScores(scores, null, meanings, weights, [])
+        if self.focused is not None and self.focused.due(n):
+            scores, meanings, weights, iterations = self.focused.scores(data, data_at, log_z, weights,
+                                                                        log_other, em)
+            return EMScores(scores, null, meanings, weights, iterations)
+        scores, meanings, iterations, params = em(data, log_z, weights)
+        if self.focused is not None:
+            self.focused.store(n, params, scores, meanings)
+        return EMScores(scores, null, meanings, weights, iterations)

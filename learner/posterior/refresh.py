@@ -1,0 +1,97 @@
+"""Focused EM: the refresh schedule that keeps a long session's step cheap.
+
+Full EM over every class costs O(c M n D) a step, so it grows with the history. Once the
+classes have separated nearly all of them sit far below the best. So every class runs full
+EM at every step up to FOCUS_FROM learnt signals, and then only at *refreshes*
+(:func:`refresh_point`); between refreshes each class keeps the parameters of the last refresh
+and adds the later signals' evidence under them, a lower bound of its EM score, and only the
+classes near the best run full EM (:meth:`FocusedEM.scores`). The refreshes happen at fixed
+step counts, so the scores are a function of the steps alone: a replay gives the same belief.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from learner.engines import gaussian
+
+FOCUS_NATS = 30.0   # full EM only for the classes within this of the best (a mass ratio of 1e-13)
+FOCUS_FROM = 50     # learnt signals before which every class runs full EM at every step
+
+
+def refresh_point(n: int) -> int:
+    """The latest step count <= n at which every class runs full EM (focused EM, below): every
+    step up to FOCUS_FROM, then at gaps of an eighth of the history (at least 25), so that the
+    cost of the refreshes, spread over the steps between them, does not grow with the history."""
+    if n < FOCUS_FROM:
+        return n
+    r = FOCUS_FROM
+    while True:
+        nxt = r + max(25, r // 8)
+        if nxt > n:
+            return r
+        r = nxt
+
+
+def near_best(total: np.ndarray, nats: float) -> np.ndarray:
+    return total >= total[np.isfinite(total)].max() - nats
+
+
+class FocusedEM:
+    """The last refresh's full EM (a cache of a function of the steps, reindexed when the
+    classes split) and the focused scores between refreshes."""
+
+    def __init__(self, focus: float, tied: bool):
+        self.focus, self.tied = focus, tied
+        self._refreshed = None   # (n, params, scores, meanings) of the last full EM at a refresh
+
+    def take(self, parent: np.ndarray) -> None:
+        if self._refreshed is not None:
+            n, params, scores, meanings = self._refreshed
+            self._refreshed = (n, tuple(p[parent] for p in params), scores[parent], meanings[parent])
+
+    def due(self, n: int) -> bool:
+        """Whether ``n`` learnt signals are past a refresh, so that focus applies."""
+        return refresh_point(n) < n
+
+    def store(self, n: int, params: tuple, scores: np.ndarray, meanings: np.ndarray) -> None:
+        """Full EM ran on all ``n`` signals: at a refresh point, that is the refresh."""
+        if n >= FOCUS_FROM:
+            self._refreshed = (n, params, scores.copy(), meanings.copy())
+
+    def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
+               log_other: np.ndarray, em) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+        """Full EM for the classes that matter, a lower bound for the others: the scores, the
+        p(meaning | signal) and the weights of every class, and EM's active classes per iteration.
+
+        Every class keeps the parameters of the last refresh (every class's full EM at
+        :func:`refresh_point`) and adds the later signals' evidence under them; that is a lower
+        bound of its EM score. The classes whose bound is within ``focus`` nats of the best
+        then run full EM on every signal, as without focus; the others, whose mass is below
+        e^-focus of the best's, keep the bound. A long session's step then costs EM for a few
+        classes, not for all. The refresh is recomputed (``data_at(r)``: the first r signals) if
+        the steps were added without scoring, so a replay gives the same belief.
+
+        The bound can be loose: EM from theta^0 on all the signals may find a better optimum than
+        the refresh's parameters (with 6 words per meaning q moved by 5e-3). So the classes that
+        were within twice ``focus`` of the best at the refresh run full EM too, whatever their
+        bound says now (a class 33 nats below at the refresh came within 8 of the best 21
+        signals later while its bound fell to 159 below).
+        """
+        r = refresh_point(log_z.shape[2])
+        if self._refreshed is None or self._refreshed[0] != r:
+            scores_r, meanings_r, _, params_r = em(data_at(r), log_z[:, :, :r], weights[:, :, :r].copy())
+            self._refreshed = (r, params_r, scores_r, meanings_r)
+        _, params_r, scores_r, meanings_r = self._refreshed
+        window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
+                                       data.nu, data.n_meanings)
+        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
+        scores = scores_r + added
+        meanings = np.concatenate([meanings_r, meanings_w], axis=2)
+        focus = np.flatnonzero(near_best(log_other + scores, self.focus)
+                               | near_best(log_other + scores_r, 2 * self.focus))
+        w_focus = weights[focus]
+        scores[focus], meanings[focus], iterations, _ = em(data, log_z[focus], w_focus)
+        weights = meanings.copy()
+        weights[focus] = w_focus
+        return scores, meanings, weights, iterations
