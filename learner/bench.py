@@ -9,12 +9,12 @@ import time
 
 import numpy as np
 
-from learner import active
-from learner.agent import Learner, LearnerConfig
-from learner.frames import FEEDBACK
-from learner.posterior import TaskPosterior, refresh_point
-from learner.reference import ReferencePosterior
-from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+from parlance.learner import active
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK
+from parlance.learner.posterior import TaskPosterior, refresh_point
+from parlance.learner.reference import ReferencePosterior
+from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
 VARIANTS = {
     "gaussian-onestep": dict(em="none", score="batch"),

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import logsumexp
 
-from learner.em import fit_em, normalise
-from learner.frames import Frame, known_signal_likelihood
-from learner.models import make_model
-from learner.posterior import null_penalty
+from parlance.learner.em import fit_em, normalise
+from parlance.learner.frames import Frame, known_signal_likelihood
+from parlance.learner.models import make_model
+from parlance.learner.posterior import null_penalty
 
 
 class ReferencePosterior:

@@ -23,9 +23,9 @@ One concept a file:
 must agree with.
 """
 
-from learner.posterior.null import extra_parameters, null_penalty
-from learner.posterior.refresh import FOCUS_FROM, FOCUS_NATS, refresh_point
-from learner.posterior.task_posterior import EM_OPTIONS, SCORES, TaskPosterior
+from parlance.learner.posterior.null import extra_parameters, null_penalty
+from parlance.learner.posterior.refresh import FOCUS_FROM, FOCUS_NATS, refresh_point
+from parlance.learner.posterior.task_posterior import EM_OPTIONS, SCORES, TaskPosterior
 
 __all__ = ["TaskPosterior", "SCORES", "EM_OPTIONS", "FOCUS_NATS", "FOCUS_FROM", "refresh_point",
            "null_penalty", "extra_parameters"]

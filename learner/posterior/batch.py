@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learner.engines import discriminative, gaussian
-from learner.models import gaussian_prior, make_model
-from learner.posterior.refresh import FocusedEM
-from learner.posterior.statistics import RunningStatistics
+from parlance.learner.engines import discriminative, gaussian
+from parlance.learner.models import gaussian_prior, make_model
+from parlance.learner.posterior.refresh import FocusedEM
+from parlance.learner.posterior.statistics import RunningStatistics
 
 
 @dataclass

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner import linalg
-from learner.engines.common import logsumexp_meanings
-from learner.models import gaussian_prior
-from learner.posterior.statistics import RunningStatistics
+from parlance.learner import linalg
+from parlance.learner.engines.common import logsumexp_meanings
+from parlance.learner.models import gaussian_prior
+from parlance.learner.posterior.statistics import RunningStatistics
 
 
 class PrequentialScore:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.engines import gaussian
+from parlance.learner.engines import gaussian
 
 FOCUS_NATS = 30.0   # full EM only for the classes within this of the best (a mass ratio of 1e-13)
 FOCUS_FROM = 50     # learnt signals before which every class runs full EM at every step

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.models import gaussian_params
+from parlance.learner.models import gaussian_params
 
 
 class RunningStatistics:

@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.em import e_step, fit_em, normalise
-from learner.engines import gaussian
-from learner.frames import Frame, known_signal_likelihood
-from learner.models import GaussianModel, make_model
-from learner.posterior import null as null_hypothesis
-from learner.posterior.batch import EMScores, PluginEM
-from learner.posterior.classes import Classes, Columns
-from learner.posterior.prequential import PrequentialScore
-from learner.posterior.refresh import FOCUS_NATS
-from learner.posterior.statistics import RunningStatistics
+from parlance.learner.em import e_step, fit_em, normalise
+from parlance.learner.engines import gaussian
+from parlance.learner.frames import Frame, known_signal_likelihood
+from parlance.learner.models import GaussianModel, make_model
+from parlance.learner.posterior import null as null_hypothesis
+from parlance.learner.posterior.batch import EMScores, PluginEM
+from parlance.learner.posterior.classes import Classes, Columns
+from parlance.learner.posterior.prequential import PrequentialScore
+from parlance.learner.posterior.refresh import FOCUS_NATS
+from parlance.learner.posterior.statistics import RunningStatistics
 
 SCORES = ("batch", "prequential")
 EM_OPTIONS = ("full", "none")

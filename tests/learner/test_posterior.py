@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from learner.frames import FEEDBACK, GUIDANCE
-from learner.planning import optimal_actions
-from learner.posterior import TaskPosterior
-from learner.reference import ReferencePosterior
+from parlance.learner.frames import FEEDBACK, GUIDANCE
+from parlance.learner.planning import optimal_actions
+from parlance.learner.posterior import TaskPosterior
+from parlance.learner.reference import ReferencePosterior
 
 
 @pytest.fixture(scope="module")
@@ -15,7 +15,7 @@ def optimal():
 
 
 def _random_steps(rng, frame, n, p_signal=0.8, p_button=0.25):
-    from learner.world import default_world
+    from parlance.learner.world import default_world
 
     world = default_world()
     s, steps = int(rng.integers(624)), []
@@ -97,8 +97,8 @@ def test_adapted_reuse_gives_plain_em_on_the_old_and_new_signals(optimal, em):
     """With ``fixed`` data (a reused session's labelled signals) every hypothesis's model is fitted
     on them too but scores only the new signals: Algorithm 1 with ``n_fixed``, hypothesis by
     hypothesis."""
-    from learner.em import fit_em
-    from learner.models import GaussianModel
+    from parlance.learner.em import fit_em
+    from parlance.learner.models import GaussianModel
 
     rng = np.random.default_rng(11)
     Xf = rng.normal(size=(8, 20)) + 2.5 * (np.arange(8) % 2)[:, None]
@@ -226,7 +226,7 @@ def test_asking_for_the_belief_does_not_move_it(optimal):
 @pytest.fixture(scope="module")
 def long_history():
     """A 110-step feedback session whose words the robot learns (the bench's history)."""
-    from learner.bench import teaching_history
+    from parlance.learner.bench import teaching_history
 
     return teaching_history(110, seed=3)[0]
 
@@ -234,7 +234,7 @@ def long_history():
 def test_focused_em_gives_full_em_s_belief_on_a_long_session(optimal, long_history):
     """After FOCUS_FROM signals only the classes near the best run full EM; the others keep a
     lower bound. The belief must be full EM's: the excluded classes hold almost no mass."""
-    from learner.posterior import FOCUS_FROM
+    from parlance.learner.posterior import FOCUS_FROM
 
     focused = TaskPosterior(optimal, FEEDBACK, start="unambiguous")
     plain = TaskPosterior(optimal, FEEDBACK, start="unambiguous", focus=None)
