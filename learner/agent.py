@@ -3,11 +3,12 @@ choice of the next action. This is what the server and the simulations talk to."
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from parlance.learner.frames import Frame, get_frame
+from parlance.learner.frame_posterior import FramePosterior, button_frame
+from parlance.learner.frames import FRAMES, Frame, get_frame
 from parlance.learner.planning import optimal_actions
 from parlance.learner.posterior import TaskPosterior
 from parlance.learner.reuse import ReusedModel
@@ -15,9 +16,13 @@ from parlance.learner.selection import get_strategy
 from parlance.learner.world import default_world
 
 
+AUTO = "auto"          # LearnerConfig.frame: the learner infers the frame with the task
+FRAME_SETTLED = 0.99   # q(frame) from which the robot reads the teacher in that frame only (issue 24)
+
+
 @dataclass(frozen=True)
 class LearnerConfig:
-    frame: str = "feedback"            # "feedback" | "guidance"
+    frame: str = "feedback"            # "feedback" | "guidance" | "auto" (inferred: learner.frame_posterior)
     classifier: str = "gaussian"       # "gaussian" | "svm" | "logreg"
     em: str = "full"                   # "full" | "none" (the paper's one step)
     score: str = "batch"               # "batch" (the paper's) | "prequential"
@@ -44,10 +49,14 @@ class Learner:
 
     def __init__(self, config: LearnerConfig = LearnerConfig(), reused: ReusedModel | None = None):
         self.config = config
-        self.frame: Frame = get_frame(config.frame)
         self.world = default_world()
         self.optimal = optimal_actions(self.world)
         self._strategy = get_strategy(config.action_selection)
+        if config.frame == AUTO:
+            if reused is not None:  # a saved word model carries its frame: that one is known
+                config = replace(config, frame=reused.frame)
+        else:
+            get_frame(config.frame)  # fail early on an unknown name
         if reused is not None and reused.frame != config.frame:
             raise ValueError(f"a model learnt in the {reused.frame} frame cannot be reused in the {config.frame} frame")
         self.reused = reused
@@ -57,11 +66,35 @@ class Learner:
                 fixed = (reused.signals, reused.weights)
             else:
                 known = reused
-        self.posterior_ = TaskPosterior(
-            self.optimal, self.frame, classifier=config.classifier, em=config.em,
-            score=config.score, alpha=config.alpha, button_error=config.button_error,
-            known=known, fixed=fixed, null=config.null, null_prior=config.null_prior, start=config.em_start,
-            max_iter=config.em_max_iter, tol=config.em_tol, warm_start=config.em_warm_start)
+        options = dict(
+            classifier=config.classifier, em=config.em, score=config.score, alpha=config.alpha,
+            button_error=config.button_error, null=config.null, null_prior=config.null_prior,
+            start=config.em_start, max_iter=config.em_max_iter, tol=config.em_tol,
+            warm_start=config.em_warm_start)
+        self.frames: FramePosterior | None = None  # with the frame inferred: every frame's belief
+        if config.frame == AUTO:
+            self.frames = FramePosterior(self.optimal, FRAMES, **options)
+            self.posterior_ = self.frames.frame_posterior()
+        else:
+            self.posterior_ = TaskPosterior(self.optimal, get_frame(config.frame), known=known,
+                                            fixed=fixed, **options)
+
+    @property
+    def frame(self) -> Frame:
+        """The frame the robot reads the teacher in: the known one, or the most likely one."""
+        return self.posterior_.frame
+
+    def frame_probabilities(self) -> dict[str, float]:
+        """q(frame): how the robot thinks the teacher teaches (1 for a known frame)."""
+        if self.frames is None:
+            return {self.posterior_.frame.name: 1.0}
+        return self.frames.frame_probabilities()
+
+    def settled_frame(self) -> str | None:
+        """The frame once known or believed above FRAME_SETTLED; None while it is open (the
+        page then asks for either way of teaching)."""
+        name, q = max(self.frame_probabilities().items(), key=lambda item: item[1])
+        return name if q >= FRAME_SETTLED else None
 
     @property
     def n_steps(self) -> int:
@@ -77,35 +110,47 @@ class Learner:
             raise ValueError("that action does not lead from that state to that next state")
         if signal is None and button is None:
             raise ValueError("a step needs a signal, a button, or both")
-        b = self.frame.meaning_index(button) if button is not None else None
+        if self.frames is not None:  # a button's name: its frame tells itself (Eq. 6)
+            if button is not None:
+                button_frame(button)  # an unknown name is refused here, before anything changes
+            b = button
+        else:
+            b = self.frame.meaning_index(button) if button is not None else None
         if signal is not None:
             signal = np.asarray(signal, dtype=float)
             if signal.ndim != 1 or not np.all(np.isfinite(signal)):
                 raise ValueError("a signal must be a vector of finite numbers")
-        self.posterior_.add_step(
+        belief = self.frames if self.frames is not None else self.posterior_
+        belief.add_step(
             state, action, next_state,
             signal if self.config.use_words else None,
             b if self.config.use_buttons else None)
+        if self.frames is not None:
+            self.posterior_ = self.frames.frame_posterior()
 
     def posterior(self) -> np.ndarray:
-        return self.posterior_.posterior()
+        """q(task): with the frame inferred, summed over frames."""
+        return (self.frames or self.posterior_).posterior()
 
     def unknown_probability(self) -> float:
         """The belief's mass on "the signals carry no meaning" ("I can't tell yet"); the tasks'
         masses (:meth:`posterior`) sum to 1 whatever it is. 0 before the first learnt signal."""
-        return self.posterior_.null_probability()
+        return (self.frames or self.posterior_).null_probability()
 
     def best_goal(self) -> int:
         return int(np.argmax(self.posterior()))
 
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
+        """By the belief over tasks (frame-mixed when the frame is inferred); active teaching
+        reads the words as the most likely frame's instruction model reads them."""
         return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
                               belief=self.posterior_)
 
     def step_meanings(self, goal: int | None = None) -> np.ndarray:
         """p(meaning | step), (steps, meanings): what the robot believes each answer meant, the
         mixture over hypotheses weighted by their posterior (near uniform until it knows the
-        words); with ``goal``, under that one hypothesis."""
+        words); with ``goal``, under that one hypothesis. With the frame inferred, the meanings
+        of the most likely frame (:attr:`frame`)."""
         if self.n_steps == 0:
             return np.zeros((0, len(self.frame.meanings)))
         if goal is None:
@@ -113,7 +158,8 @@ class Learner:
         return self.posterior_.hypothesis_fit(goal)[1]
 
     def reusable_model(self, goal: int | None = None) -> ReusedModel:
-        """Freeze the instruction model of one hypothesis (default: the most likely)."""
+        """Freeze the instruction model of one hypothesis (default: the most likely), in the
+        frame it was read in (with the frame inferred, the most likely one): it carries it."""
         tp = self.posterior_
         if not tp.observed:
             raise ValueError("the teacher spoke no word in this session, so there is nothing to reuse")
@@ -124,4 +170,4 @@ class Learner:
             (tp.known.signals, tp.known.weights) if tp.known is not None else None)
         if earlier is not None:  # a chain of reuses keeps every session's words
             X, W = np.vstack([earlier[0], X]), np.vstack([earlier[1], W])
-        return ReusedModel(self.config.frame, self.config.classifier, X, W)
+        return ReusedModel(self.frame.name, self.config.classifier, X, W)

@@ -11,7 +11,8 @@ import numpy as np
 
 from parlance.learner import active
 from parlance.learner.agent import Learner, LearnerConfig
-from parlance.learner.frames import FEEDBACK
+from parlance.learner.frame_posterior import FramePosterior
+from parlance.learner.frames import FEEDBACK, FRAMES
 from parlance.learner.posterior import TaskPosterior, refresh_point
 from parlance.learner.reference import ReferencePosterior
 from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
@@ -105,6 +106,36 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                           f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
                 if name == "gaussian-em":
                     rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out))
+        rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
+                                                          if r["variant"] == "gaussian-em"}, out)
+    return rows
+
+
+def _auto_rows(steps, sizes, timed, optimal, known_ms: dict[int, float], out) -> list[dict]:
+    """Full EM with the frame inferred (:class:`learner.frame_posterior.FramePosterior`: one
+    posterior per frame) on the same history and the same steps as ``gaussian-em``, whose
+    known-frame time, measured in the same run, is the reference (issue 24: at most 2.5x)."""
+    belief = FramePosterior(optimal, FRAMES, em="full", score="batch")
+    rows, done = [], 0
+    for m in sizes:
+        while done < m:
+            belief.add_step(*steps[done])
+            done += 1
+        belief.posterior()
+        times = []
+        for _ in range(timed[m]):
+            times.append(_timed(lambda: (belief.add_step(*steps[done]), belief.posterior())))
+            done += 1
+        fast_ms = float(np.median(times))
+        row = {"variant": "gaussian-em-auto", "m": m, "fast_ms": round(fast_ms, 3),
+               "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
+               "steps_timed": len(times), "known_frame_ms": known_ms[m],
+               "ratio_to_known": round(fast_ms / known_ms[m], 2), "classes": int(belief.n_classes)}
+        rows.append(row)
+        if out is not None:
+            print(f"{'gaussian-em-auto':22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
+                  f"{row['max_ms']:7.2f} over {len(times)} steps)  x{row['ratio_to_known']:.2f} the known "
+                  f"frame (gaussian-em)  ({row['classes']} classes, both frames)", file=out, flush=True)
     return rows
 
 

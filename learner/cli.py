@@ -10,7 +10,11 @@ from dataclasses import asdict
 def register(sub, bench) -> None:
     p = sub.add_parser("simulate", help="simulated teaching sessions, printing q(goal) over iterations",
                        description="Run simulated teachers and summarise how fast the taught task is learnt.")
-    p.add_argument("--frame", choices=["feedback", "guidance"], default="feedback")
+    p.add_argument("--frame", choices=["feedback", "guidance", "auto"], default="feedback",
+                   help="the learner's frame; auto: inferred with the task (give --teacher-frame)")
+    p.add_argument("--teacher-frame", default="", metavar="FRAMES",
+                   help="how the simulated teacher teaches, if not in the learner's frame: feedback, "
+                        "guidance, or a switch such as feedback:40,guidance (40 answers, then guidance)")
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
     p.add_argument("--em", choices=["full", "none"], default="full", help="full EM or the paper's one step")
     p.add_argument("--score", choices=["batch", "prequential"], default="batch")
@@ -67,14 +71,16 @@ def _simulate(args) -> int:
                                   score=args.score, alpha=args.alpha,
                                   action_selection=args.action_selection),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
-            mistakes=args.mistakes, buttons=args.buttons)
+            mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame)
+        config.schedule  # a clear error for a bad --teacher-frame, before any run
         source = _source(args)
         results = simulate_runs(config, source, runs=args.runs, seed=args.seed, jobs=args.jobs)
     except ValueError as e:
         print(f"parlance simulate: {e}", file=sys.stderr)
         return 2
     summary = summarise(results)
-    print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
+    teacher = f" (teacher: {args.teacher_frame})" if args.teacher_frame else ""
+    print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}{teacher}, {args.classifier}, "
           f"em={args.em}, score={args.score}, source: {type(source).__name__}")
     skipped = getattr(source, "skipped", ())
     if skipped:  # unusable takes of the speech database, left out
@@ -91,6 +97,12 @@ def _simulate(args) -> int:
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
     print(f"  \"I can't tell yet\" (signals carry no meaning) at the end: "
           f"{np.mean([r.q_unknown[-1] for r in results]):.3f} on average")
+    frames = summary.get("frame")
+    if frames:
+        med = frames["first_above_0.99"]["median"]
+        print(f"  q(teacher's frame) at the end: {frames['q_end']:.3f} on average; answers until it is "
+              f"> 0.99: median {med if med is not None else f'> {args.iterations}'} "
+              f"({frames['first_above_0.99']['reached']}/{args.runs} runs got there)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
@@ -101,6 +113,8 @@ def _simulate(args) -> int:
                        "q_top": [r.q_top.tolist() for r in results],
                        "top_goal": [r.top_goal.tolist() for r in results],
                        "q_unknown": [r.q_unknown.tolist() for r in results],
+                       "q_frame": [r.q_frame.tolist() for r in results],
+                       "q_frames": [{k: v.tolist() for k, v in r.q_frames.items()} for r in results],
                        "goals": [r.goal for r in results], "starts": [r.start for r in results]},
                       f, indent=1)
     return 0

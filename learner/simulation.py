@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from parlance.learner.agent import Learner, LearnerConfig
-from parlance.learner.frames import get_frame
+from parlance.learner.agent import AUTO, Learner, LearnerConfig
+from parlance.learner.frame_teacher import ScheduledTeacher, parse_schedule, vocabulary_frame
 from parlance.learner.reuse import ReusedModel
-from parlance.learner.teacher import SimulatedTeacher, assign_words
+from parlance.learner.teacher import assign_words
 
 
 @dataclass(frozen=True)
@@ -20,6 +20,16 @@ class RunConfig:
     words_per_meaning: int = 1
     mistakes: float = 0.0      # the teacher's mistake rate
     buttons: float = 0.0       # probability the teacher presses the known button instead of speaking
+    teacher_frame: str = ""    # how the teacher teaches (learner.frame_teacher): "" the learner's frame
+
+    @property
+    def schedule(self) -> tuple[tuple[str, int | None], ...]:
+        """The teacher's frames in turn (learner.frame_teacher.parse_schedule)."""
+        spec = self.teacher_frame or self.learner.frame
+        if spec == AUTO:
+            raise ValueError("with the frame inferred (auto) the teacher's frame must be given "
+                             "(teacher_frame, --teacher-frame feedback|guidance)")
+        return parse_schedule(spec)
 
 
 @dataclass
@@ -35,6 +45,9 @@ class RunResult:
     model: ReusedModel | None  # instruction model of the final most likely hypothesis
     best_goal: int
     final_confidence: float
+    q_frames: dict[str, np.ndarray] = field(default_factory=dict)  # (iterations,) q(frame) per frame
+    q_frame: np.ndarray | None = None  # (iterations,) q of the frame the teacher used for that answer
+    taught_frames: tuple[str, ...] = ()  # (iterations,) that frame
 
     @property
     def confidently_wrong(self) -> bool:
@@ -49,14 +62,17 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     ``each_step(learner, step)`` is called after every answered step (state, action,
     next_state, signal, button): measurement scripts read the learner there."""
     learner = Learner(config.learner, reused=reused)
-    frame = get_frame(config.learner.frame)
+    schedule = config.schedule
     n = learner.world.n_states
     start = int(rng.integers(n)) if start is None else start
     goal = int(rng.integers(n)) if goal is None else goal
-    words = assign_words(frame, source.words, config.words_per_meaning, rng) if words is None else words
-    teacher = SimulatedTeacher(frame, learner.optimal[goal], words, source,
+    if words is None:
+        words = assign_words(vocabulary_frame(schedule), source.words, config.words_per_meaning, rng)
+    teacher = ScheduledTeacher(schedule, learner.optimal[goal], words, source,
                                mistakes=config.mistakes, buttons=config.buttons)
-    q_true, q_top, q_unknown = (np.empty(config.iterations) for _ in range(3))
+    q_true, q_top, q_unknown, q_frame = (np.empty(config.iterations) for _ in range(4))
+    q_frames = {name: np.empty(config.iterations) for name in learner.frame_probabilities()}
+    taught: list[str] = []
     actions, top_goal = (np.empty(config.iterations, dtype=np.int64) for _ in range(2))
     state = start
     for t in range(config.iterations):
@@ -70,12 +86,17 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
         q = learner.posterior()
         q_true[t], top_goal[t] = q[goal], int(np.argmax(q))
         q_top[t], q_unknown[t] = q[top_goal[t]], learner.unknown_probability()
+        by_frame = learner.frame_probabilities()
+        for name in q_frames:
+            q_frames[name][t] = by_frame[name]
+        taught.append(teacher.frame_at(t).name)
+        q_frame[t] = by_frame.get(taught[-1], 0.0)
         actions[t] = action
         state = next_state
     posterior = learner.posterior()
     model = learner.reusable_model() if learner.posterior_.observed else None
     return RunResult(q_true, actions, q_top, top_goal, q_unknown, start, goal, words, model,
-                     int(np.argmax(posterior)), float(posterior.max()))
+                     int(np.argmax(posterior)), float(posterior.max()), q_frames, q_frame, tuple(taught))
 
 
 def _one_run(config: RunConfig, source, seed_seq: np.random.SeedSequence) -> RunResult:
@@ -109,6 +130,8 @@ def summarise(results: list[RunResult]) -> dict:
     sem = lambda x: float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
     out = {"q_at": {c: (float(q[:, c - 1].mean()), sem(q[:, c - 1])) for c in checkpoints},
            "first_above": {}, "confidently_wrong": int(sum(r.confidently_wrong for r in results))}
+    if results and len(results[0].q_frames) > 1:
+        out["frame"] = frame_summary(results)
     for level in (0.5, 0.9):
         hits = first_above(q, level)
         median = float(np.median(hits))
@@ -117,3 +140,23 @@ def summarise(results: list[RunResult]) -> dict:
             "reached": int(np.isfinite(hits).sum()),
             "per_run": [int(h) if np.isfinite(h) else None for h in hits]}
     return out
+
+
+def frame_summary(results: list[RunResult], after: int = 10) -> dict:
+    """With the frame inferred: q(the teacher's frame) at the end and the answers until it
+    passes 0.99; runs that end with another frame above 0.9 (confidently wrong about how the
+    teacher teaches); and, after answer ``after``, the share of steps where a wrong task held
+    q >= 0.9 (issue 24's trust target)."""
+    qf = np.array([r.q_frame for r in results])
+    hits = first_above(qf, 0.99)
+    median = float(np.median(hits))
+    wrong_frame = sum(max(q[-1] for name, q in r.q_frames.items() if name != r.taught_frames[-1]) > 0.9
+                      for r in results)
+    wrong = np.array([(r.top_goal[after:] != r.goal) & (r.q_top[after:] >= 0.9) for r in results])
+    return {"q_end": float(qf[:, -1].mean()),
+            "first_above_0.99": {"median": median if np.isfinite(median) else None,
+                                 "reached": int(np.isfinite(hits).sum()),
+                                 "per_run": [int(h) if np.isfinite(h) else None for h in hits]},
+            "confidently_wrong_frame": int(wrong_frame),
+            "wrong_task_confident_share": float(wrong.mean()) if wrong.size else 0.0}
+

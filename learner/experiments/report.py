@@ -210,6 +210,7 @@ def summary_markdown(result: ExperimentResult, command: str, source_name: str, i
             f"(it. {r['iterations']}) | {format_iterations(r['first_0.5'], r['iterations'])} "
             f"({r['reached_0.5']}/{r['runs']}) | {format_iterations(r['first_0.9'], r['iterations'])} "
             f"({r['reached_0.9']}/{r['runs']}) | {r['paper'] or '–'} |")
+    lines += measure_lines(result)
     lines += ["", "## Configuration", "",
               f"- runs: {result.runs}, seed: {result.seed}; run r's start and goal states and the teacher's "
               "words are drawn from (seed, r) alone, so all curves share them run by run (paired "
@@ -228,6 +229,25 @@ def summary_markdown(result: ExperimentResult, command: str, source_name: str, i
                      f"{c.iterations} | {c.words_per_meaning} | {c.mistakes:g} | {c.buttons:g} | {learner} | "
                      f"{_cpu(result, curve.label)} |")
     return "\n".join(lines) + "\n"
+
+
+def measure_lines(result: ExperimentResult, by: int = 60, after: int = 10) -> list[str]:
+    """For curves of other measures than q(xi*) (issue 24): q(the teacher's frame) and how
+    often a wrong task was the confident top one."""
+    lines = []
+    for curve in result.experiment.curves:
+        q = result.q[curve.label]
+        if curve.measure == "frame":
+            hits = first_above(q, 0.99)
+            lines.append(f"- {curve.label}: answers until > 0.99, median "
+                         f"{format_iterations(float(np.median(hits)), q.shape[1])}; > 0.99 by answer "
+                         f"{by} in {int((hits <= by).sum())}/{len(q)} runs")
+        elif curve.measure == "wrong":
+            tail = q[:, after:] >= 0.9
+            lines.append(f"- {curve.label}: after answer {after}, a wrong task held q >= 0.9 at "
+                         f"{int(tail.sum())} of {tail.size} steps ({tail.mean():.2%}), in "
+                         f"{int(tail.any(axis=1).sum())}/{len(q)} runs")
+    return ["", "Other measures of the same runs:", "", *lines] if lines else []
 
 
 def _cpu(result: ExperimentResult, label: str) -> str:

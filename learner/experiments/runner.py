@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from parlance.learner.experiments.specs import Experiment
-from parlance.learner.frames import get_frame
+from parlance.learner.frame_teacher import vocabulary_frame
 from parlance.learner.simulation import RunConfig, RunResult, run
 from parlance.learner.teacher import assign_words
 from parlance.learner.world import default_world
@@ -56,7 +56,7 @@ def run_rng(seed: int, key: str, r: int) -> np.random.Generator:
 
 
 def run_words(config: RunConfig, source, seed: int, r: int) -> dict:
-    frame = get_frame(config.learner.frame)
+    frame = vocabulary_frame(config.schedule)  # the teacher's: a known-frame curve's words too
     rng = shared_rng(seed, r, _key(frame.name), config.words_per_meaning)
     return assign_words(frame, source.words, config.words_per_meaning, rng)
 
@@ -73,13 +73,24 @@ def curve_run(config: RunConfig, source, seed: int, r: int, *, words: dict | Non
                words=words, each_step=each_step)
 
 
+MEASURES = {"goal": lambda result: result.q_true,      # q(xi*), the paper's measure
+            "frame": lambda result: result.q_frame,    # q(the teacher's frame), issue 24
+            # q of the most likely task when it is not the taught one, else 0 (confidently wrong: >= 0.9)
+            "wrong": lambda result: np.where(result.top_goal != result.goal, result.q_top, 0.0)}
+
+
 @dataclass(frozen=True)
 class Task:
-    """One run of one curve (fig9: one run of both phases)."""
+    """One run of one curve (fig9: one run of both phases), or of several curves that read
+    different measures (:data:`MEASURES`) of the same run (one configuration)."""
     curves: tuple[str, ...]
     configs: tuple[RunConfig, ...]
     r: int
     seed: int
+    measures: tuple[str, ...] = ()   # per curve; () all "goal"
+
+    def measure(self, k: int) -> str:
+        return self.measures[k] if self.measures else "goal"
 
     @property
     def cost(self) -> float:  # a rough guess, to start the longest tasks first
@@ -89,7 +100,7 @@ class Task:
 
     @property
     def cache_key(self) -> tuple | None:
-        if len(self.configs) > 1:
+        if len(self.configs) > 1 or len(self.curves) > len(self.configs) or self.measure(0) != "goal":
             return None  # a reuse run: its second phase depends on the first's model
         return (self.seed, self.r, config_key(self.configs[0]))
 
@@ -103,7 +114,9 @@ def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
     with threadpool_limits(1):
         first, *rest = task.configs
         result = curve_run(first, source, task.seed, task.r)
-        goal, out = result.goal, {task.curves[0]: result.q_true}
+        goal, out = result.goal, {task.curves[0]: MEASURES[task.measure(0)](result)}
+        if not rest:  # curves reading other measures of the same run
+            out.update((label, MEASURES[task.measure(k)](result)) for k, label in enumerate(task.curves))
         share = shared_rng(task.seed, task.r)
         share.integers(n_states, size=2)  # past the first task's start and goal
         for label, config in zip(task.curves[1:], rest):  # fig9: a new task, the classifier reused
@@ -133,7 +146,12 @@ def tasks_of(experiment: Experiment, runs: int, seed: int) -> list[Task]:
         labels = tuple(c.label for c in experiment.curves)
         configs = tuple(c.config for c in experiment.curves)
         return [Task(labels, configs, r, seed) for r in range(runs)]
-    return [Task((c.label,), (c.config,), r, seed) for c in experiment.curves for r in range(runs)]
+    groups: dict[str, list] = {}  # curves of one configuration read one run
+    for c in experiment.curves:
+        groups.setdefault(repr(c.config), []).append(c)
+    return [Task(tuple(c.label for c in group), (group[0].config,), r, seed,
+                 tuple(c.measure for c in group) if len(group) > 1 or group[0].measure != "goal" else ())
+            for group in groups.values() for r in range(runs)]
 
 
 def limit_threads() -> None:

@@ -20,6 +20,7 @@ class Curve:
     phase: int = 0          # fig9: 0 the first task, 1 the new task taught with the frozen model
     panel: int = 0          # fig7: 0 one-step EM (top), 1 full EM (bottom)
     paper: str = ""         # what the paper reports for this curve, if anything
+    measure: str = "goal"   # "goal": q(xi*); "frame": q(the teacher's frame) (runner.MEASURES)
 
 
 @dataclass(frozen=True)
@@ -43,9 +44,10 @@ class Experiment:
                                           for c in self.curves))
 
 
-def _cfg(iterations: int, words: int = 1, mistakes: float = 0.0, buttons: float = 0.0, **learner) -> RunConfig:
+def _cfg(iterations: int, words: int = 1, mistakes: float = 0.0, buttons: float = 0.0,
+         teacher_frame: str = "", **learner) -> RunConfig:
     return RunConfig(LearnerConfig(**learner), iterations=iterations, words_per_meaning=words,
-                     mistakes=mistakes, buttons=buttons)
+                     mistakes=mistakes, buttons=buttons, teacher_frame=teacher_frame)
 
 
 CLASSIFIER_LABELS = {"gaussian": "Gaussian", "svm": "SVM", "logreg": "Logistic regression"}
@@ -144,12 +146,31 @@ def _active_reuse() -> Experiment:
         "(not in the paper) With words already known, informative moves should pay most.", reuse=True)
 
 
+def _frame() -> Experiment:
+    """Issue 24: the frame inferred with the task, against the same runs (start, goal, words)
+    with the frame known; per teacher's frame a panel: q(xi*) known and inferred, q(the
+    teacher's frame) of the inferred runs, and the q of the most likely task when it is a wrong
+    one (each a measure of the same runs as its q(xi*) curve)."""
+    curves = ()
+    for p, frame in enumerate(("feedback", "guidance")):
+        known, inferred = _cfg(100, frame=frame), _cfg(100, frame="auto", teacher_frame=frame)
+        for how, config in (("known", known), ("inferred", inferred)):
+            curves += (Curve(f"{frame}, frame {how}: q(ξ*)", config, panel=p),
+                       Curve(f"{frame}, frame {how}: q(wrong top task)", config, panel=p, measure="wrong"))
+        curves += (Curve(f"{frame}, frame inferred: q({frame})", inferred, panel=p, measure="frame"),)
+    return Experiment(
+        "frame", "The frame inferred with the task (issue 24): q(ξ*) and q(true frame)", curves,
+        "(not in the paper, which leaves the frame known: II-A) A robot that is not told how the "
+        "teacher teaches finds out, and learns the task in not many more answers.",
+        panels=("feedback teacher", "guidance teacher"))
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     _table1(), _fig4(),
     _selection("fig5", "feedback", 200, "ε-greedy learns faster, with less variance, than random."),
     _selection("fig6", "guidance", 300, "Guidance is learnt too, in more iterations than feedback; "
                "ε-greedy learns faster than random."),
-    _fig7(), _fig8(), _fig9(), _active(), _active_reuse())}
+    _fig7(), _fig8(), _fig9(), _active(), _active_reuse(), _frame())}
 
 NAMES = tuple(EXPERIMENTS)
 

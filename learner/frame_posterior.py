@@ -1,0 +1,200 @@
+"""The frame as one more unknown: hypotheses (task, frame), and the null (issue 24).
+
+The paper leaves the frame known (II-A). Here the learner does not know whether the teacher
+judges each move (feedback: two meanings) or names the next one (guidance: four), and keeps
+one :class:`learner.posterior.TaskPosterior` per frame of :mod:`learner.frames`, each with its
+own instruction model and its own equivalence classes, on the same steps. Each gives, for every
+task, the penalised evidence that the signals mean something in that frame and the evidence
+that they mean nothing; the hypotheses are
+
+    (xi_k, f, the signals mean something), prior (1 - null_prior) / (K F)
+    (xi_k, f, the signals mean nothing),   prior null_prior / (K F)
+
+normalised together. q(xi_k) sums over frames and over both versions, q(f) over tasks, and
+"I can't tell yet" is the mass of every "mean nothing" version.
+
+**Why the scores compare across frames.** Every frame's "mean nothing" score is the same
+object: one Gaussian fitted to every learnt signal with the same prior (the same signals, the
+same origin, the same centre; :func:`learner.engines.gaussian.null_score` does not see the
+number of meanings), times what the known buttons say (below). Each frame's "mean something"
+score is a density of the same signals, carrying the Schwarz (BIC) penalty for its (M - 1) D
+extra parameters over that null (:func:`learner.posterior.extra_parameters`): 20 for feedback,
+60 for guidance with 20-dim signals. So a four-meaning model that labels noise better than a
+two-meaning one pays for the 40 parameters it used to do so, and the two frames meet through
+the one null they are both measured against. (SVM and logistic regression score a ratio
+against "no meaning" without a penalty, so there the comparison is between two ratios; the
+measured targets are for the Gaussian.)
+
+**A known button and the frame (Eq. 6).** A button carries its meaning on its face, and that
+meaning belongs to one frame: "correct"/"wrong" are feedback, "left"/"right"/"grasp"/"release"
+guidance. Under its own frame a button is Eq. 6's known signal, p(d | z = j) = 1 - button_error
+for its meaning. Under another frame the teacher, by hypothesis, does not teach that way: the
+press says nothing of the task and can only be a slip onto a button of a way of teaching they do
+not use, which we take as a tenth as likely as a wrong button of their own (``FOREIGN_SHARE``):
+p(d | xi, f) = button_error / 10 = 0.01 whatever xi. Before the task is known a button of the
+teacher's frame is what they mean about a quarter (guidance) to a half (feedback) of the time,
+so one press moves q(frame) from 1/2 to about 0.96-0.98 and two past 0.999: buttons tell the
+frame at once, as the page promises. A teacher who mixes ways of teaching (feedback buttons,
+guidance words) is not one of the hypotheses; the words, once learnt, outweigh a few presses.
+A frozen reused model carries its frame (:class:`learner.reuse.ReusedModel`): a session that
+reuses one has its frame known and does not come here.
+
+Cost: one posterior per frame on the same steps, so about the sum of the known-frame costs
+(``parlance bench learner``, ``gaussian-em-auto`` against ``gaussian-em``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from parlance.learner.frames import FRAMES, Frame
+from parlance.learner.posterior import TaskPosterior
+
+FOREIGN_SHARE = 0.1  # a button of another frame, against a wrong button of one's own (above)
+
+
+def button_frame(button: str, frames: dict[str, Frame] = FRAMES) -> tuple[str, int]:
+    """The frame a button's meaning belongs to, and its index there."""
+    for name, frame in frames.items():
+        if button in frame.meanings:
+            return name, frame.meaning_index(button)
+    known = ", ".join(m for f in frames.values() for m in f.meanings)
+    raise ValueError(f"'{button}' is not a known button ({known})")
+
+
+class FramePosterior:
+    """Algorithm 2 over (task, frame) hypotheses and the null; ``**options`` are those of
+    :class:`learner.posterior.TaskPosterior`, shared by every frame."""
+
+    def __init__(self, optimal: np.ndarray, frames: dict[str, Frame] = FRAMES, *,
+                 null: bool = True, null_prior: float = 0.5, button_error: float = 0.1, **options):
+        if not frames:
+            raise ValueError("at least one frame is needed")
+        self.frames = dict(frames)
+        self.null, self.null_prior, self.button_error = null, float(null_prior), float(button_error)
+        self.by_frame: dict[str, TaskPosterior] = {
+            name: TaskPosterior(optimal, frame, null=null, null_prior=null_prior,
+                                button_error=button_error, **options)
+            for name, frame in self.frames.items()}
+        self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
+        self._cached = None
+
+    # -- bookkeeping ----------------------------------------------------------------------------
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.frames)
+
+    @property
+    def n_steps(self) -> int:
+        return self._first.n_steps
+
+    @property
+    def n_learnt(self) -> int:
+        return self._first.n_learnt
+
+    @property
+    def n_hypotheses(self) -> int:
+        return self._first.n_hypotheses
+
+    @property
+    def n_classes(self) -> int:
+        """Equivalence classes summed over frames (the cost of a step grows with it)."""
+        return sum(tp.n_classes for tp in self.by_frame.values())
+
+    @property
+    def observed(self) -> list:
+        return self._first.observed
+
+    @property
+    def _first(self) -> TaskPosterior:
+        return next(iter(self.by_frame.values()))
+
+    def add_step(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
+                 button: str | None = None) -> None:
+        """One answered step; ``button`` a meaning's name (its frame tells itself). Checked
+        before anything changes: every frame's posterior takes the step or none does."""
+        owner = index = None
+        if button is not None:
+            owner, index = button_frame(button, self.frames)
+            if self.button_error == 0.0 and all(
+                    self._foreign[f] + (f != owner) > 0 for f in self.frames):
+                raise ValueError("buttons of two frames with button_error = 0: no way of teaching "
+                                 "explains both; the answer is refused")
+        if signal is not None:
+            signal = np.asarray(signal, dtype=float).ravel()
+            if self.observed and signal.size != self.observed[0][1].size:
+                raise ValueError(f"a signal must have {self.observed[0][1].size} values, got {signal.size}")
+            if not np.all(np.isfinite(signal)):
+                raise ValueError("a signal must be finite")
+        # Only the button's own frame can refuse the step (alpha = 0 contradictions): try it first.
+        order = sorted(self.frames, key=lambda f: f != owner)
+        done = []
+        try:
+            for name in order:
+                self.by_frame[name].add_step(state, action, next_state, signal,
+                                             index if name == owner else None)
+                done.append(name)
+        except ValueError:
+            if done:  # cannot happen: a step without a button refuses nothing another frame took
+                raise RuntimeError("the frames' posteriors disagree on the steps") from None
+            raise
+        if owner is not None:
+            for name in self.frames:
+                self._foreign[name] += name != owner
+        self._cached = None
+
+    # -- scores ---------------------------------------------------------------------------------
+
+    def log_scores(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per frame, log p(steps, xi_k, f, mean something) and log p(steps, xi_k, f, mean
+        nothing) for every task, priors included, on one scale (up to one shared constant)."""
+        F, K = len(self.frames), self.n_hypotheses
+        out = {}
+        with np.errstate(divide="ignore"):
+            slip = np.log(FOREIGN_SHARE * self.button_error)
+        for name, tp in self.by_frame.items():
+            foreign = self._foreign[name] * slip if self._foreign[name] else 0.0
+            base = foreign - np.log(K * F)
+            meaningful = tp.log_likelihood() + base
+            if not self.null or not tp.n_learnt:  # no null (or nothing to be null about yet)
+                out[name] = (meaningful, np.full(K, -np.inf))
+            else:
+                out[name] = (meaningful + np.log1p(-self.null_prior),
+                             tp.null_log_likelihood() + base + np.log(self.null_prior))
+        return out
+
+    def joint(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Per frame, q(xi_k, f, mean something) and q(xi_k, f, mean nothing): all sum to 1."""
+        if self._cached is None:
+            scores = self.log_scores()
+            top = max(max(a.max(), b.max()) for a, b in scores.values())
+            if not np.isfinite(top):  # cannot happen: add_step refuses such a step
+                raise ValueError("no task is possible")
+            mass = {f: (np.exp(a - top), np.exp(b - top)) for f, (a, b) in scores.items()}
+            total = sum(a.sum() + b.sum() for a, b in mass.values())
+            self._cached = {f: (a / total, b / total) for f, (a, b) in mass.items()}
+        return self._cached
+
+    def posterior(self) -> np.ndarray:
+        """q(xi_k) for every task, summed over frames and over both versions (sums to 1)."""
+        return sum(a + b for a, b in self.joint().values())
+
+    def frame_probabilities(self) -> dict[str, float]:
+        """q(f): the belief that the teacher teaches in frame f, whatever the task. While the
+        signals may mean nothing their mass splits as the buttons say (evenly without any)."""
+        return {f: float(a.sum() + b.sum()) for f, (a, b) in self.joint().items()}
+
+    def null_probability(self) -> float:
+        """The mass of "the signals carry no meaning" ("I can't tell yet"), all frames."""
+        return float(sum(b.sum() for _, b in self.joint().values()))
+
+    def best_frame(self) -> str:
+        """The most likely frame; ties go to the first (feedback)."""
+        q = self.frame_probabilities()
+        return max(self.frames, key=lambda f: q[f])
+
+    def frame_posterior(self, name: str | None = None) -> TaskPosterior:
+        """One frame's posterior (default: the most likely frame's), e.g. for active teaching,
+        which reads a frame's instruction model."""
+        return self.by_frame[self.best_frame() if name is None else name]
