@@ -39,8 +39,16 @@ guidance words) is not one of the hypotheses; the words, once learnt, outweigh a
 A frozen reused model carries its frame (:class:`learner.reuse.ReusedModel`): a session that
 reuses one has its frame known and does not come here.
 
-Cost: one posterior per frame on the same steps, so about the sum of the known-frame costs
-(``parlance bench learner``, ``gaussian-em-auto`` against ``gaussian-em``).
+**Cost: focus across frames.** One posterior per frame on the same steps would cost the sum
+of the known-frame costs, and more: focused EM (:meth:`TaskPosterior._focused_em_scores`) runs
+full EM for the classes within ``focus`` nats of *its own* best, and in the frame the teacher
+does not use the scores are flat, so nearly every class is near that best and runs full EM at
+every step (measured: 1.0 s a step at m = 400, 44 x the known frame). What matters is the
+distance to the best of *all* hypotheses, so each frame's posterior gets the focus
+``FOCUS_NATS`` less the gap between its best and the overall best (0 when the gap is wider: its
+best class alone runs full EM, the others keep focused EM's lower bound; every class still
+runs full EM at each refresh). The gap is that of the previous step's scores, and a step is
+scored as it is added, so the belief stays a function of the steps alone.
 """
 
 from __future__ import annotations
@@ -48,7 +56,7 @@ from __future__ import annotations
 import numpy as np
 
 from parlance.learner.frames import FRAMES, Frame
-from parlance.learner.posterior import TaskPosterior
+from parlance.learner.posterior import FOCUS_NATS, TaskPosterior
 
 FOREIGN_SHARE = 0.1  # a button of another frame, against a wrong button of one's own (above)
 
@@ -78,6 +86,8 @@ class FramePosterior:
             for name, frame in self.frames.items()}
         self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
         self._cached = None
+        self._focus = {name: tp.focus for name, tp in self.by_frame.items()}  # None: no focused EM
+        self._last_scores: dict | None = None  # log_scores() of the last step
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -142,7 +152,21 @@ class FramePosterior:
         if owner is not None:
             for name in self.frames:
                 self._foreign[name] += name != owner
+        gaps = self._gaps()
+        for name, tp in self.by_frame.items():
+            if self._focus[name] is not None:
+                tp.focus = max(0.0, self._focus[name] - gaps[name])
         self._cached = None
+        self.joint()  # scored now, so that the next step's focus is a function of the steps
+
+    def _gaps(self) -> dict[str, float]:
+        """Per frame, how far its best "mean something" score was below the best of all, at the
+        last step (0 for every frame before any score)."""
+        if self._last_scores is None:
+            return {name: 0.0 for name in self.frames}
+        best = {name: a.max() for name, (a, _) in self._last_scores.items()}
+        top = max(best.values())
+        return {name: float(top - b) if np.isfinite(b) else np.inf for name, b in best.items()}
 
     # -- scores ---------------------------------------------------------------------------------
 
@@ -167,7 +191,7 @@ class FramePosterior:
     def joint(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Per frame, q(xi_k, f, mean something) and q(xi_k, f, mean nothing): all sum to 1."""
         if self._cached is None:
-            scores = self.log_scores()
+            scores = self._last_scores = self.log_scores()
             top = max(max(a.max(), b.max()) for a, b in scores.values())
             if not np.isfinite(top):  # cannot happen: add_step refuses such a step
                 raise ValueError("no task is possible")

@@ -1,0 +1,177 @@
+"""The frame as one more unknown (learner/frame_posterior.py, issue 24)."""
+
+import numpy as np
+import pytest
+
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frame_posterior import FramePosterior, button_frame
+from parlance.learner.frames import FEEDBACK, FRAMES, GUIDANCE
+from parlance.learner.planning import optimal_actions
+from parlance.learner.posterior import TaskPosterior
+from parlance.learner.simulation import RunConfig, first_above, run
+from parlance.learner.teacher import SyntheticSource
+from parlance.learner.world import default_world
+
+
+@pytest.fixture(scope="module")
+def optimal():
+    return optimal_actions(default_world())
+
+
+def _steps(optimal, n, seed=0, buttons=()):
+    """Random moves with random signals, and the given buttons at the first steps."""
+    rng = np.random.default_rng(seed)
+    next_state = default_world().next_state
+    steps, state = [], int(rng.integers(624))
+    for t in range(n):
+        a = int(rng.integers(4))
+        nxt = int(next_state[state, a])
+        button = buttons[t] if t < len(buttons) else None
+        steps.append((state, a, nxt, rng.normal(size=20) if button is None else None, button))
+        state = nxt
+    return steps
+
+
+def test_every_frame_is_measured_against_the_same_null(optimal):
+    """Without buttons each frame's "the signals mean nothing" score is one Gaussian for every
+    learnt signal with the same prior: the same numbers, whatever the number of meanings."""
+    belief = FramePosterior(optimal)
+    for step in _steps(optimal, 30):
+        belief.add_step(*step)
+    nulls = [tp.null_log_likelihood() for tp in belief.by_frame.values()]
+    assert np.array_equal(nulls[0], nulls[1])
+    assert np.ptp(nulls[0]) == 0.0  # and the same for every task
+
+
+def test_one_frame_gives_that_frame_s_task_posterior(optimal):
+    steps = _steps(optimal, 25, seed=1, buttons=(None, None, "wrong"))
+    alone = TaskPosterior(optimal, FEEDBACK)
+    belief = FramePosterior(optimal, {"feedback": FEEDBACK})
+    for s, a, nxt, signal, button in steps:
+        alone.add_step(s, a, nxt, signal, None if button is None else FEEDBACK.meaning_index(button))
+        belief.add_step(s, a, nxt, signal, button)
+    assert np.allclose(belief.posterior(), alone.posterior(), rtol=1e-10, atol=1e-15)
+    assert np.isclose(belief.null_probability(), alone.null_probability())
+    assert belief.frame_probabilities() == {"feedback": pytest.approx(1.0)}
+
+
+def test_task_and_frame_masses_sum_to_one_and_task_sums_over_frames(optimal):
+    belief = FramePosterior(optimal)
+    for step in _steps(optimal, 20, seed=2):
+        belief.add_step(*step)
+    joint = belief.joint()
+    assert np.isclose(sum(a.sum() + b.sum() for a, b in joint.values()), 1.0)
+    assert np.isclose(sum(belief.frame_probabilities().values()), 1.0)
+    assert np.allclose(belief.posterior(), sum(a + b for a, b in joint.values()))
+
+
+def test_before_any_answer_both_frames_are_even(optimal):
+    belief = FramePosterior(optimal)
+    assert belief.frame_probabilities() == {"feedback": pytest.approx(0.5), "guidance": pytest.approx(0.5)}
+    assert np.allclose(belief.posterior(), 1 / 624)
+
+
+@pytest.mark.parametrize("button,frame", [("correct", "feedback"), ("wrong", "feedback"),
+                                          ("left", "guidance"), ("release", "guidance")])
+def test_a_known_button_tells_the_frame_at_once(optimal, button, frame):
+    """Eq. 6: a button's meaning belongs to one frame; under another it can only be a slip."""
+    belief = FramePosterior(optimal)
+    (s, a, nxt, _, _), = _steps(optimal, 1, seed=3)
+    belief.add_step(s, a, nxt, None, button)
+    first = belief.frame_probabilities()[frame]
+    assert first > 0.7
+    for s, a, nxt, _, _ in _steps(optimal, 3, seed=4):
+        belief.add_step(s, a, nxt, None, button)
+    assert belief.frame_probabilities()[frame] > 0.999
+
+
+def test_an_unknown_button_is_refused_and_changes_nothing(optimal):
+    learner = Learner(LearnerConfig(frame="auto"))
+    nxt = int(learner.world.next_state[5, 1])
+    with pytest.raises(ValueError, match="not a known button"):
+        learner.observe(5, 1, nxt, button="maybe")
+    assert learner.n_steps == 0 and all(tp.n_steps == 0 for tp in learner.frames.by_frame.values())
+    assert button_frame("grasp") == ("guidance", GUIDANCE.meaning_index("grasp"))
+
+
+def test_asking_for_the_frame_does_not_move_the_belief(optimal):
+    belief = FramePosterior(optimal)
+    for step in _steps(optimal, 15, seed=5):
+        belief.add_step(*step)
+    q = belief.posterior().copy()
+    belief.frame_probabilities(), belief.best_frame(), belief.null_probability()
+    assert np.array_equal(q, belief.posterior())
+
+
+SEPARATED = SyntheticSource(separation=6.0, seed=0)
+
+
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+def test_a_teacher_whose_frame_is_not_told_is_understood(frame):
+    result = run(RunConfig(LearnerConfig(frame="auto"), iterations=100, teacher_frame=frame),
+                 SEPARATED, np.random.default_rng(3))
+    assert first_above(result.q_frame, 0.99) <= 60
+    assert result.best_goal == result.goal and result.final_confidence > 0.9
+    other = next(f for f in FRAMES if f != frame)
+    assert result.q_frames[other][-1] < 1e-3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+def test_words_that_all_sound_the_same_tell_neither_task_nor_frame(frame):
+    """Identical words in either frame: the null keeps the mass, so neither a task nor a frame
+    passes 0.9 at any step (issue 24; 20 runs x 200 in docs/results/frame/)."""
+    same = SyntheticSource(separation=0.0, seed=1)
+    for seed in range(2):
+        result = run(RunConfig(LearnerConfig(frame="auto"), iterations=200, teacher_frame=frame),
+                     same, np.random.default_rng(seed))
+        assert result.q_top.max() < 0.9
+        assert max(q.max() for q in result.q_frames.values()) < 0.9
+        assert result.q_unknown[-1] > 0.5
+
+
+def test_a_saved_word_model_carries_its_frame():
+    first = run(RunConfig(LearnerConfig(frame="auto"), iterations=80, teacher_frame="guidance"),
+                SEPARATED, np.random.default_rng(6))
+    assert first.model.frame == "guidance"
+    again = Learner(LearnerConfig(frame="auto"), reused=first.model)
+    assert again.frames is None and again.frame.name == "guidance"
+    assert again.frame_probabilities() == {"guidance": 1.0}
+    with pytest.raises(ValueError, match="cannot be reused"):
+        Learner(LearnerConfig(frame="feedback"), reused=first.model)
+
+
+def _taught_history(n, frame="feedback", seed=7):
+    """A session of separated synthetic words taught in ``frame`` (moves at random)."""
+    from parlance.learner.frames import get_frame
+    from parlance.learner.teacher import SimulatedTeacher, assign_words
+
+    rng = np.random.default_rng(seed)
+    f = get_frame(frame)
+    world = default_world()
+    goal, state = int(rng.integers(624)), int(rng.integers(624))
+    teacher = SimulatedTeacher(f, optimal_actions(world)[goal], assign_words(f, SEPARATED.words, 1, rng),
+                               SEPARATED)
+    steps = []
+    for _ in range(n):
+        a = int(rng.integers(4))
+        nxt = int(world.next_state[state, a])
+        steps.append((state, a, nxt, teacher.answer(state, a, nxt, rng).signal, None))
+        state = nxt
+    return steps
+
+
+@pytest.mark.slow
+def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal):
+    """The frame the teacher does not use gets less focus the further its best is below the
+    best of all (its classes hold no mass); the belief must be that of full EM in every frame."""
+    from parlance.learner.posterior import FOCUS_FROM
+
+    steps = _taught_history(FOCUS_FROM + 30)
+    focused, plain = FramePosterior(optimal), FramePosterior(optimal, focus=None)
+    for step in steps:
+        focused.add_step(*step)
+        plain.add_step(*step)
+    assert focused.by_frame["guidance"].focus < 1.0  # the guidance frame is far below: focused down
+    np.testing.assert_allclose(focused.posterior(), plain.posterior(), atol=1e-7)
+    assert focused.frame_probabilities()["feedback"] == pytest.approx(plain.frame_probabilities()["feedback"], abs=1e-9)
