@@ -153,3 +153,24 @@ def test_uncertainty_is_a_strategy_and_unknown_names_are_refused():
     assert STRATEGIES["uncertainty"] is uncertainty and get_strategy("uncertainty") is uncertainty
     with pytest.raises(ValueError, match="unknown action selection 'curious'"):
         get_strategy("curious")
+
+
+def _goal_at_the_start(selection, seed):
+    """A truthful feedback teacher who wants the cubes left as they are (issue 21): the goal is
+    the start state. Synthetic words, one a meaning; the run's Generator seeded by ``seed``."""
+    from learner.simulation import RunConfig, run
+
+    rng = np.random.default_rng(seed)
+    start = int(rng.integers(624))
+    config = RunConfig(LearnerConfig(action_selection=selection), iterations=150)
+    return run(config, SyntheticSource(seed=0), rng, start=start, goal=start)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 21: at the goal every move the robot makes is labelled "
+                   "oppositely by the goal and its rivals, which read the words swapped")
+@pytest.mark.parametrize("selection, seed", [("egreedy", 11), ("uncertainty", 5)])
+def test_a_goal_at_the_start_is_learnt_without_a_stall(selection, seed):
+    """Without the stall guard these runs sit for 70 answers and more with the goal's q flat
+    (ε-greedy: 0.64 from answer 78 on, against five rivals at 0.07; uncertainty: 0.75)."""
+    result = _goal_at_the_start(selection, seed)
+    assert result.q_true.max() > 0.9
