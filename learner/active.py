@@ -47,6 +47,13 @@ def _entropy(p: np.ndarray) -> np.ndarray:
     return -terms.sum(axis=-1)
 
 
+def gini(p: np.ndarray) -> np.ndarray:
+    """Twice the Gini impurity over the last axis, 2 (1 - sum p^2): with it in place of the
+    entropy, :meth:`_Questions.information` is the pairwise separation of
+    :mod:`learner.separation`."""
+    return 2.0 * (1.0 - np.square(p).sum(axis=-1))
+
+
 def answer_reading(task_posterior, posterior: np.ndarray) -> np.ndarray:
     """(hypotheses, M, M): row j of hypothesis k is the answer, in the most likely hypothesis's
     reading, that k expects when it means j.
@@ -89,11 +96,17 @@ class _Questions:
         self.slope_bits = np.concatenate(slope_bits).astype(np.float32)   # (A K, S)
         self.base = base[self.codes].astype(np.float32)                    # (K, S)
 
-    def information(self, weights: np.ndarray, reading: np.ndarray) -> np.ndarray:
+    def information(self, weights: np.ndarray, reading: np.ndarray, impurity=_entropy,
+                    null: tuple[float, np.ndarray] | None = None) -> np.ndarray:
         """I(s, a) in bits for beliefs ``weights`` (K,) and ``reading`` (K, M, M): (states,
-        actions) for feedback, (states,) of the state after the move for guidance."""
+        actions) for feedback, (states,) of the state after the move for guidance.
+        ``impurity`` (:func:`gini`): the same with another impurity than the entropy.
+        ``null`` (mass u, (M,) answer): one more hypothesis that expects the same answer at
+        every move, the tasks sharing 1 - u."""
+        if null is not None:
+            weights = (1.0 - null[0]) * weights
         expected = np.einsum("cj,kjm->kcm", self.table, reading)       # (K, codes, M)
-        spread = _entropy(expected)                                    # (K, codes)
+        spread = impurity(expected)                                    # (K, codes)
         S, A = self.optimal.shape[1:]
         if self.frame.name == "feedback":   # code 1: the action is optimal
             gain = np.column_stack([weights[:, None] * (expected[:, 1] - expected[:, 0]),
@@ -101,13 +114,18 @@ class _Questions:
             moves = (gain.T.astype(np.float32) @ self.flat).T                         # (S A, M + 1)
             mixture = weights @ expected[:, 0] + moves[:, :-1]
             mean = weights @ spread[:, 0] + moves[:, -1]
-            return np.maximum(_entropy(mixture) - mean, 0.0).reshape(S, A)
+            if null is not None:
+                mixture, mean = mixture + null[0] * null[1], mean + null[0] * impurity(null[1])
+            return np.maximum(impurity(mixture) - mean, 0.0).reshape(S, A)
         weighted = weights[:, None, None] * reading                     # (K, M, M)
         mixture = (weighted.sum(axis=1).T.astype(np.float32) @ self.base
                    + weighted.transpose(2, 1, 0).reshape(weighted.shape[2], -1).astype(np.float32)
                    @ self.slope_bits).T                                # (S, M)
         mean = weights @ spread.reshape(-1)[self.flat_codes]           # (S,)
-        return np.maximum(_entropy(mixture.astype(float)) - mean, 0.0)
+        mixture = mixture.astype(float)
+        if null is not None:
+            mixture, mean = mixture + null[0] * null[1], mean + null[0] * impurity(null[1])
+        return np.maximum(impurity(mixture) - mean, 0.0)
 
     def progress(self, weights: np.ndarray) -> np.ndarray:
         """(states, actions) the mass of ``weights`` on the tasks for which each move is optimal."""

@@ -11,7 +11,7 @@ from learner.frames import Frame, get_frame
 from learner.planning import optimal_actions
 from learner.posterior import TaskPosterior
 from learner.reuse import ReusedModel
-from learner.selection import get_strategy
+from learner.selection import get_strategy, guarded
 from learner.world import default_world
 
 
@@ -23,8 +23,9 @@ class LearnerConfig:
     score: str = "batch"               # "batch" (the paper's) | "prequential"
     alpha: float = 0.1                 # assumed teacher error rate in the frames
     button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
-    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty"
+    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty" | "separate"
     epsilon: float = 0.1
+    stall_guard: bool = True           # a stalled belief makes the most separating move (learner.separation)
     use_words: bool = True             # False: the learner ignores words (buttons only)
     use_buttons: bool = True           # False: the learner ignores buttons (words only)
     adapt_reused: bool = False         # keep adapting a reused model on the new task
@@ -48,6 +49,8 @@ class Learner:
         self.world = default_world()
         self.optimal = optimal_actions(self.world)
         self._strategy = get_strategy(config.action_selection)
+        self._guarded = guarded(self._strategy, config.action_selection) if config.stall_guard else None
+        self.trace_: list[float] = []  # the top task's mass after every step: the stall guard's record
         if reused is not None and reused.frame != config.frame:
             raise ValueError(f"a model learnt in the {reused.frame} frame cannot be reused in the {config.frame} frame")
         self.reused = reused
@@ -86,6 +89,7 @@ class Learner:
             state, action, next_state,
             signal if self.config.use_words else None,
             b if self.config.use_buttons else None)
+        self.trace_.append(float(self.posterior().max()))
 
     def posterior(self) -> np.ndarray:
         return self.posterior_.posterior()
@@ -99,6 +103,9 @@ class Learner:
         return int(np.argmax(self.posterior()))
 
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
+        if self._guarded is not None:
+            return self._guarded(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+                                 self.posterior_, self.trace_, self.unknown_probability())
         return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
                               belief=self.posterior_)
 

@@ -63,3 +63,27 @@ def plan(world: World, start: int, goal: int, optimal: np.ndarray | None = None)
         if len(actions) > world.n_states:
             raise RuntimeError("planning did not reach the goal")  # cannot happen: the graph is connected
     return actions
+
+
+def distances_from(world: World, start: int) -> np.ndarray:
+    """(states,) the fewest moves from ``start`` to every state (breadth-first over
+    ``next_state``; 0 at the start itself)."""
+    distance = np.full(world.n_states, -1, dtype=np.int64)
+    distance[start] = 0
+    frontier = np.array([start])
+    while frontier.size:
+        reached = np.unique(world.next_state[frontier])
+        reached = reached[distance[reached] < 0]
+        distance[reached] = distance[frontier[0]] + 1
+        frontier = reached
+    return distance
+
+
+def goal_at_distance(world: World, start: int, distance: int, rng: np.random.Generator) -> int:
+    """A goal ``distance`` moves from ``start`` (0: the start itself), drawn uniformly among them."""
+    if distance < 0:
+        raise ValueError(f"a goal distance must be at least 0, got {distance}")
+    at = np.flatnonzero(distances_from(world, start) == distance)
+    if not at.size:
+        raise ValueError(f"no state is {distance} moves from state {start}")
+    return int(rng.choice(at))

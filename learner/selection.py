@@ -1,7 +1,11 @@
 """Action selection (III-A.2). A strategy maps (belief, state) to an action; add new ones to
 STRATEGIES. A strategy gets the task masses, the planner's optimal actions, the current state, a
 Generator and epsilon, and (``belief``) the :class:`learner.posterior.TaskPosterior` itself, which
-only ``uncertainty`` reads."""
+``uncertainty`` and ``separate`` read.
+
+Every strategy but ``random`` (the paper's baseline) is guarded against stalls by
+:func:`guarded`: when the belief has not moved over the last answers and no task is above
+CONFIDENT, the robot makes the most separating move (:mod:`learner.separation`)."""
 
 from __future__ import annotations
 
@@ -9,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from learner import active
+from learner import active, separation
 from learner.world import default_world
 
 Strategy = Callable[..., int]
@@ -56,8 +60,49 @@ def uncertainty(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int
     return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - TIE))))
 
 
+def separate(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
+    """Ask where the answer separates the tasks that are left (:mod:`learner.separation`),
+    planned over a few moves, beside PROGRESS times the mass of the tasks for which a move
+    that goes somewhere is optimal (a move that stays tells nothing more about the task than
+    its answer: at the best guess a no-op only confirms it). Above CONFIDENT, and with
+    epsilon's random moves, as ``uncertainty``. Without ``belief``, ε-greedy."""
+    if belief is None:
+        return epsilon_greedy(posterior, optimal, state, rng, epsilon)
+    if rng.random() < epsilon * active.unreadable_share(belief):
+        return random_action(posterior, optimal, state, rng)
+    if posterior.max() > CONFIDENT:
+        return greedy(posterior, optimal, state, rng)
+    values = separating_values(posterior, belief)[state]
+    return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - TIE))))
+
+
+def separating_values(posterior: np.ndarray, belief) -> np.ndarray:
+    """(states, actions) ``separate``'s value of every move."""
+    next_state = default_world().next_state
+    if posterior.sum() <= 0:
+        return np.zeros(next_state.shape)
+    planned = separation.plan_separation(separation.separation(posterior, belief), next_state)
+    weights = active.readable_belief(posterior, belief)
+    progress = active.questions(belief.optimal, belief.frame, belief.alpha).progress(weights)
+    moves = next_state != np.arange(len(next_state))[:, None]
+    return planned + active.PROGRESS * np.where(moves, progress, 0.0)
+
+
+def guarded(strategy: Strategy, name: str) -> Callable[..., int]:
+    """``strategy`` with the stall guard: ``trace`` the top task's mass after every step and
+    ``unknown`` the mass of "I can't tell yet" (:class:`learner.agent.Learner` keeps both)."""
+    watch = name != "random"
+
+    def choose(posterior, optimal, state, rng, epsilon, belief, trace, unknown) -> int:
+        if watch and belief is not None and separation.stalled(trace, unknown):
+            return separation.most_separating(posterior, belief, state, rng)
+        return strategy(posterior, optimal, state, rng, epsilon, belief=belief)
+
+    return choose
+
+
 STRATEGIES: dict[str, Strategy] = {"egreedy": epsilon_greedy, "random": random_action, "greedy": greedy,
-                                   "uncertainty": uncertainty}
+                                   "uncertainty": uncertainty, "separate": separate}
 
 
 def get_strategy(name: str) -> Strategy:

@@ -9,6 +9,7 @@ import numpy as np
 
 from learner.agent import Learner, LearnerConfig
 from learner.frames import get_frame
+from learner.planning import goal_at_distance
 from learner.reuse import ReusedModel
 from learner.teacher import SimulatedTeacher, assign_words
 
@@ -20,6 +21,7 @@ class RunConfig:
     words_per_meaning: int = 1
     mistakes: float = 0.0      # the teacher's mistake rate
     buttons: float = 0.0       # probability the teacher presses the known button instead of speaking
+    goal_distance: int | None = None  # the goal this many moves from the start (0: the start); None: any
 
 
 @dataclass
@@ -52,7 +54,9 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     frame = get_frame(config.learner.frame)
     n = learner.world.n_states
     start = int(rng.integers(n)) if start is None else start
-    goal = int(rng.integers(n)) if goal is None else goal
+    if goal is None:
+        goal = (int(rng.integers(n)) if config.goal_distance is None
+                else goal_at_distance(learner.world, start, config.goal_distance, rng))
     words = assign_words(frame, source.words, config.words_per_meaning, rng) if words is None else words
     teacher = SimulatedTeacher(frame, learner.optimal[goal], words, source,
                                mistakes=config.mistakes, buttons=config.buttons)

@@ -30,6 +30,7 @@ import numpy as np
 
 from learner.experiments.specs import Experiment
 from learner.frames import get_frame
+from learner.planning import goal_at_distance
 from learner.simulation import RunConfig, RunResult, run
 from learner.teacher import assign_words
 from learner.world import default_world
@@ -68,6 +69,9 @@ def curve_run(config: RunConfig, source, seed: int, r: int, *, words: dict | Non
     ``key``: the configuration whose random stream the run draws from (default ``config``),
     so that a variant of a curve can be taught with the curve's own moves and takes."""
     start, goal = (int(v) for v in shared_rng(seed, r).integers(default_world().n_states, size=2))
+    if config.goal_distance is not None:  # shared by every curve of run r at this distance
+        goal = goal_at_distance(default_world(), start, config.goal_distance,
+                                shared_rng(seed, r, _key("goal distance"), config.goal_distance))
     words = run_words(config, source, seed, r) if words is None else words
     return run(config, source, run_rng(seed, config_key(key or config), r), start=start, goal=goal,
                words=words, each_step=each_step)

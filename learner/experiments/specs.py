@@ -32,6 +32,7 @@ class Experiment:
     half_line: bool = True              # the paper draws q = 0.5 on this figure
     reuse: bool = False                 # fig9: the curves are the phases of one run
     table: dict = field(default_factory=dict)   # table1: (classifier, words) -> (mean, std)
+    by_distance: bool = False           # goal-distance: plot answers to q > 0.9 against the goal's distance
 
     @property
     def iterations(self) -> int:
@@ -144,12 +145,35 @@ def _active_reuse() -> Experiment:
         "(not in the paper) With words already known, informative moves should pay most.", reuse=True)
 
 
+DISTANCES = (0, 1, 2, 3, 4, None)   # None: a goal drawn at random, as everywhere else
+DISTANCE_SELECTIONS = (("ε-greedy, no stall guard", dict(action_selection="egreedy", stall_guard=False)),
+                       ("ε-greedy", dict(action_selection="egreedy")),
+                       ("uncertainty", dict(action_selection="uncertainty")),
+                       ("separate", dict(action_selection="separate")))
+
+
+def distance_label(selection: str, distance: int | None) -> str:
+    return f"{selection}, {'random goal' if distance is None else f'goal {distance} moves away'}"
+
+
+def _goal_distance() -> Experiment:
+    """Goals near the start (issue 21): a goal at the start (0) or a few moves away is where
+    the robot stalled; each selection against the goal's distance, feedback, one word each."""
+    curves = tuple(Curve(distance_label(label, d), replace(_cfg(150, **options), goal_distance=d))
+                   for label, options in DISTANCE_SELECTIONS for d in DISTANCES)
+    return Experiment(
+        "goal-distance", "Goals near the start: answers to q(ξ*) > 0.9 against the goal's distance "
+        "(feedback, one word per meaning)", curves,
+        "(not in the paper) A goal at or next to the start should be learnt in about as many "
+        "answers as a goal drawn at random (issue 21: ≤ 1.2 × its median).", by_distance=True)
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     _table1(), _fig4(),
     _selection("fig5", "feedback", 200, "ε-greedy learns faster, with less variance, than random."),
     _selection("fig6", "guidance", 300, "Guidance is learnt too, in more iterations than feedback; "
                "ε-greedy learns faster than random."),
-    _fig7(), _fig8(), _fig9(), _active(), _active_reuse())}
+    _fig7(), _fig8(), _fig9(), _active(), _active_reuse(), _goal_distance())}
 
 NAMES = tuple(EXPERIMENTS)
 

@@ -155,22 +155,31 @@ def test_uncertainty_is_a_strategy_and_unknown_names_are_refused():
         get_strategy("curious")
 
 
-def _goal_at_the_start(selection, seed):
+def _goal_at_the_start(selection, seed, iterations=150, config=None, each_step=None):
     """A truthful feedback teacher who wants the cubes left as they are (issue 21): the goal is
     the start state. Synthetic words, one a meaning; the run's Generator seeded by ``seed``."""
     from learner.simulation import RunConfig, run
 
     rng = np.random.default_rng(seed)
     start = int(rng.integers(624))
-    config = RunConfig(LearnerConfig(action_selection=selection), iterations=150)
-    return run(config, SyntheticSource(seed=0), rng, start=start, goal=start)
+    config = RunConfig(config or LearnerConfig(action_selection=selection), iterations=iterations)
+    return run(config, SyntheticSource(seed=0), rng, start=start, goal=start, each_step=each_step)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 21: at the goal every move the robot makes is labelled "
-                   "oppositely by the goal and its rivals, which read the words swapped")
+def _goal_at_the_start_steps(config, seed, steps):
+    """(learner, goal, state) after ``steps`` answers of :func:`_goal_at_the_start`."""
+    seen = []
+    result = _goal_at_the_start(None, seed, steps, config, lambda learner, step: seen.append((learner, step)))
+    learner, step = seen[-1]
+    return learner, result.goal, step[2]
+
+
 @pytest.mark.parametrize("selection, seed", [("egreedy", 11), ("uncertainty", 5)])
 def test_a_goal_at_the_start_is_learnt_without_a_stall(selection, seed):
     """Without the stall guard these runs sit for 70 answers and more with the goal's q flat
     (ε-greedy: 0.64 from answer 78 on, against five rivals at 0.07; uncertainty: 0.75)."""
     result = _goal_at_the_start(selection, seed)
     assert result.q_true.max() > 0.9
+    unguarded = _goal_at_the_start(selection, seed, config=LearnerConfig(action_selection=selection,
+                                                                         stall_guard=False))
+    assert unguarded.q_true.max() < 0.9   # the guard, not a change elsewhere, made the difference

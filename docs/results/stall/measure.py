@@ -1,0 +1,92 @@
+"""Issue 21's measure: paired runs of the old default (ε-greedy, no stall guard) against the
+new ones, written run by run so that a stopped measurement keeps every finished run.
+
+    python docs/results/stall/measure.py OUT.csv RUNS [TIER ...]
+
+A run is the runner's (:func:`learner.experiments.runner.curve_run`, seed 0): run r of every
+curve shares its start, goal and words (a paired comparison), and the goal-distance curves are
+those of ``parlance experiment goal-distance``. Runs go r by r over every curve of the tiers
+asked for, 2 processes. Per run: q(goal) > 0.9 first (empty: never within 150), the longest
+stall (answers in a row with the top task's q in (0.1, 0.9) moving less than 0.01 from the
+first; a stall is 40 or more) and q(goal) after every answer.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+from learner.experiments.runner import curve_run, limit_threads
+from learner.experiments.specs import DISTANCE_SELECTIONS, EXPERIMENTS, _cfg, distance_label
+
+SEED = 0
+OLD, NEW = DISTANCE_SELECTIONS[0], DISTANCE_SELECTIONS[1]
+
+
+def tiers() -> dict[str, list[tuple[str, object]]]:
+    distance = {c.label: c.config for c in EXPERIMENTS["goal-distance"].curves}
+    cases = {"feedback, 3 words": dict(words=3), "guidance": dict(frame="guidance"),
+             "buttons only": dict(buttons=1.0, use_words=False)}
+    out = {"distance": [(distance_label(s, d), distance[distance_label(s, d)])
+                        for d in (0, 1, 2, None) for s, _ in (OLD, NEW)],
+           "cases": [(f"{case}, {s}", _cfg(150, **{**o, **options}))
+                     for case, o in cases.items() for s, options in (OLD, NEW)],
+           "far": [(distance_label(s, d), distance[distance_label(s, d)]) for d in (3, 4) for s, _ in (OLD, NEW)]}
+    for name, options in DISTANCE_SELECTIONS[2:]:
+        out[name] = [(distance_label(name, d), distance[distance_label(name, d)]) for d in (0, 1, 2, None)]
+    return out
+
+
+def longest_stall(q_top: np.ndarray) -> int:
+    """The most answers in a row with q_top in (0.1, 0.9) all within 0.01 of the first."""
+    best = 0
+    for t in range(len(q_top)):
+        if not 0.1 < q_top[t] < 0.9:
+            continue
+        n = 1
+        while (t + n < len(q_top) and 0.1 < q_top[t + n] < 0.9
+               and abs(q_top[t:t + n + 1].max() - q_top[t:t + n + 1].min()) < 0.01):
+            n += 1
+        best = max(best, n)
+    return best
+
+
+def one(label, config, source, r):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        result = curve_run(config, source, SEED, r)
+    above = np.flatnonzero(result.q_true > 0.9)
+    return (label, r, result.start, result.goal, int(above[0]) + 1 if above.size else "",
+            longest_stall(result.q_top), " ".join(f"{v:.3g}" for v in result.q_true))
+
+
+def main(path: str, runs: int, names: list[str]) -> None:
+    from joblib import Parallel, delayed
+
+    from speech.source import DatabaseSource
+
+    limit_threads()
+    source = DatabaseSource.from_dir(None)
+    curves = [c for name in names for c in tiers()[name]]
+    done = set()
+    try:
+        with open(path) as f:
+            done = {(row["curve"], int(row["run"])) for row in csv.DictReader(f)}
+    except FileNotFoundError:
+        with open(path, "w", newline="") as f:
+            csv.writer(f).writerow(["curve", "run", "start", "goal", "first_0.9", "longest_stall", "q_goal"])
+    todo = [(label, config, r) for r in range(runs) for label, config in curves if (label, r) not in done]
+    with open(path, "a", newline="") as f:
+        out = csv.writer(f)
+        for row in Parallel(n_jobs=2, return_as="generator")(
+                delayed(one)(label, config, source, r) for label, config, r in todo):
+            out.writerow(row)
+            f.flush()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], int(sys.argv[2]), sys.argv[3:] or ["distance"])
