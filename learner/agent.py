@@ -71,8 +71,10 @@ class Learner:
         return self.posterior_.n_steps
 
     def observe(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
-                button: str | None = None) -> None:
-        """One answered step. The arguments are checked before anything changes."""
+                button: str | None = None, *, trace: bool = True) -> None:
+        """One answered step. The arguments are checked before anything changes. ``trace``:
+        record the belief after it for the stall guard (:meth:`replay` leaves out the steps the
+        guard never reads)."""
         n = self.world.n_states
         if not (0 <= state < n and 0 <= next_state < n and 0 <= action < self.world.n_actions):
             raise ValueError("state or action out of range")
@@ -89,7 +91,18 @@ class Learner:
             state, action, next_state,
             signal if self.config.use_words else None,
             b if self.config.use_buttons else None)
-        self.trace_.append(float(self.posterior().max()))
+        self.trace_.append(float(self.posterior().max()) if trace else float("nan"))
+
+    def replay(self, steps) -> None:
+        """Observe stored steps (state, action, next_state, signal, button) to rebuild a session:
+        the belief is computed only after the last STALL_WINDOW of them, all the stall guard
+        reads, so a long session rebuilds at the cost of a few updates, not one a step, and
+        then chooses exactly as the live learner did."""
+        from learner.separation import STALL_WINDOW
+
+        steps = list(steps)
+        for i, step in enumerate(steps):
+            self.observe(*step, trace=i >= len(steps) - STALL_WINDOW)
 
     def posterior(self) -> np.ndarray:
         return self.posterior_.posterior()

@@ -1,7 +1,8 @@
 """`parlance bench learner`: one learner update (a new step in, updated q out), vectorised
 engine against the plain reference loop, for histories of m steps (median, mean and max over a
 whole cycle of focused EM's refreshes, see :func:`learner.posterior.refresh_point`); and the choice of the next
-action by active teaching (``selection-uncertainty``) on the full-EM belief after each update."""
+action by active teaching (``selection-uncertainty``, ``selection-separate``, and ``selection-guard``
+the stall guard's most separating move) on the full-EM belief after each update."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import time
 
 import numpy as np
 
-from learner import active
+from learner import active, separation
 from learner.agent import Learner, LearnerConfig
 from learner.frames import FEEDBACK
 from learner.posterior import TaskPosterior, refresh_point
@@ -104,30 +105,49 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                           f"{row['max_ms']:7.2f} over {len(times)} steps)  reference {ref_ms:9.1f} ms  "
                           f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
                 if name == "gaussian-em":
-                    rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out))
+                    for selection in SELECTIONS:
+                        rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
     return rows
 
 
-def _selection_row(belief: TaskPosterior, state: int, m: int, update_ms: float, repeats: int, out) -> dict:
-    """The uncertainty strategy's work for one choice (the value of every move, then the best
-    one), timed on its own and beside the update it follows. It is timed whatever the belief's
-    confidence (a confident robot only follows its most likely goal, which costs nothing)."""
+def _uncertainty(q, belief, state, next_state):
+    return int(np.argmax(active.move_values(q, belief, next_state)[state]))
+
+
+def _separate(q, belief, state, next_state):
+    from learner.selection import separating_values
+
+    return int(np.argmax(separating_values(q, belief)[state]))
+
+
+def _guard(q, belief, state, next_state):
+    """The stall guard's move (when it fires): the most separating move."""
+    return separation.most_separating(q, belief, state, np.random.default_rng(0))
+
+
+SELECTIONS = {"uncertainty": _uncertainty, "separate": _separate, "guard": _guard}
+
+
+def _selection_row(belief: TaskPosterior, state: int, m: int, update_ms: float, repeats: int, out,
+                   selection: str = "uncertainty") -> dict:
+    """One strategy's work for one choice (the value of every move, then the best one), timed
+    on its own and beside the update it follows. It is timed whatever the belief's confidence
+    (a confident robot only follows its most likely goal, which costs nothing)."""
     next_state = Learner().world.next_state
     posterior = belief.posterior()
     diffuse = np.full(len(posterior), posterior.sum() / len(posterior))  # the worst case: no task ruled out
 
     def choose(q):
-        values = active.move_values(q, belief, next_state)[state]
-        return int(np.argmax(values))
+        return SELECTIONS[selection](q, belief, state, next_state)
 
     choose(diffuse)  # the question tables are built once per process
     select_ms = float(np.median([_timed(lambda: choose(posterior)) for _ in range(repeats)]))
     diffuse_ms = float(np.median([_timed(lambda: choose(diffuse)) for _ in range(repeats)]))
-    row = {"variant": "selection-uncertainty", "m": m, "fast_ms": round(select_ms, 3),
+    row = {"variant": f"selection-{selection}", "m": m, "fast_ms": round(select_ms, 3),
            "diffuse_ms": round(diffuse_ms, 3), "step_ms": round(update_ms + select_ms, 3),
            "classes": int(belief.n_classes), "top_mass": round(float(posterior.max()), 3)}
     if out is not None:
-        print(f"{'selection-uncertainty':22s} m={m:4d}  choice {select_ms:6.2f} ms  (diffuse belief "
+        print(f"{'selection-' + selection:22s} m={m:4d}  choice {select_ms:6.2f} ms  (diffuse belief "
               f"{diffuse_ms:6.2f} ms)  update + choice {row['step_ms']:7.2f} ms", file=out, flush=True)
     return row
 

@@ -18,7 +18,12 @@ def register(sub, bench) -> None:
     p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     p.add_argument("--buttons", type=float, default=0.0,
                    help="probability the teacher presses the known button instead of speaking")
-    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy", "uncertainty"], default="egreedy")
+    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy", "uncertainty", "separate"],
+                   default="egreedy")
+    p.add_argument("--no-stall-guard", action="store_true",
+                   help="no stall guard: a belief that stopped moving keeps the strategy's moves (learner.separation)")
+    p.add_argument("--goal-distance", type=int, default=None, metavar="D",
+                   help="the goal D moves from the start (0: the start itself; default: a goal drawn at random)")
     p.add_argument("--alpha", type=float, default=0.1, help="the learner's assumed teacher error rate")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
@@ -65,9 +70,10 @@ def _simulate(args) -> int:
         config = RunConfig(
             learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em,
                                   score=args.score, alpha=args.alpha,
-                                  action_selection=args.action_selection),
+                                  action_selection=args.action_selection,
+                                  stall_guard=not args.no_stall_guard),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
-            mistakes=args.mistakes, buttons=args.buttons)
+            mistakes=args.mistakes, buttons=args.buttons, goal_distance=args.goal_distance)
         source = _source(args)
         results = simulate_runs(config, source, runs=args.runs, seed=args.seed, jobs=args.jobs)
     except ValueError as e:
@@ -75,7 +81,8 @@ def _simulate(args) -> int:
         return 2
     summary = summarise(results)
     print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
-          f"em={args.em}, score={args.score}, source: {type(source).__name__}")
+          f"em={args.em}, score={args.score}, source: {type(source).__name__}"
+          + (f", goal {args.goal_distance} moves from the start" if args.goal_distance is not None else ""))
     skipped = getattr(source, "skipped", ())
     if skipped:  # unusable takes of the speech database, left out
         from speech.database import format_skipped

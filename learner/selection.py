@@ -81,8 +81,8 @@ def separating_values(posterior: np.ndarray, belief) -> np.ndarray:
     next_state = default_world().next_state
     if posterior.sum() <= 0:
         return np.zeros(next_state.shape)
-    planned = separation.plan_separation(separation.separation(posterior, belief), next_state)
     weights = active.readable_belief(posterior, belief)
+    planned = separation.plan_separation(separation.separation(posterior, belief, weights), next_state)
     progress = active.questions(belief.optimal, belief.frame, belief.alpha).progress(weights)
     moves = next_state != np.arange(len(next_state))[:, None]
     return planned + active.PROGRESS * np.where(moves, progress, 0.0)

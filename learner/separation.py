@@ -44,13 +44,14 @@ NULL_PATIENCE = 40  # answers after which a flat belief under the null is a stal
 TORN = 0.1           # torn between the goals holding at least this share of the top goal's mass
 
 
-def separation(posterior: np.ndarray, task_posterior) -> np.ndarray:
+def separation(posterior: np.ndarray, task_posterior, weights: np.ndarray | None = None) -> np.ndarray:
     """(states, actions) the pairwise separation of every move's answer (module docstring), on
     the belief given that the signals mean something, with "they mean nothing" as one more
     hypothesis (:func:`null_answer`), over the pairs of hypotheses: the mean distance between
-    the answers two different hypotheses drawn from the belief expect."""
+    the answers two different hypotheses drawn from the belief expect. ``weights``: the
+    readable belief, if the caller has it already."""
     tp = task_posterior
-    weights = active.readable_belief(posterior, tp)
+    weights = active.readable_belief(posterior, tp) if weights is None else weights
     table = active.questions(tp.optimal, tp.frame, tp.alpha)
     null = null_answer(tp, weights)
     values = table.information(weights, active.answer_reading(tp, weights), impurity=active.gini,

@@ -102,6 +102,8 @@ def plot(result: ExperimentResult, path: Path) -> None:
     exp = result.experiment
     if exp.table:
         fig = _plot_table(plt, result)
+    elif exp.by_distance:
+        fig = _plot_distance(plt, result)
     else:
         panels = len(exp.panels)
         fig, axes = plt.subplots(panels, 1, figsize=(6.4, 3.6 * panels), squeeze=False, sharex=True)
@@ -162,6 +164,48 @@ def _plot_table(plt, result: ExperimentResult):
     ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_title(exp.title, fontsize=10)
     ax.legend(fontsize=8, ncol=2, loc="upper center")
+    return fig
+
+
+def bootstrap_median(hits: np.ndarray, rng: np.random.Generator, draws: int = 2000) -> tuple[float, float]:
+    """The 5-95 % bootstrap interval of the median of ``hits`` (inf: never got there)."""
+    samples = rng.choice(hits, size=(draws, len(hits)))
+    medians = np.median(samples, axis=1)
+    return float(np.quantile(medians, 0.05)), float(np.quantile(medians, 0.95))
+
+
+def _plot_distance(plt, result: ExperimentResult):
+    """goal-distance: the median answers to q(ξ*) > 0.9 (5-95 % bootstrap interval) against the
+    goal's distance from the start, one line a selection (the curves' panel); runs that never
+    get there count as never, drawn at the top when they hold the median."""
+    exp = result.experiment
+    n = exp.iterations
+    distances = sorted({c.config.goal_distance for c in exp.curves if c.config.goal_distance is not None})
+    x_of = {d: float(d) for d in distances} | {None: distances[-1] + 1.5 if distances else 0.0}
+    rng = np.random.default_rng(0)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for p, name in enumerate(exp.panels):
+        curves = [c for c in exp.curves if c.panel == p]
+        xs, ys, lo, hi = [], [], [], []
+        for c in curves:
+            hits = first_above(result.q[c.label], 0.9)
+            low, high = bootstrap_median(hits, rng)
+            cap = lambda v: min(v, n + 5)
+            xs.append(x_of[c.config.goal_distance]), ys.append(cap(float(np.median(hits))))
+            lo.append(cap(low)), hi.append(cap(high))
+        ys, lo, hi = np.array(ys), np.array(lo), np.array(hi)
+        shift = (p - (len(exp.panels) - 1) / 2) * 0.08
+        ax.errorbar(np.array(xs) + shift, ys, yerr=[ys - lo, hi - ys], marker="o", ms=4, capsize=3,
+                    lw=1.2, label=name)
+    ax.axhline(n, color="0.5", ls="--", lw=0.8)
+    ax.set_xticks([x_of[d] for d in (*distances, None)], [*map(str, distances), "random"])
+    ax.set_xlabel("the goal's distance from the start (moves)")
+    ax.set_ylabel("answers to q(ξ*) > 0.9, median (5–95 %)")
+    ax.set_title(exp.title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.text(0.99, 0.005, f"{result.runs} runs; above the dashed line: never within {n}", ha="right",
+             va="bottom", fontsize=7, color="0.4")
     return fig
 
 

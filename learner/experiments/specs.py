@@ -159,13 +159,14 @@ def distance_label(selection: str, distance: int | None) -> str:
 def _goal_distance() -> Experiment:
     """Goals near the start (issue 21): a goal at the start (0) or a few moves away is where
     the robot stalled; each selection against the goal's distance, feedback, one word each."""
-    curves = tuple(Curve(distance_label(label, d), replace(_cfg(150, **options), goal_distance=d))
-                   for label, options in DISTANCE_SELECTIONS for d in DISTANCES)
+    curves = tuple(Curve(distance_label(label, d), replace(_cfg(150, **options), goal_distance=d), panel=p)
+                   for p, (label, options) in enumerate(DISTANCE_SELECTIONS) for d in DISTANCES)
     return Experiment(
         "goal-distance", "Goals near the start: answers to q(ξ*) > 0.9 against the goal's distance "
         "(feedback, one word per meaning)", curves,
         "(not in the paper) A goal at or next to the start should be learnt in about as many "
-        "answers as a goal drawn at random (issue 21: ≤ 1.2 × its median).", by_distance=True)
+        "answers as a goal drawn at random (issue 21: ≤ 1.2 × its median).",
+        panels=tuple(label for label, _ in DISTANCE_SELECTIONS), by_distance=True)
 
 
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (

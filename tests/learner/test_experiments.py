@@ -6,6 +6,7 @@ The smoke run checks that the outputs exist and are well formed, not the paper's
 
 import argparse
 import csv
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -24,7 +25,8 @@ def _parse(argv):
 
 
 def test_every_result_of_section_III_B_is_an_experiment():
-    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse")
+    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse",
+                     "goal-distance")
     assert len(EXPERIMENTS["table1"].curves) == 9 and len(EXPERIMENTS["fig7"].curves) == 10
     assert EXPERIMENTS["fig4"].iterations >= 200 and EXPERIMENTS["fig8"].iterations == 250
     with pytest.raises(ValueError, match="unknown experiment"):
@@ -62,6 +64,26 @@ def test_a_run_is_deterministic_given_its_seed():
         assert np.array_equal(a.q[label], b.q[label])
     c = run_experiment(exp, source, runs=2, seed=4, jobs=1, progress=False)
     assert not all(np.array_equal(a.q[k], c.q[k]) for k in a.q)
+
+
+def test_the_goal_distance_curves_share_each_run_s_start_and_goal_at_each_distance():
+    from learner.experiments.runner import curve_run
+    from learner.planning import distances_from
+    from learner.world import default_world
+
+    exp = get_experiment("goal-distance")
+    assert {c.config.goal_distance for c in exp.curves} == {0, 1, 2, 3, 4, None}
+    assert len(exp.curves) == 6 * len(exp.panels) and exp.by_distance
+    source = SyntheticSource()
+    by_label = {c.label: c.config for c in exp.curves}
+    for r in range(3):
+        runs = {label: curve_run(replace(config, iterations=1), source, 0, r) for label, config in by_label.items()
+                if config.goal_distance in (0, 2)}
+        for d in (0, 2):
+            pairs = {(x.start, x.goal) for label, x in runs.items() if by_label[label].goal_distance == d}
+            assert len(pairs) == 1   # every selection teaches the same start and goal
+            start, goal = pairs.pop()
+            assert distances_from(default_world(), start)[goal] == d
 
 
 def test_iterations_to_a_level_are_counted_from_one_and_never_is_infinite():

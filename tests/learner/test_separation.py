@@ -146,3 +146,23 @@ def test_goals_at_a_distance_are_that_many_moves_from_the_start():
 
 def test_separate_is_a_strategy():
     assert STRATEGIES["separate"] is separate
+
+
+def test_a_session_rebuilt_by_replay_chooses_exactly_as_the_live_learner_and_is_torn_alike():
+    from tests.learner.test_selection import _goal_at_the_start
+
+    steps = []
+    _goal_at_the_start(None, 11, 95, LearnerConfig(stall_guard=False),
+                       lambda learner, step: steps.append(step))
+    live = Learner()
+    for step in steps:
+        live.observe(*step)
+    rebuilt = Learner()
+    rebuilt.replay(steps)
+    assert len(rebuilt.trace_) == len(live.trace_)
+    assert rebuilt.trace_[-separation.STALL_WINDOW:] == live.trace_[-separation.STALL_WINDOW:]
+    assert np.isnan(rebuilt.trace_[0])
+    state = steps[-1][2]
+    for n in range(10):
+        assert rebuilt.choose_action(state, np.random.default_rng(n)) == live.choose_action(state, np.random.default_rng(n))
+    assert np.array_equal(separation.torn_between(rebuilt), separation.torn_between(live))

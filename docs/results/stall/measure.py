@@ -30,8 +30,9 @@ def tiers() -> dict[str, list[tuple[str, object]]]:
     distance = {c.label: c.config for c in EXPERIMENTS["goal-distance"].curves}
     cases = {"feedback, 3 words": dict(words=3), "guidance": dict(frame="guidance"),
              "buttons only": dict(buttons=1.0, use_words=False)}
-    out = {"distance": [(distance_label(s, d), distance[distance_label(s, d)])
-                        for d in (0, 1, 2, None) for s, _ in (OLD, NEW)],
+    pick = lambda pairs: [(distance_label(s, d), distance[distance_label(s, d)]) for s, d in pairs]
+    out = {"core": pick([(OLD[0], 0), (NEW[0], 0), (OLD[0], None), (NEW[0], None), (NEW[0], 1), (NEW[0], 2)]),
+           "near": pick([(OLD[0], 1), (OLD[0], 2)]),
            "cases": [(f"{case}, {s}", _cfg(150, **{**o, **options}))
                      for case, o in cases.items() for s, options in (OLD, NEW)],
            "far": [(distance_label(s, d), distance[distance_label(s, d)]) for d in (3, 4) for s, _ in (OLD, NEW)]}
@@ -89,4 +90,4 @@ def main(path: str, runs: int, names: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]), sys.argv[3:] or ["distance"])
+    main(sys.argv[1], int(sys.argv[2]), sys.argv[3:] or ["core"])
