@@ -48,16 +48,8 @@ def uncertainty(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int
     than CONFIDENT of the mass, move towards it as greedy does, so the teacher sees it done.
     A random move with probability epsilon times the share of answers that were words being
     learnt (none with buttons or a reused model: docs/design.md). Without ``belief``, ε-greedy."""
-    if belief is None:
-        return epsilon_greedy(posterior, optimal, state, rng, epsilon)
-    if rng.random() < epsilon * active.unreadable_share(belief):
-        return random_action(posterior, optimal, state, rng)
-    if posterior.max() > CONFIDENT:
-        return greedy(posterior, optimal, state, rng)
-    values = active.move_values(posterior, belief, default_world().next_state)[state]
-    # Ties within float32's rounding (the tables' products) are ties: which of two equal moves
-    # wins must not depend on how BLAS rounded them, or a replay could choose differently.
-    return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - TIE))))
+    return _planned(posterior, optimal, state, rng, epsilon, belief,
+                    lambda q, tp: active.move_values(q, tp, default_world().next_state))
 
 
 def separate(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
@@ -66,13 +58,22 @@ def separate(posterior, optimal, state, rng, epsilon=0.1, belief=None) -> int:
     that goes somewhere is optimal (a move that stays tells nothing more about the task than
     its answer: at the best guess a no-op only confirms it). Above CONFIDENT, and with
     epsilon's random moves, as ``uncertainty``. Without ``belief``, ε-greedy."""
+    return _planned(posterior, optimal, state, rng, epsilon, belief, separating_values)
+
+
+def _planned(posterior, optimal, state, rng, epsilon, belief, values_of) -> int:
+    """The frame of the planning strategies: ε-greedy without a belief; a random move with
+    probability epsilon times the share of unreadable answers; greedy above CONFIDENT; else
+    the best move of ``values_of(posterior, belief)`` (states, actions)."""
     if belief is None:
         return epsilon_greedy(posterior, optimal, state, rng, epsilon)
     if rng.random() < epsilon * active.unreadable_share(belief):
         return random_action(posterior, optimal, state, rng)
     if posterior.max() > CONFIDENT:
         return greedy(posterior, optimal, state, rng)
-    values = separating_values(posterior, belief)[state]
+    values = values_of(posterior, belief)[state]
+    # Ties within float32's rounding (the tables' products) are ties: which of two equal moves
+    # wins must not depend on how BLAS rounded them, or a replay could choose differently.
     return int(rng.choice(np.flatnonzero(values >= values.max() * (1 - TIE))))
 
 
