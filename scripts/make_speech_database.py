@@ -2,105 +2,26 @@
 
     python scripts/make_speech_database.py                      # the shipped one (en-us+m3)
     python scripts/make_speech_database.py --voice en+f2 --out /tmp/speaker-f2 --seed 2
+    python scripts/make_speech_database.py --simulation-set     # the simulation set, into the cache
 
-Needs espeak-ng and sox on PATH (only this script does). Deterministic: every random choice
-comes from a generator seeded by (--seed, voice, word, take), and sox runs without dither.
-
-Why the perturbations: espeak-ng says a word identically every time (the DTW distance between
-two takes was ~0.2 of the distance between two words), far easier than a person. Each take
-therefore draws, independently:
-  * espeak-ng: speed 125-195 wpm, pitch 25-75, and the word said plainly, as a statement (.),
-    an exclamation (!) or a question (?), which changes its intonation;
-  * sox: tempo x0.88-1.15, pitch shift -150..+150 cents, a microphone band (high-pass
-    60-250 Hz, low-pass 3.5-7.5 kHz), and on one take in three a small room reverb;
-  * numpy: leading and trailing silence of 0.05-0.30 s, a level of -26..-6 dBFS peak, and
-    pink-ish background noise at 15-35 dB SNR (relative to the word's RMS).
-Files are 16 kHz mono 16-bit FLAC. Words are short teaching words, none of them a base word.
+Needs espeak-ng and sox on PATH (only building a database does). The takes and why they are
+perturbed: speech/synthesis.py. With --simulation-set it builds what `parlance simulate` and
+`parlance experiment` otherwise build at their first use: the signals of 300 distinct takes of
+every word (the shipped 12 are its first 12), in the user cache (speech/simulation_set.py).
 """
 
 from __future__ import annotations
 
 import argparse
-import io
 import pathlib
-import shutil
-import subprocess
 import sys
-import zlib
-
-import numpy as np
-import soundfile as sf
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from speech.params import BASE_WORDS, SAMPLE_RATE  # noqa: E402
+from speech.errors import DatabaseError  # noqa: E402
+from speech.synthesis import SEED, VOICE, WORDS, check_tools, draws, pink_noise, take, take_flac  # noqa: E402, F401
 
-WORDS = (
-    "yes", "no", "good", "bad", "left", "right", "grasp", "release",
-    "correct", "wrong", "great", "stop", "okay", "nope", "west", "east",
-    "take", "drop", "up", "down", "north", "south", "forward", "wait",
-)
-"""24 words: enough for 4 guidance meanings x 6 words; yes/no and left/right/grasp/release are
-the pairs the checks report on."""
-VOICE = "en-us+m3"
-"""The shipped simulated teacher. Other voices (en+f2, en-gb+m1, en-us+f4, ...) via --voice."""
 TAKES = 12
-SEED = 2013
-
-assert not set(WORDS) & set(BASE_WORDS)
-
-
-def draws(rng: np.random.Generator) -> dict:
-    """A take's random choices, before its noise (whose draws depend on the take's length): the
-    speaking style, the sox effects, and the silence before and after the word in samples (so
-    scripts/measure_endpointing.py knows each shipped take's true word edges)."""
-    d = {"ending": str(rng.choice(["", ".", "!", "?"])), "speed": int(rng.integers(125, 196)),
-         "pitch": int(rng.integers(25, 76))}
-    d["effects"] = [
-        "tempo", "-s", f"{rng.uniform(0.88, 1.15):.3f}",
-        "pitch", f"{rng.uniform(-150, 150):.0f}",
-        "highpass", f"{rng.uniform(60, 250):.0f}",
-        "lowpass", f"{rng.uniform(3500, 7500):.0f}",
-    ]
-    if rng.random() < 1 / 3:
-        d["effects"] += ["reverb", f"{rng.uniform(10, 40):.0f}", "50", f"{rng.uniform(10, 40):.0f}"]
-    d["lead"], d["tail"] = (int(rng.uniform(0.05, 0.30) * SAMPLE_RATE) for _ in range(2))
-    return d
-
-
-def take(word: str, voice: str, rng: np.random.Generator) -> np.ndarray:
-    """One perturbed take of `word`: float32 samples at 16 kHz."""
-    d = draws(rng)
-    wav = subprocess.run(
-        ["espeak-ng", "-v", voice, "-s", str(d["speed"]), "-p", str(d["pitch"]), "-a", "100", "--stdout",
-         word + d["ending"]],
-        check=True, capture_output=True,
-    ).stdout
-    raw = subprocess.run(
-        ["sox", "-D", "-t", "wav", "-", "-t", "f32", "-c", "1", "-", *d["effects"],
-         "rate", "-v", str(SAMPLE_RATE)],
-        input=wav, check=True, capture_output=True,
-    ).stdout
-    word_samples = np.frombuffer(raw, dtype=np.float32).astype(np.float64)
-    # espeak-ng pads its output with silence of its own; cut it so the padding is ours.
-    loud = np.flatnonzero(np.abs(word_samples) > 1e-3 * np.abs(word_samples).max())
-    word_samples = word_samples[loud[0] : loud[-1] + 1]
-    active = word_samples[np.abs(word_samples) > 0.01 * np.abs(word_samples).max()]
-    word_rms = np.sqrt(np.mean(active**2))
-    x = np.concatenate([np.zeros(d["lead"]), word_samples, np.zeros(d["tail"])])
-    snr_db = rng.uniform(15, 35)
-    x = x + pink_noise(len(x), rng) * word_rms * 10 ** (-snr_db / 20)
-    peak_dbfs = rng.uniform(-26, -6)
-    x = x * (10 ** (peak_dbfs / 20) / np.abs(x).max())
-    return x.astype(np.float32)
-
-
-def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
-    """Unit-RMS noise with a 1/f power spectrum (closer to room noise than white noise)."""
-    spectrum = np.fft.rfft(rng.standard_normal(n))
-    f = np.fft.rfftfreq(n, 1 / SAMPLE_RATE)
-    spectrum /= np.sqrt(np.maximum(f, 20.0))
-    noise = np.fft.irfft(spectrum, n)
-    return noise / np.sqrt(np.mean(noise**2))
+"""The shipped database's takes a word (about 4 MB of FLAC in git)."""
 
 
 def make(out: pathlib.Path, voice: str, takes: int, seed: int, words=WORDS) -> None:
@@ -108,10 +29,7 @@ def make(out: pathlib.Path, voice: str, takes: int, seed: int, words=WORDS) -> N
         folder = out / word
         folder.mkdir(parents=True, exist_ok=True)
         for k in range(takes):
-            rng = np.random.default_rng([seed, zlib.crc32(voice.encode()), zlib.crc32(word.encode()), k])
-            buffer = io.BytesIO()
-            sf.write(buffer, take(word, voice, rng), SAMPLE_RATE, format="FLAC", subtype="PCM_16")
-            (folder / f"{word}-{k:02d}.flac").write_bytes(buffer.getvalue())
+            (folder / f"{word}-{k:02d}.flac").write_bytes(take_flac(word, k, voice, seed))
 
 
 def main() -> int:
@@ -119,14 +37,27 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=pathlib.Path, default=root / "speech/data/database")
     parser.add_argument("--voice", default=VOICE, help=f"espeak-ng voice (default {VOICE})")
-    parser.add_argument("--takes", type=int, default=TAKES, help=f"takes per word (default {TAKES})")
+    parser.add_argument("--takes", type=int, default=None,
+                        help=f"takes per word (default {TAKES}; with --simulation-set its 300)")
     parser.add_argument("--seed", type=int, default=SEED)
+    parser.add_argument("--simulation-set", action="store_true",
+                        help="build the simulation set's signals into the user cache instead")
+    parser.add_argument("--jobs", type=int, default=-1, help="processes for --simulation-set (all cores)")
     args = parser.parse_args()
-    for tool in ("espeak-ng", "sox"):
-        if shutil.which(tool) is None:
-            sys.exit(f"{tool} is not on PATH; install it (apt-get install espeak-ng sox).")
-    make(args.out, args.voice, args.takes, args.seed)
-    print(f"wrote {len(WORDS)} words x {args.takes} takes ({args.voice}) to {args.out}")
+    try:
+        check_tools()
+        if args.simulation_set:
+            from speech import simulation_set
+
+            recipe = simulation_set.Recipe(voice=args.voice, seed=args.seed,
+                                           takes=args.takes or simulation_set.TAKES)
+            path = simulation_set.build(recipe, jobs=args.jobs)
+            print(f"wrote {len(recipe.words)} words x {recipe.takes} takes' signals ({args.voice}) to {path}")
+            return 0
+    except DatabaseError as exc:
+        sys.exit(str(exc))
+    make(args.out, args.voice, args.takes or TAKES, args.seed)
+    print(f"wrote {len(WORDS)} words x {args.takes or TAKES} takes ({args.voice}) to {args.out}")
     return 0
 
 

@@ -14,14 +14,19 @@ import pathlib
 import numpy as np
 
 
-def cache_dir() -> pathlib.Path:
-    """Where cached signals live: $PARLANCE_CACHE_DIR, else the platform's user cache dir."""
+def cache_root() -> pathlib.Path:
+    """Parlance's cache: $PARLANCE_CACHE_DIR, else the platform's user cache dir."""
     override = os.environ.get("PARLANCE_CACHE_DIR")
     if override:
-        return pathlib.Path(override) / "speech-signals"
+        return pathlib.Path(override)
     import platformdirs
 
-    return pathlib.Path(platformdirs.user_cache_dir("parlance")) / "speech-signals"
+    return pathlib.Path(platformdirs.user_cache_dir("parlance"))
+
+
+def cache_dir() -> pathlib.Path:
+    """Where cached signals live: cache_root()/speech-signals."""
+    return cache_root() / "speech-signals"
 
 
 class SignalCache:
