@@ -30,7 +30,11 @@ def register(sub, bench) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=-1, help="processes (default: all cores)")
     p.add_argument("--speech-dir", default=None,
-                   help="speech database DIR/<word>/*.wav (default: the shipped database)")
+                   help="speech database DIR/<word>/*.wav, or 'shipped' (its 12 takes a word); default: "
+                        "the simulation set, 300 distinct takes a word, built once at first use")
+    p.add_argument("--replay", action="store_true",
+                   help="let the teacher say a take of the database again within a run (the simulation "
+                        "before issue 20; replays make the robot confidently wrong)")
     p.add_argument("--synthetic", type=float, default=None, metavar="SEPARATION",
                    help="use synthetic Gaussian words of this separation instead of speech")
     p.add_argument("--json", default=None, metavar="FILE")
@@ -55,9 +59,9 @@ def _source(args):
         from learner.teacher import SyntheticSource
 
         return SyntheticSource(separation=args.synthetic)
-    from speech.source import DatabaseSource
+    from speech.source import simulation_source
 
-    return DatabaseSource.from_dir(args.speech_dir)
+    return simulation_source(args.speech_dir, replay=args.replay)
 
 
 def _simulate(args) -> int:
@@ -81,7 +85,8 @@ def _simulate(args) -> int:
         return 2
     summary = summarise(results)
     print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
-          f"em={args.em}, score={args.score}, source: {type(source).__name__}"
+          f"em={args.em}, score={args.score}, source: {getattr(source, 'name', type(source).__name__)}"
+          f"{' (takes replayed)' if getattr(source, 'replay', False) else ''}"
           + (f", goal {args.goal_distance} moves from the start" if args.goal_distance is not None else ""))
     skipped = getattr(source, "skipped", ())
     if skipped:  # unusable takes of the speech database, left out
@@ -96,12 +101,18 @@ def _simulate(args) -> int:
         print(f"  iterations until q(goal) > {level}: median {med if med is not None else f'> {args.iterations}'}"
               f" ({reached}/{args.runs} runs got there)")
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
+    cal = summary["calibration"]
+    precision = "no step" if cal["precision"] is None else f"{cal['precision']:.4f}"
+    print(f"  after answer {cal['after']}: precision at {cal['level']} {precision} ({cal['confident_steps']} "
+          f"confident steps); runs confidently wrong at some step {cal['confidently_wrong_runs']}/{args.runs}; "
+          f"flips {cal['flips']}/{args.runs}")
     print(f"  \"I can't tell yet\" (signals carry no meaning) at the end: "
           f"{np.mean([r.q_unknown[-1] for r in results]):.3f} on average")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
-                                  "source": type(source).__name__, "speech_dir": args.speech_dir,
+                                  "source": getattr(source, "name", type(source).__name__),
+                                  "speech_dir": args.speech_dir, "replay": args.replay,
                                   "skipped": [s.as_json() for s in skipped]},
                        "summary": summary,
                        "q_true": [r.q_true.tolist() for r in results],

@@ -11,7 +11,7 @@ from learner.agent import Learner, LearnerConfig
 from learner.frames import get_frame
 from learner.planning import goal_at_distance
 from learner.reuse import ReusedModel
-from learner.teacher import SimulatedTeacher, assign_words
+from learner.teacher import FreshTakes, SimulatedTeacher, assign_words
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,7 @@ class RunResult:
     model: ReusedModel | None  # instruction model of the final most likely hypothesis
     best_goal: int
     final_confidence: float
+    takes: FreshTakes | None = None  # the takes the teacher has not spoken (for a next session)
 
     @property
     def confidently_wrong(self) -> bool:
@@ -45,11 +46,14 @@ class RunResult:
 
 def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | None = None,
         goal: int | None = None, words: dict | None = None, reused: ReusedModel | None = None,
-        each_step: Callable[[Learner, tuple], None] | None = None) -> RunResult:
+        each_step: Callable[[Learner, tuple], None] | None = None,
+        takes: FreshTakes | None = None) -> RunResult:
     """Teach a random (or given) goal from a random (or given) start for ``iterations`` steps.
 
     ``each_step(learner, step)`` is called after every answered step (state, action,
-    next_state, signal, button): measurement scripts read the learner there."""
+    next_state, signal, button): measurement scripts read the learner there. ``takes``: what
+    the teacher has left unspoken in an earlier session (a reuse run's second task), so that
+    no signal the reused model was fitted on comes back; default: every take of ``source``."""
     learner = Learner(config.learner, reused=reused)
     frame = get_frame(config.learner.frame)
     n = learner.world.n_states
@@ -59,7 +63,7 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
                 else goal_at_distance(learner.world, start, config.goal_distance, rng))
     words = assign_words(frame, source.words, config.words_per_meaning, rng) if words is None else words
     teacher = SimulatedTeacher(frame, learner.optimal[goal], words, source,
-                               mistakes=config.mistakes, buttons=config.buttons)
+                               mistakes=config.mistakes, buttons=config.buttons, takes=takes)
     q_true, q_top, q_unknown = (np.empty(config.iterations) for _ in range(3))
     actions, top_goal = (np.empty(config.iterations, dtype=np.int64) for _ in range(2))
     state = start
@@ -79,14 +83,16 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     posterior = learner.posterior()
     model = learner.reusable_model() if learner.posterior_.observed else None
     return RunResult(q_true, actions, q_top, top_goal, q_unknown, start, goal, words, model,
-                     int(np.argmax(posterior)), float(posterior.max()))
+                     int(np.argmax(posterior)), float(posterior.max()), teacher.takes)
 
 
 def _one_run(config: RunConfig, source, seed_seq: np.random.SeedSequence) -> RunResult:
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):  # small matrices on few cores: threaded BLAS only fights itself
-        return run(config, source, np.random.default_rng(seed_seq))
+        result = run(config, source, np.random.default_rng(seed_seq))
+    result.takes = None  # not sent back: it holds the whole source
+    return result
 
 
 def simulate_runs(config: RunConfig, source, runs: int, seed: int = 0, jobs: int = -1) -> list[RunResult]:
@@ -107,12 +113,18 @@ def first_above(q: np.ndarray, level: float) -> np.ndarray:
 
 
 def summarise(results: list[RunResult]) -> dict:
+    """q(goal) at checkpoints, the iterations to 0.5 and 0.9, and the belief's calibration
+    after answer 10 (:mod:`learner.calibration`)."""
+    from learner import calibration
+
     q = np.array([r.q_true for r in results])
     n, T = q.shape
     checkpoints = sorted({c for c in (10, 25, 50, 100, 200, 400, T) if c <= T})
     sem = lambda x: float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
     out = {"q_at": {c: (float(q[:, c - 1].mean()), sem(q[:, c - 1])) for c in checkpoints},
-           "first_above": {}, "confidently_wrong": int(sum(r.confidently_wrong for r in results))}
+           "first_above": {}, "confidently_wrong": int(sum(r.confidently_wrong for r in results)),
+           "calibration": calibration.summary(np.array([r.q_top for r in results]),
+                                              np.array([r.top_goal == r.goal for r in results]))}
     for level in (0.5, 0.9):
         hits = first_above(q, level)
         median = float(np.median(hits))

@@ -1,8 +1,16 @@
 """The simulated teacher, and a synthetic signal source for tests and quick runs.
 
-A *signal source* is anything with ``words`` (a tuple of names) and ``draw(word, rng)``
-returning one recording of that word as a signal vector. :class:`SyntheticSource` draws from
-one Gaussian cluster per word; ``speech.source.DatabaseSource`` draws real recordings.
+A *signal source* has ``words`` (a tuple of names) and either
+
+* ``takes_of(word)``: the signals of a finite set of recordings, (n, dim), and ``replay`` (may a
+  take be spoken again within a run); ``speech.source.DatabaseSource`` is one; or
+* ``draw(word, rng)`` alone: a new signal at every call, as :class:`SyntheticSource` draws
+  from one Gaussian cluster per word.
+
+A teacher never says a word the same way twice, and replayed takes make the robot confidently
+wrong (docs/design.md, "Replayed recordings defeat it"), so the simulated teacher speaks each
+take of a finite source at most once a run (:class:`FreshTakes`) and stops with
+:class:`OutOfTakes` rather than replay one, unless the source allows replays.
 """
 
 from __future__ import annotations
@@ -41,6 +49,50 @@ def assign_words(frame: Frame, words: tuple[str, ...], per_meaning: int,
             for k, m in enumerate(frame.meanings)}
 
 
+class OutOfTakes(ValueError):
+    """The teacher has spoken every take of a word in this run and would have to replay one."""
+
+
+class FreshTakes:
+    """The takes of a finite source a teacher has not spoken yet, per word, drawn uniformly
+    without replacement with the run's Generator (one ``integers`` call a draw, as a draw with
+    replacement makes). A source without ``takes_of`` draws a new signal every time; a source
+    with ``replay`` set is drawn with replacement (the simulation before issue 20)."""
+
+    def __init__(self, source):
+        self.source = source
+        self._unspoken: dict[str, list[int]] = {}   # word -> indices of its takes not yet spoken
+        self.finite = hasattr(source, "takes_of") and not getattr(source, "replay", False)
+
+    def draw(self, word: str, rng: np.random.Generator) -> np.ndarray:
+        if not self.finite:
+            return self.source.draw(word, rng)
+        takes = self.source.takes_of(word)
+        unspoken = self._unspoken.setdefault(word, list(range(len(takes))))
+        if not unspoken:
+            raise OutOfTakes(
+                f"the simulated teacher has said all {len(takes)} takes of '{word}' in this run and "
+                "would have to replay one, which makes the robot confidently wrong (docs/design.md); "
+                "use a source with more takes (the default simulation set has 300 a word) or allow "
+                "replayed takes (--replay)")
+        i = int(rng.integers(len(unspoken)))
+        take, unspoken[i] = unspoken[i], unspoken[-1]    # swap-remove: O(1), order-independent
+        unspoken.pop()
+        return takes[take].copy()
+
+    def copy(self) -> "FreshTakes":
+        """The same takes left, drawn on independently (several second sessions of one teacher)."""
+        twin = FreshTakes(self.source)
+        twin._unspoken = {w: list(left) for w, left in self._unspoken.items()}
+        return twin
+
+    def spoken(self, word: str) -> int:
+        """How many takes of ``word`` were spoken so far (0 for an endless source)."""
+        if word not in self._unspoken:
+            return 0
+        return len(self.source.takes_of(word)) - len(self._unspoken[word])
+
+
 @dataclass
 class Answer:
     meaning: int            # what the teacher meant (after mistakes)
@@ -53,13 +105,16 @@ class SimulatedTeacher:
     """Teaches one goal in one frame, making a fraction ``mistakes`` of wrong answers.
 
     Each step it either presses the known button of its meaning (probability ``buttons``) or
-    speaks one of the words assigned to that meaning, never both (the Fig. 8 protocol).
+    speaks one of the words assigned to that meaning, never both (the Fig. 8 protocol), in a
+    take it has not spoken before (``takes``: the :class:`FreshTakes` to draw from, shared with
+    an earlier session of the same teacher; default: new ones on ``source``).
     """
 
     def __init__(self, frame: Frame, optimal_for_goal: np.ndarray, words: dict[str, tuple[str, ...]],
-                 source, mistakes: float = 0.0, buttons: float = 0.0):
+                 source, mistakes: float = 0.0, buttons: float = 0.0, takes: FreshTakes | None = None):
         self.frame, self.optimal_for_goal, self.words = frame, optimal_for_goal, words
         self.source, self.mistakes, self.buttons = source, mistakes, buttons
+        self.takes = FreshTakes(source) if takes is None else takes
 
     def answer(self, state: int, action: int, next_state: int, rng: np.random.Generator) -> Answer:
         meaning = intended_meaning(self.frame, self.optimal_for_goal, state, action, next_state, rng)
@@ -72,4 +127,4 @@ class SimulatedTeacher:
         if rng.random() < self.buttons:
             return Answer(meaning, None, None, name)
         word = self.words[name][int(rng.integers(len(self.words[name])))]
-        return Answer(meaning, word, self.source.draw(word, rng), None)
+        return Answer(meaning, word, self.takes.draw(word, rng), None)

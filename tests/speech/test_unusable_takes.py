@@ -90,7 +90,8 @@ def test_simulate_skips_and_reports_the_three_and_learns_exactly_as_without_them
     outputs = []
     for name, db in (("a", clean), ("b", dirty)):
         out = tmp_path / f"{name}.json"
-        argv = ["simulate", "--speech-dir", str(db), "--runs", "2", "--iterations", "15",
+        # 8 answers: a word never needs more than its 8 takes (no take is spoken twice in a run)
+        argv = ["simulate", "--speech-dir", str(db), "--runs", "2", "--iterations", "8",
                 "--jobs", "1", "--json", str(out)]
         assert run(cli.register, argv) == 0
         outputs.append(json.loads(out.read_text()))
