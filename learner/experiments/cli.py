@@ -21,7 +21,10 @@ def register(sub) -> None:
                    help=f"one of {', '.join(NAMES)}, or all")
     p.add_argument("--runs", type=int, default=20, help="runs per curve, each with its own start and goal (20)")
     p.add_argument("--speech-dir", type=Path, default=None,
-                   help="speech database DIR/<word>/<take>.wav (default: the shipped one)")
+                   help="speech database DIR/<word>/<take>.wav, or 'shipped' (its 12 takes a word); "
+                        "default: the simulation set, 300 distinct takes a word, built once at first use")
+    p.add_argument("--replay", action="store_true",
+                   help="let the teacher say a take again within a run (the simulation before issue 20)")
     p.add_argument("--jobs", type=int, default=-1, help="worker processes (default: all cores)")
     p.add_argument("--seed", type=int, default=0, help="base seed (0)")
     p.add_argument("--out", type=Path, default=None,
@@ -38,7 +41,8 @@ def register(sub) -> None:
 def main(args: argparse.Namespace) -> int:
     import time
 
-    from learner.experiments.report import curve_rows, format_iterations, table_rows, write_all
+    from learner.experiments.report import (
+        calibration_markdown, calibration_rows, curve_rows, format_iterations, table_rows, write_all)
     from learner.experiments.runner import limit_threads, run_experiment
     from learner.experiments.specs import EXPERIMENTS, NAMES
 
@@ -46,15 +50,16 @@ def main(args: argparse.Namespace) -> int:
     if args.runs < 1 or (args.iterations is not None and args.iterations < 1):
         print("parlance experiment: --runs and --iterations must be at least 1", file=sys.stderr)
         return 2
-    from speech.source import DatabaseSource
+    from learner.teacher import OutOfTakes
+    from speech.source import simulation_source
 
     try:
-        source = DatabaseSource.from_dir(args.speech_dir)
+        source = simulation_source(args.speech_dir, replay=args.replay, progress=not args.no_progress)
     except Exception as exc:  # a missing or malformed database: say so, do not trace back
         print(f"parlance experiment: cannot read the speech database: {exc}", file=sys.stderr)
         return 2
-    source_name = f"{args.speech_dir}" if args.speech_dir else "the shipped speech database"
-    source_name += f" ({len(source.words)} words)"
+    source_name = f"{source.name} ({len(source.words)} words"
+    source_name += ", takes replayed within a run)" if source.replay else ", no take spoken twice in a run)"
     if source.skipped:  # unusable takes of the speech database, left out
         from speech.database import format_skipped
 
@@ -66,7 +71,7 @@ def main(args: argparse.Namespace) -> int:
     names = ("fig4", "table1", *NAMES[2:]) if args.name == "all" else (args.name,)
     cache: dict = {}
     context = _backend(args.backend)
-    timings = []
+    timings, calibrated = [], []
     with context:
         for name in names:
             exp = EXPERIMENTS[name]
@@ -80,13 +85,18 @@ def main(args: argparse.Namespace) -> int:
                 result = run_experiment(exp, source, runs=args.runs, seed=args.seed,
                                         jobs=args.jobs, progress=not args.no_progress,
                                         cache=cache, scheduler=args.scheduler)
+            except OutOfTakes as exc:
+                print(f"parlance experiment: {exc}", file=sys.stderr)
+                return 2
             except (OSError, RuntimeError) as exc:  # no scheduler there, or no dask installed
                 if args.scheduler is None:
                     raise
                 print(f"parlance experiment: cannot run on the cluster at {args.scheduler}: "
                       f"{exc}", file=sys.stderr)
                 return 1
-            write_all(result, out, command, source_name)
+            reliability = (args.out or Path("results")) / "calibration" / f"{name}.png" if args.name == "all" else None
+            write_all(result, out, command, source_name, reliability)
+            calibrated += [{"experiment": f"[{name}](../{name}/summary.md)", **row} for row in calibration_rows(result)]
             timings.append((name, result.wall, sum(result.cpu.values())))
             print(f"{name}: {result.wall:.0f} s -> {out}/")
             if exp.table:
@@ -108,6 +118,10 @@ def main(args: argparse.Namespace) -> int:
         lines += [f"| [{n}]({n}/summary.md) | {w:.0f} | {c:.0f} |" for n, w, c in sorted(timings, key=lambda t: NAMES.index(t[0]))]
         lines += [f"| total | {sum(t[1] for t in timings):.0f} | {sum(t[2] for t in timings):.0f} |", ""]
         (parent / "timing.md").write_text("\n".join(lines))
+        text = [f"# Calibration of `{command}`", "", f"Speech: {source_name}. Reliability diagrams: "
+                + ", ".join(f"[{n}]({n}.png)" for n in names) + ".", ""]
+        text += calibration_markdown(calibrated, args.runs, None, per_run=None)
+        (parent / "calibration" / "summary.md").write_text("\n".join(text))
         print(f"all: {sum(t[1] for t in timings):.0f} s")
     return 0
 
@@ -116,6 +130,8 @@ def _command(args: argparse.Namespace) -> str:
     parts = ["parlance", "experiment", args.name, "--runs", str(args.runs), "--seed", str(args.seed)]
     if args.speech_dir:
         parts += ["--speech-dir", str(args.speech_dir)]
+    if args.replay:
+        parts.append("--replay")
     if args.out:
         parts += ["--out", str(args.out)]
     if args.iterations:

@@ -98,8 +98,27 @@ class Task:
         return (self.seed, self.r, config_key(self.configs[0]))
 
 
-def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
-    """Run one task: q(xi*) per iteration for each of its curves, and the CPU seconds it took."""
+@dataclass(frozen=True)
+class Trace:
+    """One run of one curve, after every iteration: q(xi*), the q of the most likely task, and
+    whether that task was the taught one (what :mod:`learner.calibration` reads)."""
+    q_true: np.ndarray
+    q_top: np.ndarray
+    right: np.ndarray
+
+    @classmethod
+    def of(cls, result: RunResult) -> "Trace":
+        return cls(result.q_true, result.q_top, result.top_goal == result.goal)
+
+    def __getitem__(self, steps: slice) -> "Trace":
+        return Trace(self.q_true[steps], self.q_top[steps], self.right[steps])
+
+    def __len__(self) -> int:
+        return len(self.q_true)
+
+
+def simulate_traces(task: Task, source) -> tuple[Task, dict[str, Trace], float]:
+    """Run one task: a :class:`Trace` for each of its curves, and the CPU seconds it took."""
     from threadpoolctl import threadpool_limits
 
     clock = time.process_time()
@@ -107,17 +126,25 @@ def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
     with threadpool_limits(1):
         first, *rest = task.configs
         result = curve_run(first, source, task.seed, task.r)
-        goal, out = result.goal, {task.curves[0]: result.q_true}
+        goal, out = result.goal, {task.curves[0]: Trace.of(result)}
         share = shared_rng(task.seed, task.r)
         share.integers(n_states, size=2)  # past the first task's start and goal
         for label, config in zip(task.curves[1:], rest):  # fig9: a new task, the classifier reused
             new_start, new_goal = (int(v) for v in share.integers(n_states, size=2))
             while new_goal == goal:
                 new_goal = int(share.integers(n_states))
+            # The same teacher goes on: the takes it spoke for the first task do not come back.
             second = run(config, source, run_rng(task.seed, "reused " + config_key(config), task.r),
-                         start=new_start, goal=new_goal, words=result.words, reused=result.model)
-            out[label] = second.q_true
+                         start=new_start, goal=new_goal, words=result.words, reused=result.model,
+                         takes=result.takes.copy())
+            out[label] = Trace.of(second)
     return task, out, time.process_time() - clock
+
+
+def simulate(task: Task, source) -> tuple[Task, dict[str, np.ndarray], float]:
+    """Run one task: q(xi*) per iteration for each of its curves, and the CPU seconds it took."""
+    task, traces, seconds = simulate_traces(task, source)
+    return task, {label: trace.q_true for label, trace in traces.items()}, seconds
 
 
 @dataclass
@@ -130,6 +157,8 @@ class ExperimentResult:
     seed: int
     jobs: int
     reused: dict | None = None        # curve label -> runs taken from the cache, not rerun
+    q_top: dict | None = None         # curve label -> (runs, iterations) q of the most likely task
+    right: dict | None = None         # curve label -> (runs, iterations) bool: that task is xi*
 
 
 def tasks_of(experiment: Experiment, runs: int, seed: int) -> list[Task]:
@@ -157,13 +186,18 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
 
     limit_threads()
     cache = {} if cache is None else cache
-    q = {c.label: np.zeros((runs, c.config.iterations)) for c in experiment.curves}
+    q, q_top, right = ({c.label: np.zeros((runs, c.config.iterations), dtype=dtype) for c in experiment.curves}
+                       for dtype in (float, float, bool))
     cpu = {c.label: 0.0 for c in experiment.curves}
     todo, reused = [], {c.label: 0 for c in experiment.curves}
+
+    def keep(label: str, r: int, trace: Trace) -> None:
+        q[label][r], q_top[label][r], right[label][r] = trace.q_true, trace.q_top, trace.right
+
     for task in tasks_of(experiment, runs, seed):
         hit = cache.get(task.cache_key) if task.cache_key else None
         if hit is not None and len(hit) >= task.configs[0].iterations:
-            q[task.curves[0]][task.r] = hit[: task.configs[0].iterations]
+            keep(task.curves[0], task.r, hit[: task.configs[0].iterations])
             reused[task.curves[0]] += 1
         else:
             todo.append(task)
@@ -173,20 +207,20 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
     if scheduler is not None:
         results = on_dask(scheduler, todo, source)
     elif jobs == 1 or len(todo) <= 1:
-        results = (simulate(t, source) for t in todo)
+        results = (simulate_traces(t, source) for t in todo)
     else:
         results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
-            delayed(simulate)(t, source) for t in todo)
+            delayed(simulate_traces)(t, source) for t in todo)
     for task, curves, seconds in results:
-        for label, values in curves.items():
-            q[label][task.r] = values
+        for label, trace in curves.items():
+            keep(label, task.r, trace)
             cpu[label] += seconds / len(curves)
         if task.cache_key:
-            cache[task.cache_key] = curves[task.curves[0]].copy()
+            cache[task.cache_key] = curves[task.curves[0]]
         bar.update()
     bar.close()
     return ExperimentResult(experiment, q, cpu, time.perf_counter() - clock, runs, seed,
-                            jobs if jobs > 0 else (os.cpu_count() or 1), reused)
+                            jobs if jobs > 0 else (os.cpu_count() or 1), reused, q_top, right)
 
 
 CONNECT_TIMEOUT = "30s"
@@ -203,7 +237,7 @@ def on_dask(address: str, todo: list[Task], source):
                            '"parlance[cluster]"') from exc
     with Client(address, timeout=CONNECT_TIMEOUT) as client:
         shared = client.scatter(source, broadcast=True)
-        futures = [client.submit(simulate, t, shared, pure=False, priority=-i)
+        futures = [client.submit(simulate_traces, t, shared, pure=False, priority=-i)
                    for i, t in enumerate(todo)]
         for future in as_completed(futures):
             yield future.result()

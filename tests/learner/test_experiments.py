@@ -97,8 +97,10 @@ def test_iterations_to_a_level_are_counted_from_one_and_never_is_infinite():
 
 @pytest.mark.slow
 def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
-    args = _parse(["experiment", "all", "--runs", "2", "--iterations", "8", "--jobs", "2",
-                   "--out", str(tmp_path), "--no-progress"])
+    # The shipped 12 takes a word: 6 answers a task (12 for fig9's two) never run out of them,
+    # and the simulation set is never built by a test.
+    args = _parse(["experiment", "all", "--runs", "2", "--iterations", "6", "--jobs", "2",
+                   "--speech-dir", "shipped", "--out", str(tmp_path), "--no-progress"])
     assert args.func(args) == 0
     assert (tmp_path / "timing.md").exists()
     for name in NAMES:
@@ -108,16 +110,24 @@ def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
         assert tuple(rows[0]) == CURVE_COLUMNS
         labels = {c.label for c in EXPERIMENTS[name].curves}
         assert {r["curve"] for r in rows} == labels
-        assert len(rows) == 8 * len(labels)
+        assert len(rows) == 6 * len(labels)
         assert all(r["n_runs"] == "2" and 0 <= float(r["mean"]) <= 1 and float(r["sem"]) >= 0 for r in rows)
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         summary = (out / "summary.md").read_text()
-        assert f"parlance experiment all --runs 2 --seed 0 --out {tmp_path} --iterations 8" in summary
+        assert f"parlance experiment all --runs 2 --seed 0 --speech-dir shipped --out {tmp_path} --iterations 6" in summary
         assert "to q > 0.5" in summary and "to q > 0.9" in summary and "Commit: " in summary
         with open(out / "runs.csv") as f:
             runs = list(csv.reader(f))
         assert runs[0][:3] == ["curve", "run", "q1"] and len(runs) == 1 + 2 * len(labels)
         assert all(0 <= float(v) <= 1 for row in runs[1:] for v in row[2:] if v)
+        with open(out / "top.csv") as f:
+            tops = list(csv.reader(f))
+        assert tops[0][:4] == ["curve", "run", "series", "t1"] and len(tops) == 1 + 2 * 2 * len(labels)
+        assert {row[2] for row in tops[1:]} == {"q_top", "right"}
+        assert "precision at 0.9" in summary and f"](../calibration/{name}.png)" in summary
+        assert (tmp_path / "calibration" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    calibration = (tmp_path / "calibration" / "summary.md").read_text()
+    assert all(f"[{name}](../{name}/summary.md)" in calibration for name in NAMES)
     with open(tmp_path / "table1" / "table.csv") as f:
         table = list(csv.DictReader(f))
     assert tuple(table[0]) == TABLE_COLUMNS and len(table) == 9
