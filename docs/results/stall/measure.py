@@ -3,6 +3,8 @@ new ones, written run by run so that a stopped measurement keeps every finished 
 
     python docs/results/stall/measure.py OUT.csv RUNS [TIER ...]
 
+The teacher never says a take twice in a run (the simulation set, :func:`speech.source.simulation_source`).
+
 A run is the runner's (:func:`learner.experiments.runner.curve_run`, seed 0): run r of every
 curve shares its start, goal and words (a paired comparison), and the goal-distance curves are
 those of ``parlance experiment goal-distance``. Runs go r by r over every curve of the tiers
@@ -23,6 +25,7 @@ from learner.experiments.runner import curve_run, limit_threads
 from learner.experiments.specs import DISTANCE_SELECTIONS, EXPERIMENTS, _cfg, distance_label
 
 SEED = 0
+SPEECH = None   # the simulation set (300 distinct takes a word, issue 20); "shipped": its 12 takes
 OLD, NEW = DISTANCE_SELECTIONS[0], DISTANCE_SELECTIONS[1]
 
 
@@ -68,10 +71,10 @@ def one(label, config, source, r):
 def main(path: str, runs: int, names: list[str]) -> None:
     from joblib import Parallel, delayed
 
-    from speech.source import DatabaseSource
+    from speech.source import simulation_source
 
     limit_threads()
-    source = DatabaseSource.from_dir(None)
+    source = simulation_source(SPEECH, progress=False)
     curves = [c for name in names for c in tiers()[name]]
     done = set()
     try:
