@@ -289,7 +289,9 @@ def _plot_distance(plt, result: ExperimentResult):
     ax.set_xticks([x_of[d] for d in (*distances, None)], [*map(str, distances), "random"])
     ax.set_xlabel("the goal's distance from the start (moves)")
     ax.set_ylabel("answers to q(ξ*) > 0.9, median (5–95 %)")
-    ax.set_title(exp.title, fontsize=9)
+    import textwrap
+
+    ax.set_title("\n".join(textwrap.wrap(exp.title, 70)), fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.text(0.99, 0.005, f"{result.runs} runs; above the dashed line: never within {n}", ha="right",

@@ -100,3 +100,28 @@ def test_a_reused_model_must_come_from_the_same_frame():
     first = run(RunConfig(LearnerConfig(em="none"), iterations=10), SEPARATED, np.random.default_rng(1))
     with pytest.raises(ValueError, match="frame"):
         Learner(LearnerConfig(frame="guidance"), reused=first.model)
+
+
+def test_simulate_can_put_the_goal_at_a_distance_from_the_start(tmp_path):
+    """`parlance simulate --goal-distance D`: 0 is the start itself (issue 21)."""
+    import argparse
+    import json
+
+    from learner import cli
+    from learner.planning import distances_from
+
+    parser = argparse.ArgumentParser(prog="parlance")
+    sub = parser.add_subparsers(dest="command", required=True)
+    cli.register(sub, sub.add_parser("bench").add_subparsers())
+    for d in (0, 2):
+        out = tmp_path / f"d{d}.json"
+        args = parser.parse_args(["simulate", "--synthetic", "6", "--runs", "3", "--iterations", "2", "--jobs", "1",
+                                  "--goal-distance", str(d), "--action-selection", "separate",
+                                  "--no-stall-guard", "--json", str(out)])
+        assert args.func(args) == 0
+        saved = json.loads(out.read_text())
+        world = Learner().world
+        assert [int(distances_from(world, s)[g]) for s, g in zip(saved["starts"], saved["goals"])] == [d] * 3
+        assert saved["config"]["goal_distance"] == d and saved["config"]["learner"]["stall_guard"] is False
+    with pytest.raises(SystemExit):
+        parser.parse_args(["simulate", "--goal-distance", "x"])

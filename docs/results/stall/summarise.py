@@ -2,7 +2,10 @@
 (40 answers or more), median answers to q(goal) > 0.9 with its 5-95 % bootstrap interval;
 only the runs every curve of a comparison has (paired).
 
-    python docs/results/stall/summarise.py runs.csv
+    python docs/results/stall/summarise.py runs.csv [FIGURE.png]
+
+With FIGURE.png, also the goal-distance figure of `parlance experiment goal-distance`
+(learner.experiments.report.plot) for the curves of the experiment that runs.csv holds.
 """
 
 from __future__ import annotations
@@ -16,13 +19,37 @@ import numpy as np
 STALL = 40
 
 
-def load(path):
+def load(path, q=None):
     rows = defaultdict(dict)
     with open(path) as f:
         for row in csv.DictReader(f):
             first = float(row["first_0.9"]) if row["first_0.9"] else np.inf
             rows[row["curve"]][int(row["run"])] = (first, int(row["longest_stall"]))
+            if q is not None:
+                q.setdefault(row["curve"], {})[int(row["run"])] = np.array(row["q_goal"].split(), float)
     return rows
+
+
+def figure(path, png):
+    from dataclasses import replace
+    from pathlib import Path
+
+    from learner.experiments.report import plot
+    from learner.experiments.runner import ExperimentResult
+    from learner.experiments.specs import EXPERIMENTS
+
+    q = {}
+    rows = load(path, q)
+    most = max(len(v) for v in rows.values())
+    exp = EXPERIMENTS["goal-distance"]
+    curves = tuple(c for c in exp.curves if len(rows.get(c.label, ())) >= most // 2)
+    common = sorted(set.intersection(*(set(rows[c.label]) for c in curves)))
+    shown = sorted({c.panel for c in curves})
+    curves = tuple(replace(c, panel=shown.index(c.panel)) for c in curves)
+    exp = replace(exp, curves=curves, panels=tuple(exp.panels[p] for p in shown))
+    result = ExperimentResult(exp, {c.label: np.stack([q[c.label][r] for r in common]) for c in curves},
+                              {c.label: 0.0 for c in curves}, 0.0, len(common), 0, 2)
+    plot(result, Path(png))
 
 
 def interval(hits, rng, draws=2000):
@@ -49,3 +76,5 @@ def main(path):
 
 if __name__ == "__main__":
     main(sys.argv[1])
+    if len(sys.argv) > 2:
+        figure(sys.argv[1], sys.argv[2])
