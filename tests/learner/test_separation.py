@@ -166,3 +166,20 @@ def test_a_session_rebuilt_by_replay_chooses_exactly_as_the_live_learner_and_is_
     for n in range(10):
         assert rebuilt.choose_action(state, np.random.default_rng(n)) == live.choose_action(state, np.random.default_rng(n))
     assert np.array_equal(separation.torn_between(rebuilt), separation.torn_between(live))
+
+
+def test_at_a_stalled_goal_separate_asks_a_separating_move_where_uncertainty_stays_put():
+    """Without the guard: uncertainty credits a no-op with the separating question it could ask
+    next (and with progress), so it stays; separate credits a move that stays with its own
+    answer only."""
+    learner, goal, state = _stalled_learner()
+    q, tp = learner.posterior(), learner.posterior_
+    stays = ~learner.world.succeeds[state]
+    own = separation.separation(q, tp)[state]
+    from learner.selection import uncertainty
+
+    for n in range(10):
+        rng = np.random.default_rng(n)
+        chosen = separate(q, learner.optimal, state, rng, 0.0, belief=tp)
+        assert not stays[chosen] and own[chosen] >= 0.5 * own.max()
+        assert stays[uncertainty(q, learner.optimal, state, np.random.default_rng(n), 0.0, belief=tp)]

@@ -72,6 +72,25 @@ def main(path):
         lo, hi = interval(hits, rng)
         print(f"| {curve} | {len(hits)} | {int(np.isinf(hits).sum())} | {stalls} | "
               f"{np.median(hits):g} ({lo:g}-{hi:g}) |")
+    runs = sorted(common)
+    hits = {curve: np.array([rows[curve][r][0] for r in runs]) for curve in rows}
+    draws = rng.integers(len(runs), size=(2000, len(runs)))   # the same runs for every curve: paired
+    boot = lambda f: np.quantile([f(d) for d in draws], [0.05, 0.95])
+    print()
+    print("Paired comparisons (the same resampled runs for both sides; 5-95 % bootstrap):")
+    old, new = "ε-greedy, no stall guard, random goal", "ε-greedy, random goal"
+    if old in hits and new in hits:
+        diff = lambda d: np.median(hits[new][d]) - np.median(hits[old][d])
+        lo, hi = boot(diff)
+        print(f"- random goal, median answers with the guard less without: {diff(np.arange(len(runs))):g} "
+              f"({lo:g} to {hi:g})")
+    for d in (0, 1, 2):
+        near = f"ε-greedy, goal {d} moves away"
+        if near in hits and new in hits:
+            ratio = lambda i: np.median(hits[near][i]) / np.median(hits[new][i])
+            lo, hi = boot(ratio)
+            print(f"- goal {d} moves away against a random goal, with the guard, ratio of medians: "
+                  f"{ratio(np.arange(len(runs))):.3f} ({lo:.3f} to {hi:.3f})")
 
 
 if __name__ == "__main__":
