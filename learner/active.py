@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner.frames import Frame
+from parlance.learner.frames import Frame
 
 PLAN_GAMMA = 0.95   # discount per step on the way to an informative move (docs/design.md)
 PLAN_SWEEPS = 200   # an upper bound: the values stop changing after the longest shortest path

@@ -7,12 +7,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from learner.frames import Frame, get_frame
-from learner.planning import optimal_actions
-from learner.posterior import TaskPosterior
-from learner.reuse import ReusedModel
-from learner.selection import get_strategy, guarded
-from learner.world import default_world
+from parlance.learner.frames import Frame, get_frame
+from parlance.learner.planning import optimal_actions
+from parlance.learner.posterior import TaskPosterior
+from parlance.learner.reuse import ReusedModel
+from parlance.learner.selection import get_strategy, guarded
+from parlance.learner.world import default_world
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class Learner:
         the belief is computed only after the last STALL_WINDOW of them, all the stall guard
         reads, so a long session rebuilds at the cost of a few updates, not one a step, and
         then chooses exactly as the live learner did."""
-        from learner.separation import STALL_WINDOW
+        from parlance.learner.separation import STALL_WINDOW
 
         steps = list(steps)
         for i, step in enumerate(steps):

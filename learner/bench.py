@@ -10,12 +10,12 @@ import time
 
 import numpy as np
 
-from learner import active, separation
-from learner.agent import Learner, LearnerConfig
-from learner.frames import FEEDBACK
-from learner.posterior import TaskPosterior, refresh_point
-from learner.reference import ReferencePosterior
-from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+from parlance.learner import active, separation
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK
+from parlance.learner.posterior import TaskPosterior, refresh_point
+from parlance.learner.reference import ReferencePosterior
+from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
 VARIANTS = {
     "gaussian-onestep": dict(em="none", score="batch"),
@@ -115,7 +115,7 @@ def _uncertainty(q, belief, state, next_state):
 
 
 def _separate(q, belief, state, next_state):
-    from learner.selection import separating_values
+    from parlance.learner.selection import separating_values
 
     return int(np.argmax(separating_values(q, belief)[state]))
 

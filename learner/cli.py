@@ -47,7 +47,7 @@ def register(sub, bench) -> None:
     b.set_defaults(func=_bench)
 
     try:
-        from learner.experiments import cli as experiments_cli
+        from parlance.learner.experiments import cli as experiments_cli
     except ImportError:  # the experiments package is optional while it is being built
         return
     if hasattr(experiments_cli, "register"):
@@ -56,10 +56,10 @@ def register(sub, bench) -> None:
 
 def _source(args):
     if args.synthetic is not None:
-        from learner.teacher import SyntheticSource
+        from parlance.learner.teacher import SyntheticSource
 
         return SyntheticSource(separation=args.synthetic)
-    from speech.source import simulation_source
+    from parlance.speech.source import simulation_source
 
     return simulation_source(args.speech_dir, replay=args.replay)
 
@@ -67,8 +67,8 @@ def _source(args):
 def _simulate(args) -> int:
     import numpy as np
 
-    from learner.agent import LearnerConfig
-    from learner.simulation import RunConfig, simulate_runs, summarise
+    from parlance.learner.agent import LearnerConfig
+    from parlance.learner.simulation import RunConfig, simulate_runs, summarise
 
     try:
         config = RunConfig(
@@ -90,7 +90,7 @@ def _simulate(args) -> int:
           + (f", goal {args.goal_distance} moves from the start" if args.goal_distance is not None else ""))
     skipped = getattr(source, "skipped", ())
     if skipped:  # unusable takes of the speech database, left out
-        from speech.database import format_skipped
+        from parlance.speech.database import format_skipped
 
         print(format_skipped(skipped))
     for it, (mean, sem) in summary["q_at"].items():
@@ -125,7 +125,7 @@ def _simulate(args) -> int:
 
 
 def _bench(args) -> int:
-    from learner.bench import bench_learner
+    from parlance.learner.bench import bench_learner
 
     sizes = [int(s) for s in args.sizes.split(",")]
     rows = bench_learner(sizes, repeats=args.repeats, out=sys.stdout)

@@ -6,7 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from learner.world import World, default_world
+from parlance.learner.world import World, default_world
 
 GAMMA = 0.95
 

@@ -13,8 +13,8 @@ from typing import Callable
 
 import numpy as np
 
-from learner import active, separation
-from learner.world import default_world
+from parlance.learner import active, separation
+from parlance.learner.world import default_world
 
 Strategy = Callable[..., int]
 

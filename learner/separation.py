@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from learner import active
+from parlance.learner import active
 
 HORIZON = 3          # moves planned ahead: the separating move may be two moves from here
 GAMMA = 0.95         # discount per move on the way to a separating answer
@@ -140,6 +140,6 @@ def _torn(learner) -> np.ndarray | None:
 
 
 def _next_state() -> np.ndarray:
-    from learner.world import default_world
+    from parlance.learner.world import default_world
 
     return default_world().next_state

@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from learner.agent import Learner, LearnerConfig
-from learner.frames import get_frame
-from learner.planning import goal_at_distance
-from learner.reuse import ReusedModel
-from learner.teacher import FreshTakes, SimulatedTeacher, assign_words
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import get_frame
+from parlance.learner.planning import goal_at_distance
+from parlance.learner.reuse import ReusedModel
+from parlance.learner.teacher import FreshTakes, SimulatedTeacher, assign_words
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def first_above(q: np.ndarray, level: float) -> np.ndarray:
 def summarise(results: list[RunResult]) -> dict:
     """q(goal) at checkpoints, the iterations to 0.5 and 0.9, and the belief's calibration
     after answer 10 (:mod:`learner.calibration`)."""
-    from learner import calibration
+    from parlance.learner import calibration
 
     q = np.array([r.q_true for r in results])
     n, T = q.shape

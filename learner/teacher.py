@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learner.frames import Frame, intended_meaning
+from parlance.learner.frames import Frame, intended_meaning
 
 
 class SyntheticSource:

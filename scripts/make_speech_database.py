@@ -17,8 +17,8 @@ import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
-from speech.errors import DatabaseError  # noqa: E402
-from speech.synthesis import SEED, VOICE, WORDS, check_tools, draws, pink_noise, take, take_flac  # noqa: E402, F401
+from parlance.speech.errors import DatabaseError  # noqa: E402
+from parlance.speech.synthesis import SEED, VOICE, WORDS, check_tools, draws, pink_noise, take, take_flac  # noqa: E402, F401
 
 TAKES = 12
 """The shipped database's takes a word (about 4 MB of FLAC in git)."""
@@ -47,7 +47,7 @@ def main() -> int:
     try:
         check_tools()
         if args.simulation_set:
-            from speech import simulation_set
+            from parlance.speech import simulation_set
 
             recipe = simulation_set.Recipe(voice=args.voice, seed=args.seed,
                                            takes=args.takes or simulation_set.TAKES)

@@ -25,8 +25,8 @@ import zipfile
 
 import numpy as np
 
-from speech.errors import AudioError, DatabaseError
-from speech.synthesis import SEED, VOICE, WORDS, check_tools, take_flac, tool_versions
+from parlance.speech.errors import AudioError, DatabaseError
+from parlance.speech.synthesis import SEED, VOICE, WORDS, check_tools, take_flac, tool_versions
 
 TAKES = 300
 """Distinct takes a word: at least the longest experiment's answers (Fig. 6, 300), so one word
@@ -61,9 +61,9 @@ class SimulationSet:
 
 def frontend_key() -> str:
     """The default front-end's inputs: its parameters, its settings, its base recordings."""
-    from speech.features import BASE_DIR
-    from speech.frontend import DEFAULT as FRONTEND
-    from speech.params import AUDIO_SUFFIXES, FINGERPRINT
+    from parlance.speech.features import BASE_DIR
+    from parlance.speech.frontend import DEFAULT as FRONTEND
+    from parlance.speech.params import AUDIO_SUFFIXES, FINGERPRINT
 
     digest = hashlib.sha256(repr((FINGERPRINT, FRONTEND)).encode())
     for voice in FRONTEND.voices:
@@ -74,7 +74,7 @@ def frontend_key() -> str:
 
 def cache_path(recipe: Recipe = DEFAULT, root: pathlib.Path | None = None) -> pathlib.Path:
     """The set's file: ROOT/simulation-set/<voice>-<seed>-<words>x<takes>-<key>.npz."""
-    from speech.cache import cache_root
+    from parlance.speech.cache import cache_root
 
     key = hashlib.sha256(repr((recipe, SYNTHESIS_VERSION, frontend_key())).encode()).hexdigest()[:16]
     name = f"{recipe.voice}-{recipe.seed}-{len(recipe.words)}x{recipe.takes}-{key}.npz"
@@ -137,7 +137,7 @@ def _word_signals(word: str, recipe: Recipe) -> tuple[str, np.ndarray, list[int]
     front-end refuses (or whose signal equals an earlier one) replaced by the next one."""
     from threadpoolctl import threadpool_limits
 
-    from speech.features import SignalExtractor
+    from parlance.speech.features import SignalExtractor
 
     rows, seen, replaced, k = [], set(), [], 0
     with threadpool_limits(1):  # the base words' MFCC too: their last bits depend on the threads

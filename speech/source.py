@@ -21,7 +21,7 @@ import os
 
 import numpy as np
 
-from speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
 SHIPPED = "shipped"
 """--speech-dir's name for the database in the package."""
@@ -56,7 +56,7 @@ class DatabaseSource:
     @classmethod
     def simulation_set(cls, recipe=None, progress: bool = True, replay: bool = False) -> "DatabaseSource":
         """The simulation set's signals (built into the cache at first use: espeak-ng, sox)."""
-        from speech import simulation_set
+        from parlance.speech import simulation_set
 
         loaded = simulation_set.load(recipe or simulation_set.DEFAULT, progress=progress)
         return cls.from_signals(loaded.signals, f"the simulation set ({loaded.about})", replay)

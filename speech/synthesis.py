@@ -27,8 +27,8 @@ import zlib
 
 import numpy as np
 
-from speech.errors import DatabaseError
-from speech.params import BASE_WORDS, SAMPLE_RATE
+from parlance.speech.errors import DatabaseError
+from parlance.speech.params import BASE_WORDS, SAMPLE_RATE
 
 WORDS = (
     "yes", "no", "good", "bad", "left", "right", "grasp", "release",

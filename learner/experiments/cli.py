@@ -10,7 +10,7 @@ from pathlib import Path
 
 def register(sub) -> None:
     """Add the ``experiment`` subcommand to the top-level subparsers ``sub``."""
-    from learner.experiments.specs import NAMES  # light: no numpy-heavy work at import
+    from parlance.learner.experiments.specs import NAMES  # light: no numpy-heavy work at import
 
     p = sub.add_parser(
         "experiment", help="reproduce Table I or a figure (4-9) of the paper's section III-B",
@@ -41,17 +41,17 @@ def register(sub) -> None:
 def main(args: argparse.Namespace) -> int:
     import time
 
-    from learner.experiments.report import (
+    from parlance.learner.experiments.report import (
         calibration_markdown, calibration_rows, curve_rows, format_iterations, table_rows, write_all)
-    from learner.experiments.runner import limit_threads, run_experiment
-    from learner.experiments.specs import EXPERIMENTS, NAMES
+    from parlance.learner.experiments.runner import limit_threads, run_experiment
+    from parlance.learner.experiments.specs import EXPERIMENTS, NAMES
 
     limit_threads()
     if args.runs < 1 or (args.iterations is not None and args.iterations < 1):
         print("parlance experiment: --runs and --iterations must be at least 1", file=sys.stderr)
         return 2
-    from learner.teacher import OutOfTakes
-    from speech.source import simulation_source
+    from parlance.learner.teacher import OutOfTakes
+    from parlance.speech.source import simulation_source
 
     try:
         source = simulation_source(args.speech_dir, replay=args.replay, progress=not args.no_progress)
@@ -61,7 +61,7 @@ def main(args: argparse.Namespace) -> int:
     source_name = f"{source.name} ({len(source.words)} words"
     source_name += ", takes replayed within a run)" if source.replay else ", no take spoken twice in a run)"
     if source.skipped:  # unusable takes of the speech database, left out
-        from speech.database import format_skipped
+        from parlance.speech.database import format_skipped
 
         source_name += f" ({len(source.skipped)} unusable recordings skipped)"
         print(format_skipped(source.skipped))

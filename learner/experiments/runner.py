@@ -28,12 +28,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from learner.experiments.specs import Experiment
-from learner.frames import get_frame
-from learner.planning import goal_at_distance
-from learner.simulation import RunConfig, RunResult, run
-from learner.teacher import assign_words
-from learner.world import default_world
+from parlance.learner.experiments.specs import Experiment
+from parlance.learner.frames import get_frame
+from parlance.learner.planning import goal_at_distance
+from parlance.learner.simulation import RunConfig, RunResult, run
+from parlance.learner.teacher import assign_words
+from parlance.learner.world import default_world
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from learner.agent import LearnerConfig
-from learner.simulation import RunConfig
+from parlance.learner.agent import LearnerConfig
+from parlance.learner.simulation import RunConfig
 
 
 @dataclass(frozen=True)

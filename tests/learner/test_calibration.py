@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from learner import calibration
+from parlance.learner import calibration
 
 AFTER = calibration.AFTER
 

@@ -11,11 +11,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from learner.experiments import cli
-from learner.experiments.report import CURVE_COLUMNS, TABLE_COLUMNS, first_above, mean_sem, median_first_above
-from learner.experiments.runner import run_experiment
-from learner.experiments.specs import EXPERIMENTS, NAMES, get_experiment
-from learner.teacher import SyntheticSource
+from parlance.learner.experiments import cli
+from parlance.learner.experiments.report import CURVE_COLUMNS, TABLE_COLUMNS, first_above, mean_sem, median_first_above
+from parlance.learner.experiments.runner import run_experiment
+from parlance.learner.experiments.specs import EXPERIMENTS, NAMES, get_experiment
+from parlance.learner.teacher import SyntheticSource
 
 
 def _parse(argv):
@@ -67,9 +67,9 @@ def test_a_run_is_deterministic_given_its_seed():
 
 
 def test_the_goal_distance_curves_share_each_run_s_start_and_goal_at_each_distance():
-    from learner.experiments.runner import curve_run
-    from learner.planning import distances_from
-    from learner.world import default_world
+    from parlance.learner.experiments.runner import curve_run
+    from parlance.learner.planning import distances_from
+    from parlance.learner.world import default_world
 
     exp = get_experiment("goal-distance")
     assert {c.config.goal_distance for c in exp.curves} == {0, 1, 2, 3, 4, None}

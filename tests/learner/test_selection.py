@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from learner import active
-from learner.agent import Learner, LearnerConfig
-from learner.frames import FEEDBACK, GUIDANCE
-from learner.selection import STRATEGIES, get_strategy, uncertainty
-from learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+from parlance.learner import active
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK, GUIDANCE
+from parlance.learner.selection import STRATEGIES, get_strategy, uncertainty
+from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
 
 def _two_goals_and_a_state(optimal):
@@ -158,7 +158,7 @@ def test_uncertainty_is_a_strategy_and_unknown_names_are_refused():
 def _goal_at_the_start(selection, seed, iterations=150, config=None, each_step=None):
     """A truthful feedback teacher who wants the cubes left as they are (issue 21): the goal is
     the start state. Synthetic words, one a meaning; the run's Generator seeded by ``seed``."""
-    from learner.simulation import RunConfig, run
+    from parlance.learner.simulation import RunConfig, run
 
     rng = np.random.default_rng(seed)
     start = int(rng.integers(624))

@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
-from learner import active, separation
-from learner.agent import Learner, LearnerConfig
-from learner.frames import FEEDBACK, GUIDANCE
-from learner.planning import distances_from, goal_at_distance
-from learner.selection import STRATEGIES, separate
-from learner.world import default_world
+from parlance.learner import active, separation
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK, GUIDANCE
+from parlance.learner.planning import distances_from, goal_at_distance
+from parlance.learner.selection import STRATEGIES, separate
+from parlance.learner.world import default_world
 
 
 def _pairwise(weights, expected):
@@ -138,7 +138,7 @@ def test_goals_at_a_distance_are_that_many_moves_from_the_start():
         goal = goal_at_distance(world, start, d, rng)
         assert distance[goal] == d
         # the planner agrees: its shortest path has d moves
-        from learner.planning import plan
+        from parlance.learner.planning import plan
         assert len(plan(world, start, goal)) == d
     with pytest.raises(ValueError, match="no state is 99 moves"):
         goal_at_distance(world, start, 99, rng)
@@ -176,7 +176,7 @@ def test_at_a_stalled_goal_separate_asks_a_separating_move_where_uncertainty_sta
     q, tp = learner.posterior(), learner.posterior_
     stays = ~learner.world.succeeds[state]
     own = separation.separation(q, tp)[state]
-    from learner.selection import uncertainty
+    from parlance.learner.selection import uncertainty
 
     for n in range(10):
         rng = np.random.default_rng(n)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from learner.agent import Learner, LearnerConfig
-from learner.simulation import RunConfig, first_above, run, simulate_runs, summarise
-from learner.teacher import SyntheticSource
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.simulation import RunConfig, first_above, run, simulate_runs, summarise
+from parlance.learner.teacher import SyntheticSource
 
 SEPARATED = SyntheticSource(separation=6.0, seed=0)
 
@@ -107,8 +107,8 @@ def test_simulate_can_put_the_goal_at_a_distance_from_the_start(tmp_path):
     import argparse
     import json
 
-    from learner import cli
-    from learner.planning import distances_from
+    from parlance.learner import cli
+    from parlance.learner.planning import distances_from
 
     parser = argparse.ArgumentParser(prog="parlance")
     sub = parser.add_subparsers(dest="command", required=True)

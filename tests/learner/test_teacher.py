@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from learner.agent import LearnerConfig
-from learner.simulation import RunConfig, run
-from learner.teacher import FreshTakes, OutOfTakes, SyntheticSource
+from parlance.learner.agent import LearnerConfig
+from parlance.learner.simulation import RunConfig, run
+from parlance.learner.teacher import FreshTakes, OutOfTakes, SyntheticSource
 
 
 class FiniteTakes:

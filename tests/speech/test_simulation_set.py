@@ -9,10 +9,10 @@ import shutil
 import numpy as np
 import pytest
 
-from speech import simulation_set
-from speech.database import SpeechDatabase, shipped_database_dir
-from speech.errors import DatabaseError
-from speech.source import DatabaseSource
+from parlance.speech import simulation_set
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.errors import DatabaseError
+from parlance.speech.source import DatabaseSource
 
 TINY = simulation_set.Recipe(takes=3, words=("yes", "release"))
 
@@ -21,7 +21,7 @@ needs_tools = pytest.mark.skipif(shutil.which("espeak-ng") is None or shutil.whi
 
 
 def test_the_default_set_has_a_take_for_every_answer_of_the_longest_experiment():
-    from learner.experiments.specs import EXPERIMENTS
+    from parlance.learner.experiments.specs import EXPERIMENTS
 
     longest = max(e.iterations for e in EXPERIMENTS.values())
     assert simulation_set.TAKES >= longest and len(simulation_set.DEFAULT.words) == 24

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from speech.database import SpeechDatabase, shipped_database_dir
-from speech.errors import DatabaseError
-from speech.params import SAMPLE_RATE
+from parlance.speech.database import SpeechDatabase, shipped_database_dir
+from parlance.speech.errors import DatabaseError
+from parlance.speech.params import SAMPLE_RATE
 
 from .conftest import tone
 
@@ -68,7 +68,7 @@ def run(register, argv):
 
 
 def test_speech_check_skips_and_reports_the_three_and_its_figures_are_unchanged(databases, tmp_path, capsys):
-    from speech import cli
+    from parlance.speech import cli
 
     clean, dirty, expected = databases
     assert run(cli.register, ["speech", "check", str(clean), "--json", str(tmp_path / "a.json")]) == 0
@@ -84,7 +84,7 @@ def test_speech_check_skips_and_reports_the_three_and_its_figures_are_unchanged(
 
 
 def test_simulate_skips_and_reports_the_three_and_learns_exactly_as_without_them(databases, tmp_path, capsys):
-    from learner import cli
+    from parlance.learner import cli
 
     clean, dirty, expected = databases
     outputs = []
@@ -103,7 +103,7 @@ def test_simulate_skips_and_reports_the_three_and_learns_exactly_as_without_them
 
 
 def test_experiment_loading_skips_and_reports_the_three_and_its_curves_are_unchanged(databases, tmp_path, capsys):
-    from learner.experiments import cli
+    from parlance.learner.experiments import cli
 
     clean, dirty, expected = databases
     curves = []
