@@ -12,7 +12,7 @@ from parlance.learner.frames import FRAMES, Frame, get_frame
 from parlance.learner.planning import optimal_actions
 from parlance.learner.posterior import TaskPosterior
 from parlance.learner.reuse import ReusedModel
-from parlance.learner.selection import get_strategy
+from parlance.learner.selection import get_strategy, guarded
 from parlance.learner.world import default_world
 
 
@@ -28,8 +28,9 @@ class LearnerConfig:
     score: str = "batch"               # "batch" (the paper's) | "prequential"
     alpha: float = 0.1                 # assumed teacher error rate in the frames
     button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
-    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty"
+    action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty" | "separate"
     epsilon: float = 0.1
+    stall_guard: bool = True           # a stalled belief makes the most separating move (learner.separation)
     use_words: bool = True             # False: the learner ignores words (buttons only)
     use_buttons: bool = True           # False: the learner ignores buttons (words only)
     adapt_reused: bool = False         # keep adapting a reused model on the new task
@@ -57,6 +58,8 @@ class Learner:
                 config = replace(config, frame=reused.frame)
         else:
             get_frame(config.frame)  # fail early on an unknown name
+        self._guarded = guarded(self._strategy, config.action_selection) if config.stall_guard else None
+        self.trace_: list[float] = []  # the top task's mass after every step: the stall guard's record
         if reused is not None and reused.frame != config.frame:
             raise ValueError(f"a model learnt in the {reused.frame} frame cannot be reused in the {config.frame} frame")
         self.reused = reused
@@ -101,8 +104,10 @@ class Learner:
         return self.posterior_.n_steps
 
     def observe(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
-                button: str | None = None) -> None:
-        """One answered step. The arguments are checked before anything changes."""
+                button: str | None = None, *, trace: bool = True) -> None:
+        """One answered step. The arguments are checked before anything changes. ``trace``:
+        record the belief after it for the stall guard (:meth:`replay` leaves out the steps the
+        guard never reads)."""
         n = self.world.n_states
         if not (0 <= state < n and 0 <= next_state < n and 0 <= action < self.world.n_actions):
             raise ValueError("state or action out of range")
@@ -127,6 +132,18 @@ class Learner:
             b if self.config.use_buttons else None)
         if self.frames is not None:
             self.posterior_ = self.frames.frame_posterior()
+        self.trace_.append(float(self.posterior().max()) if trace else float("nan"))
+
+    def replay(self, steps) -> None:
+        """Observe stored steps (state, action, next_state, signal, button) to rebuild a session:
+        the belief is computed only after the last STALL_WINDOW of them, all the stall guard
+        reads, so a long session rebuilds at the cost of a few updates, not one a step, and
+        then chooses exactly as the live learner did."""
+        from parlance.learner.separation import STALL_WINDOW
+
+        steps = list(steps)
+        for i, step in enumerate(steps):
+            self.observe(*step, trace=i >= len(steps) - STALL_WINDOW)
 
     def posterior(self) -> np.ndarray:
         """q(task): with the frame inferred, summed over frames."""
@@ -143,6 +160,9 @@ class Learner:
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
         """By the belief over tasks (frame-mixed when the frame is inferred); active teaching
         reads the words as the most likely frame's instruction model reads them."""
+        if self._guarded is not None:
+            return self._guarded(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+                                 self.posterior_, self.trace_, self.unknown_probability())
         return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
                               belief=self.posterior_)
 

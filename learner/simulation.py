@@ -9,6 +9,7 @@ import numpy as np
 
 from parlance.learner.agent import AUTO, Learner, LearnerConfig
 from parlance.learner.frame_teacher import ScheduledTeacher, parse_schedule, vocabulary_frame
+from parlance.learner.planning import goal_at_distance
 from parlance.learner.reuse import ReusedModel
 from parlance.learner.teacher import FreshTakes, assign_words
 
@@ -20,6 +21,7 @@ class RunConfig:
     words_per_meaning: int = 1
     mistakes: float = 0.0      # the teacher's mistake rate
     buttons: float = 0.0       # probability the teacher presses the known button instead of speaking
+    goal_distance: int | None = None  # the goal this many moves from the start (0: the start); None: any
     teacher_frame: str = ""    # how the teacher teaches (learner.frame_teacher): "" the learner's frame
 
     @property
@@ -69,7 +71,9 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     schedule = config.schedule
     n = learner.world.n_states
     start = int(rng.integers(n)) if start is None else start
-    goal = int(rng.integers(n)) if goal is None else goal
+    if goal is None:
+        goal = (int(rng.integers(n)) if config.goal_distance is None
+                else goal_at_distance(learner.world, start, config.goal_distance, rng))
     if words is None:
         words = assign_words(vocabulary_frame(schedule), source.words, config.words_per_meaning, rng)
     teacher = ScheduledTeacher(schedule, learner.optimal[goal], words, source,
