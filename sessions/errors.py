@@ -55,3 +55,19 @@ class NothingToUndo(SessionError, ValueError):
 
 class ArchiveError(SessionError, ValueError):
     """An uploaded session archive that is not a zip we wrote, or is damaged."""
+
+
+class AccountError(SessionError, ValueError):
+    """An account that cannot be made or changed as asked (a name taken, an unknown role)."""
+
+
+class UnknownAccount(SessionError, LookupError):
+    def __init__(self, name: str):
+        super().__init__(f"There is no account '{name}'.")
+        self.name = name
+
+
+class LinkNotFound(SessionError, LookupError):
+    def __init__(self, link_id: int):
+        super().__init__(f"There is no participant link {link_id}.")
+        self.link_id = link_id

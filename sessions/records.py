@@ -38,6 +38,9 @@ class SessionRecord:
     action_selection: str | None = None
     """How the robot chooses its actions (a name of `learner.selection.STRATEGIES`); None for
     sessions stored before it was a choice, which used "egreedy"."""
+    owner: int | None = None
+    """The account (`sessions.accounts.User.id`) it belongs to; None only in a file migrated
+    from schema 2 before its first account was made."""
 
 
 @dataclass(frozen=True)

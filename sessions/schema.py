@@ -17,12 +17,43 @@ from contextlib import contextmanager
 
 from parlance.sessions.errors import SessionError, StoreUnusable
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 DATABASE_NAME = "parlance.sqlite3"
 
-SCHEMA = """
+ACCOUNT_TABLES = """
+CREATE TABLE users (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    name TEXT NOT NULL UNIQUE,
+    role TEXT NOT NULL,             -- teacher | researcher | participant
+    password_hash TEXT,             -- argon2id (PHC string), NULL: no password sign-in
+    keep_audio INTEGER NOT NULL DEFAULT 1,
+    created REAL NOT NULL
+);
+CREATE TABLE tokens (
+    hash TEXT PRIMARY KEY,          -- sha256 hex of the token (the token itself is never stored)
+    user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+    kind TEXT NOT NULL,             -- cookie | api | url
+    label TEXT,
+    created REAL NOT NULL,
+    expires REAL                    -- NULL: until revoked
+);
+CREATE TABLE participant_links (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    hash TEXT NOT NULL UNIQUE,      -- sha256 hex of the link's token
+    participant INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+    created_by INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+    label TEXT,
+    created REAL NOT NULL,
+    revoked REAL
+);
+CREATE INDEX tokens_user ON tokens (user_id)
+"""
+"""Schema 3's accounts: who teaches (`sessions.accounts`)."""
+
+SCHEMA = ACCOUNT_TABLES + """;
 CREATE TABLE instruction_models (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
+    owner INTEGER REFERENCES users(id),  -- NULL only until the first account claims it
     source_session TEXT,            -- the session it was learnt in (may since be deleted)
     goal INTEGER,                   -- the hypothesis it belongs to
     frame TEXT NOT NULL,
@@ -31,6 +62,7 @@ CREATE TABLE instruction_models (
 );
 CREATE TABLE sessions (
     id TEXT PRIMARY KEY,
+    owner INTEGER REFERENCES users(id),  -- NULL only until the first account claims it
     name TEXT NOT NULL,
     frame TEXT NOT NULL,
     modality TEXT NOT NULL,
@@ -63,11 +95,19 @@ CREATE TABLE steps (
     secret_p REAL,
     PRIMARY KEY (session_id, n)
 );
+CREATE INDEX sessions_owner ON sessions (owner, created)
 """
 
 MIGRATIONS = {
     # from schema 1: the robot's action selection per session (absent before: "egreedy")
     1: ("ALTER TABLE sessions ADD COLUMN action_selection TEXT",),
+    # from schema 2: accounts, tokens, participant links, and an owner on what a teacher stores
+    # (NULL until the first account is made: `AccountStore.add_user` gives it everything)
+    2: tuple(s for s in ACCOUNT_TABLES.split(";") if s.strip()) + (
+        "ALTER TABLE sessions ADD COLUMN owner INTEGER REFERENCES users(id)",
+        "ALTER TABLE instruction_models ADD COLUMN owner INTEGER REFERENCES users(id)",
+        "CREATE INDEX sessions_owner ON sessions (owner, created)",
+    ),
 }
 """Statements that take a file from schema ``version`` to ``version + 1``."""
 
@@ -110,10 +150,12 @@ the store's lock meanwhile, and protects only against the latter."""
 
 
 def set_up(conn: sqlite3.Connection, path: pathlib.Path) -> None:
-    """The connection's settings (WAL, `SYNCHRONOUS`), and the schema created or migrated."""
+    """The connection's settings (WAL, `SYNCHRONOUS`, deleted content overwritten), and the
+    schema created or migrated."""
     conn.execute("PRAGMA journal_mode=WAL")
     conn.execute(f"PRAGMA synchronous={SYNCHRONOUS}")
     conn.execute("PRAGMA foreign_keys=ON")
+    conn.execute("PRAGMA secure_delete=ON")  # a deleted recording's pages are zeroed
     conn.execute("PRAGMA busy_timeout=5000")
     version = conn.execute("PRAGMA user_version").fetchone()[0]
     if version == 0:

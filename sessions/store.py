@@ -6,6 +6,15 @@ survives the process being killed at any moment (a power cut may lose the latest
 Answering a step is a compare-and-set on the session's step counter inside that transaction:
 of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
 
+Ownership: every session and instruction model has an ``owner`` (an account of
+`sessions.accounts`). The queries a teacher's request makes take that owner, so another
+teacher's session is simply not found (`SessionNotFound`, the message of a missing one);
+``owner=None`` means any owner (a researcher reading, or the server's own bookkeeping).
+
+Deleting is for good: the connection runs with ``secure_delete`` (freed pages are zeroed) and
+a delete ends with a WAL checkpoint that truncates the -wal file, so a deleted recording's
+bytes are left nowhere in the data directory.
+
 Opening checks the file and creates or migrates its schema (`sessions.schema`).
 """
 
@@ -21,25 +30,19 @@ import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-import numpy as np
-
 from parlance.sessions.errors import (
     ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound, StepConflict,
     StepNotFound, StoreUnusable,
 )
 from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
+from parlance.sessions import rows
+from parlance.sessions.rows import INSERT_STEP, SESSION_COLUMNS, STEP_COLUMNS, opt_int, step_row
 from parlance.sessions.schema import (
     DATABASE_NAME, advice, check_usable, set_up, transaction,
 )
 
-_SESSION_COLUMNS = (
-    "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
-    "step, previous_state, action, state, shows, created, updated, action_selection"
-)
-_STEP_COLUMNS = (
-    "n, previous_state, action, state, button, signal, audio IS NOT NULL, audio_type, time, "
-    "confidence, secret_p"
-)
+_OWNED = " AND (? IS NULL OR owner = ?)"
+"""The owner filter of a query: ``owner=None`` passes every row."""
 
 
 class SessionStore:
@@ -89,6 +92,13 @@ class SessionStore:
         self.close()
 
     @property
+    def accounts(self):
+        """Accounts, sign-in tokens and participant links, in the same file."""
+        from parlance.sessions.accounts import Accounts
+
+        return Accounts(self)
+
+    @property
     def schema_version(self) -> int:
         with self._lock:
             return self._db.execute("PRAGMA user_version").fetchone()[0]
@@ -100,7 +110,13 @@ class SessionStore:
         return self._conn
 
     @contextmanager
-    def _write(self) -> Iterator[sqlite3.Connection]:
+    def reading(self) -> Iterator[sqlite3.Connection]:
+        """The connection, for a read (under the store's lock)."""
+        with self._lock:
+            yield self._db
+
+    @contextmanager
+    def writing(self) -> Iterator[sqlite3.Connection]:
         """One transaction; a full disk (or a file gone bad meanwhile) becomes `StoreUnusable`
         and the transaction is rolled back, so nothing of it is stored."""
         try:
@@ -115,41 +131,45 @@ class SessionStore:
                name: str | None = None, secret_goal: int | None = None,
                reused_from: str | None = None, reused_model_id: int | None = None,
                session_id: str | None = None, created: float | None = None,
-               action_selection: str | None = None) -> SessionRecord:
-        """A new session waiting for the answer to step 0 (``pending``)."""
+               action_selection: str | None = None, owner: int | None = None) -> SessionRecord:
+        """A new session of ``owner`` waiting for the answer to step 0 (``pending``)."""
         now = time.time()
         session_id = session_id or uuid.uuid4().hex[:12]
-        with self._write() as db:
+        with self.writing() as db:
             if name is None:
-                count = db.execute("SELECT COUNT(*) FROM sessions").fetchone()[0]
+                count = db.execute("SELECT COUNT(*) FROM sessions WHERE 1 = 1" + _OWNED,
+                                   (owner, owner)).fetchone()[0]
                 name = f"Session {count + 1}"
             db.execute(
-                f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 0, ?, ?, ?, 0, ?, ?, ?)",
-                (session_id, name, frame, modality, int(seed), int(start_state), _opt_int(secret_goal),
+                f"INSERT INTO sessions ({SESSION_COLUMNS}) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 0, ?, ?, ?, 0, ?, ?, ?, ?)",
+                (session_id, name, frame, modality, int(seed), int(start_state), opt_int(secret_goal),
                  reused_from, reused_model_id, int(pending.previous_state), int(pending.action),
-                 int(pending.state), created or now, now, action_selection),
+                 int(pending.state), created or now, now, action_selection, opt_int(owner)),
             )
         return self.get(session_id)
 
-    def get(self, session_id: str) -> SessionRecord:
+    def get(self, session_id: str, owner: int | None = None) -> SessionRecord:
+        """The session; `SessionNotFound` if there is none, or none of ``owner``'s."""
         with self._lock:
             row = self._db.execute(
-                f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE id = ?", (session_id,)
+                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE id = ?" + _OWNED,
+                (session_id, owner, owner),
             ).fetchone()
         if row is None:
             raise SessionNotFound(session_id)
-        return _session(row)
+        return rows.session(row)
 
-    def list(self) -> list[SessionRecord]:
+    def list(self, owner: int | None = None) -> list[SessionRecord]:
         with self._lock:
-            rows = self._db.execute(
-                f"SELECT {_SESSION_COLUMNS} FROM sessions ORDER BY created, rowid"
+            found = self._db.execute(
+                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE 1 = 1{_OWNED} ORDER BY created, rowid",
+                (owner, owner),
             ).fetchall()
-        return [_session(r) for r in rows]
+        return [rows.session(r) for r in found]
 
     def rename(self, session_id: str, name: str) -> SessionRecord:
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute("UPDATE sessions SET name = ?, updated = ? WHERE id = ?",
                              (name, time.time(), session_id))
             if cur.rowcount == 0:
@@ -157,12 +177,33 @@ class SessionStore:
         return self.get(session_id)
 
     def delete(self, session_id: str) -> None:
-        """The session and all its steps. Instruction models learnt in it stay (sessions that
-        reused them still replay)."""
-        with self._write() as db:
+        """The session and all its steps, their bytes overwritten (see the module's docstring).
+        Instruction models learnt in it stay (sessions that reused them still replay)."""
+        with self.writing() as db:
             cur = db.execute("DELETE FROM sessions WHERE id = ?", (session_id,))
             if cur.rowcount == 0:
                 raise SessionNotFound(session_id)
+        self.checkpoint()
+
+    def delete_owned(self, owner: int) -> list[str]:
+        """Every session and instruction model of ``owner`` ("delete all my data"), in one
+        transaction; the ids of the sessions deleted."""
+        with self.writing() as db:
+            ids = [r[0] for r in db.execute("SELECT id FROM sessions WHERE owner = ?", (owner,))]
+            db.execute("DELETE FROM sessions WHERE owner = ?", (owner,))
+            db.execute("UPDATE sessions SET reused_model_id = NULL WHERE reused_model_id IN "
+                       "(SELECT id FROM instruction_models WHERE owner = ?)", (owner,))
+            db.execute("DELETE FROM instruction_models WHERE owner = ?", (owner,))
+        self.checkpoint()
+        return ids
+
+    def checkpoint(self) -> None:
+        """Copy the WAL into the file and truncate it, so that pages a delete zeroed are zero
+        in the file and their old contents are not left in the -wal file. Another connection
+        reading meanwhile (a worker replaying) can keep the WAL alive until its read ends:
+        SQLite then checkpoints as much as it can, and the next checkpoint finishes."""
+        with self._lock:
+            self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
 
     # --- steps ----------------------------------------------------------------------------
 
@@ -172,7 +213,7 @@ class SessionStore:
         Raises `StepConflict` unless the session waits for exactly step ``step.n``.
         """
         now = time.time()
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute(
                 "UPDATE sessions SET step = step + 1, previous_state = ?, action = ?, state = ?, "
                 "updated = ? WHERE id = ? AND step = ?",
@@ -181,18 +222,13 @@ class SessionStore:
             )
             if cur.rowcount == 0:
                 self._raise_conflict(db, session_id, step.n)
-            db.execute(
-                "INSERT INTO steps (session_id, n, previous_state, action, state, button, signal, "
-                "audio, audio_type, time, confidence, secret_p) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                _step_row(session_id, step),
-            )
+            db.execute(INSERT_STEP, step_row(session_id, step))
         return self.get(session_id)
 
     def move(self, session_id: str, expected_step: int, pending: Pending) -> SessionRecord:
         """Replace the pending step without answering it (the robot was asked to show its
         goal). Counts the show; `StepConflict` if a step was answered meanwhile."""
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute(
                 "UPDATE sessions SET previous_state = ?, action = ?, state = ?, shows = shows + 1, "
                 "updated = ? WHERE id = ? AND step = ?",
@@ -207,7 +243,7 @@ class SessionStore:
         """Withdraw the latest answer (step ``expected_step - 1``): delete it, with its
         recording, and make its move pending again, in one transaction. `StepConflict` unless
         the session has answered exactly ``expected_step`` steps; `NothingToUndo` at step 0."""
-        with self._write() as db:
+        with self.writing() as db:
             row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
             if row is None:
                 raise SessionNotFound(session_id)
@@ -232,11 +268,11 @@ class SessionStore:
         """Every answered step, in order (without the recordings' bytes)."""
         with self._lock:
             self.get(session_id)
-            rows = self._db.execute(
-                f"SELECT {_STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
+            found = self._db.execute(
+                f"SELECT {STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
             ).fetchall()
         try:
-            return [_step(r) for r in rows]
+            return [rows.step(r) for r in found]
         except ValueError as exc:
             raise self.unreadable(session_id, exc) from exc
 
@@ -251,20 +287,21 @@ class SessionStore:
     def history(self, session_id: str) -> list[tuple[int, float, float | None]]:
         """``(n, confidence, secret_p)`` after every answered step, in order."""
         with self._lock:
-            rows = self._db.execute(
+            found = self._db.execute(
                 "SELECT n, confidence, secret_p FROM steps WHERE session_id = ? ORDER BY n",
                 (session_id,),
             ).fetchall()
-        return [(int(n), float(c), p) for n, c, p in rows]
+        return [(int(n), float(c), p) for n, c, p in found]
 
-    def last_confidences(self) -> dict[str, float]:
+    def last_confidences(self, owner: int | None = None) -> dict[str, float]:
         """Each session's confidence after its last answered step (sessions with steps only)."""
         with self._lock:
-            rows = self._db.execute(
+            found = self._db.execute(
                 "SELECT s.session_id, s.confidence FROM steps s JOIN sessions ON sessions.id = "
-                "s.session_id WHERE s.n = sessions.step - 1"
+                "s.session_id WHERE s.n = sessions.step - 1" + _OWNED.replace("owner", "sessions.owner"),
+                (owner, owner),
             ).fetchall()
-        return {sid: float(c) for sid, c in rows}
+        return {sid: float(c) for sid, c in found}
 
     def audio(self, session_id: str, n: int) -> tuple[bytes, str]:
         """The recording of step ``n`` exactly as uploaded, and its content type."""
@@ -284,24 +321,19 @@ class SessionStore:
         """Every recording of a session by step number (for export)."""
         with self._lock:
             self.get(session_id)
-            rows = self._db.execute(
+            found = self._db.execute(
                 "SELECT n, audio FROM steps WHERE session_id = ? AND audio IS NOT NULL ORDER BY n",
                 (session_id,),
             ).fetchall()
-        return {int(n): bytes(a) for n, a in rows}
+        return {int(n): bytes(a) for n, a in found}
 
     # --- instruction models ---------------------------------------------------------------
 
     def save_model(self, *, frame: str, model: dict, source_session: str | None,
-                   goal: int | None) -> int:
+                   goal: int | None, owner: int | None = None) -> int:
         """Keep an instruction model (JSON-serialisable dict) for reuse; returns its id."""
-        with self._write() as db:
-            cur = db.execute(
-                "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
-                "VALUES (?, ?, ?, ?, ?)",
-                (source_session, _opt_int(goal), frame, json.dumps(model), time.time()),
-            )
-            return int(cur.lastrowid)
+        with self.writing() as db:
+            return _insert_model(db, frame, model, source_session, goal, owner)
 
     def model(self, model_id: int) -> dict:
         """A saved model: ``{"id", "frame", "goal", "source_session", "model"}``."""
@@ -319,33 +351,24 @@ class SessionStore:
 
     def insert_imported(self, *, record: SessionRecord, steps: list[NewStep],
                         model: dict | None) -> SessionRecord:
-        """Store a whole session read from an archive in one transaction (new id given by the
-        caller in ``record``). ``model``: the instruction model it reused, if any."""
-        with self._write() as db:
+        """Store a whole session read from an archive in one transaction (new id and owner
+        given by the caller in ``record``). ``model``: the instruction model it reused, if any."""
+        with self.writing() as db:
             model_id = None
             if model is not None:
-                cur = db.execute(
-                    "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
-                    "VALUES (?, ?, ?, ?, ?)",
-                    (model.get("source_session"), _opt_int(model.get("goal")), record.frame,
-                     json.dumps(model["model"]), time.time()),
-                )
-                model_id = int(cur.lastrowid)
+                model_id = _insert_model(db, record.frame, model["model"],
+                                         model.get("source_session"), model.get("goal"),
+                                         record.owner)
             p = record.pending
             db.execute(
-                f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                f"INSERT INTO sessions ({SESSION_COLUMNS}) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (record.id, record.name, record.frame, record.modality, record.seed,
-                 record.start_state, _opt_int(record.secret_goal), record.reused_from, model_id,
+                 record.start_state, opt_int(record.secret_goal), record.reused_from, model_id,
                  record.step, p.previous_state, p.action, p.state, record.shows, record.created,
-                 time.time(), record.action_selection),
+                 time.time(), record.action_selection, opt_int(record.owner)),
             )
-            db.executemany(
-                "INSERT INTO steps (session_id, n, previous_state, action, state, button, signal, "
-                "audio, audio_type, time, confidence, secret_p) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [_step_row(record.id, s) for s in steps],
-            )
+            db.executemany(INSERT_STEP, [step_row(record.id, s) for s in steps])
         return self.get(record.id)
 
     def exists(self, session_id: str) -> bool:
@@ -364,41 +387,11 @@ class SessionStore:
         raise StepConflict(session_id, expected=int(row[0]), given=int(given))
 
 
-def _opt_int(value) -> int | None:
-    return None if value is None else int(value)
-
-
-def _session(row) -> SessionRecord:
-    (sid, name, frame, modality, seed, start, secret, reused_from, model_id, step, prev, action,
-     state, shows, created, updated, action_selection) = row
-    return SessionRecord(
-        id=sid, name=name, frame=frame, modality=modality, seed=int(seed), start_state=int(start),
-        secret_goal=secret, reused_from=reused_from, reused_model_id=model_id, step=int(step),
-        pending=Pending(int(prev), int(action), int(state)), shows=int(shows),
-        created=float(created), updated=float(updated), action_selection=action_selection,
+def _insert_model(db: sqlite3.Connection, frame: str, model: dict, source_session: str | None,
+                  goal, owner: int | None) -> int:
+    cur = db.execute(
+        "INSERT INTO instruction_models (source_session, goal, frame, model, created, owner) "
+        "VALUES (?, ?, ?, ?, ?, ?)",
+        (source_session, opt_int(goal), frame, json.dumps(model), time.time(), opt_int(owner)),
     )
-
-
-def _signal_blob(signal: np.ndarray | None) -> bytes | None:
-    if signal is None:
-        return None
-    return np.ascontiguousarray(signal, dtype="<f8").tobytes()
-
-
-def _step_row(session_id: str, s: NewStep) -> tuple:
-    return (session_id, int(s.n), int(s.previous_state), int(s.action), int(s.state), s.button,
-            _signal_blob(s.signal), s.audio, s.audio_type, float(s.time), float(s.confidence),
-            None if s.secret_p is None else float(s.secret_p))
-
-
-def _step(row) -> StepRecord:
-    """A stored step; ValueError (naming the step) if its signal is not a vector of numbers."""
-    n, prev, action, state, button, signal, has_audio, audio_type, t, conf, secret_p = row
-    if signal is not None and (not isinstance(signal, bytes) or len(signal) % 8 or not signal):
-        raise ValueError(f"the signal of step {n} is damaged")
-    return StepRecord(
-        n=int(n), previous_state=int(prev), action=int(action), state=int(state), button=button,
-        signal=None if signal is None else np.frombuffer(signal, dtype="<f8").copy(),
-        has_audio=bool(has_audio), audio_type=audio_type, time=float(t), confidence=float(conf),
-        secret_p=secret_p,
-    )
+    return int(cur.lastrowid)

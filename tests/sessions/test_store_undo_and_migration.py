@@ -83,7 +83,7 @@ def test_a_schema_1_file_is_migrated_in_place_and_its_sessions_read_as_before(tm
     data = tmp_path / "data"
     _schema_1_file(data)
     with SessionStore(data) as store:
-        assert store.schema_version == SCHEMA_VERSION == 2
+        assert store.schema_version == SCHEMA_VERSION == 3
         old = store.get("old")
         assert old.action_selection is None  # stored before the choice: replays as "egreedy"
         assert (old.name, old.seed, old.step, old.pending) == ("Old one", 5, 1, Pending(11, 0, 10))
