@@ -85,9 +85,10 @@ class Accounts:
             if db.execute("SELECT 1 FROM users WHERE name = ?", (name,)).fetchone():
                 raise AccountError(f"There is already an account '{name}'; choose another name.")
             first = db.execute("SELECT COUNT(*) FROM users").fetchone()[0] == 0
-            cur = db.execute("INSERT INTO users (name, role, password_hash, keep_audio, created) "
-                             "VALUES (?, ?, ?, 1, ?)", (name, role, hashed, time.time()))
-            user_id = int(cur.lastrowid)
+            user_id = int(db.execute(
+                "INSERT INTO users (name, role, password_hash, keep_audio, created) "
+                "VALUES (?, ?, ?, 1, ?) RETURNING id", (name, role, hashed, time.time())
+            ).fetchone()[0])
             if first:
                 db.execute("UPDATE sessions SET owner = ? WHERE owner IS NULL", (user_id,))
                 db.execute("UPDATE instruction_models SET owner = ? WHERE owner IS NULL", (user_id,))
@@ -186,9 +187,10 @@ class Accounts:
 
     def revoke_all(self, user_id: int, kind: str | None = None) -> int:
         """Sign the account out everywhere (of one kind of token, or all); how many tokens."""
+        where, args = ("", ()) if kind is None else (" AND kind = ?", (kind,))
         with self._store.writing() as db:
-            return db.execute("DELETE FROM tokens WHERE user_id = ? AND (? IS NULL OR kind = ?)",
-                              (user_id, kind, kind)).rowcount
+            return db.execute("DELETE FROM tokens WHERE user_id = ?" + where,
+                              (user_id, *args)).rowcount
 
     # --- participant links ----------------------------------------------------------------
 
@@ -198,12 +200,15 @@ class Accounts:
         token = new_token()
         name = f"participant-{secrets.token_hex(3)}"
         with self._store.writing() as db:
-            cur = db.execute("INSERT INTO users (name, role, password_hash, keep_audio, created) "
-                             "VALUES (?, 'participant', NULL, 1, ?)", (name, time.time()))
-            cur = db.execute("INSERT INTO participant_links (hash, participant, created_by, label, "
-                             "created) VALUES (?, ?, ?, ?, ?)",
-                             (token_hash(token), int(cur.lastrowid), created_by, label, time.time()))
-            link_id = int(cur.lastrowid)
+            participant = db.execute(
+                "INSERT INTO users (name, role, password_hash, keep_audio, created) "
+                "VALUES (?, 'participant', NULL, 1, ?) RETURNING id", (name, time.time())
+            ).fetchone()[0]
+            link_id = int(db.execute(
+                "INSERT INTO participant_links (hash, participant, created_by, label, created) "
+                "VALUES (?, ?, ?, ?, ?) RETURNING id",
+                (token_hash(token), participant, created_by, label, time.time()),
+            ).fetchone()[0])
         return self._link(link_id, created_by), token
 
     def links(self, created_by: int) -> list[Link]:

@@ -41,8 +41,9 @@ from parlance.sessions.schema import (
     DATABASE_NAME, advice, check_usable, set_up, transaction,
 )
 
-_OWNED = " AND (? IS NULL OR owner = ?)"
-"""The owner filter of a query: ``owner=None`` passes every row."""
+def _owned(owner: int | None, column: str = "owner") -> tuple[str, tuple]:
+    """The owner filter of a query and its parameters: ``owner=None`` passes every row."""
+    return ("", ()) if owner is None else (f" AND {column} = ?", (int(owner),))
 
 
 class SessionStore:
@@ -137,8 +138,9 @@ class SessionStore:
         session_id = session_id or uuid.uuid4().hex[:12]
         with self.writing() as db:
             if name is None:
-                count = db.execute("SELECT COUNT(*) FROM sessions WHERE 1 = 1" + _OWNED,
-                                   (owner, owner)).fetchone()[0]
+                where, args = _owned(owner)
+                count = db.execute("SELECT COUNT(*) FROM sessions WHERE 1 = 1" + where,
+                                   args).fetchone()[0]
                 name = f"Session {count + 1}"
             db.execute(
                 f"INSERT INTO sessions ({SESSION_COLUMNS}) "
@@ -151,20 +153,21 @@ class SessionStore:
 
     def get(self, session_id: str, owner: int | None = None) -> SessionRecord:
         """The session; `SessionNotFound` if there is none, or none of ``owner``'s."""
+        where, args = _owned(owner)
         with self._lock:
             row = self._db.execute(
-                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE id = ?" + _OWNED,
-                (session_id, owner, owner),
+                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE id = ?" + where, (session_id, *args)
             ).fetchone()
         if row is None:
             raise SessionNotFound(session_id)
         return rows.session(row)
 
     def list(self, owner: int | None = None) -> list[SessionRecord]:
+        where, args = _owned(owner)
         with self._lock:
             found = self._db.execute(
-                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE 1 = 1{_OWNED} ORDER BY created, rowid",
-                (owner, owner),
+                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE 1 = 1{where} ORDER BY created, id",
+                args,
             ).fetchall()
         return [rows.session(r) for r in found]
 
@@ -295,11 +298,11 @@ class SessionStore:
 
     def last_confidences(self, owner: int | None = None) -> dict[str, float]:
         """Each session's confidence after its last answered step (sessions with steps only)."""
+        where, args = _owned(owner, "sessions.owner")
         with self._lock:
             found = self._db.execute(
                 "SELECT s.session_id, s.confidence FROM steps s JOIN sessions ON sessions.id = "
-                "s.session_id WHERE s.n = sessions.step - 1" + _OWNED.replace("owner", "sessions.owner"),
-                (owner, owner),
+                "s.session_id WHERE s.n = sessions.step - 1" + where, args
             ).fetchall()
         return {sid: float(c) for sid, c in found}
 
@@ -389,9 +392,8 @@ class SessionStore:
 
 def _insert_model(db: sqlite3.Connection, frame: str, model: dict, source_session: str | None,
                   goal, owner: int | None) -> int:
-    cur = db.execute(
+    return int(db.execute(
         "INSERT INTO instruction_models (source_session, goal, frame, model, created, owner) "
-        "VALUES (?, ?, ?, ?, ?, ?)",
+        "VALUES (?, ?, ?, ?, ?, ?) RETURNING id",
         (source_session, opt_int(goal), frame, json.dumps(model), time.time(), opt_int(owner)),
-    )
-    return int(cur.lastrowid)
+    ).fetchone()[0])
