@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ipaddress
 import pathlib
 from dataclasses import dataclass
 
@@ -34,3 +35,22 @@ class Settings:
     learner_memory_bytes: int = LEARNER_MEMORY_BYTES
     """Learners kept in memory (their arrays); beyond it the least recently taught are dropped
     and replayed from the store when needed."""
+    auth: bool = True
+    """Ask who is asking. Off (``serve --auth off``, loopback only) every request is the
+    owner's: the reference `parlance bench load --auth off` compares against."""
+    allow_sign_up: bool = False
+    """Let anyone who reaches the page make a teacher account (``serve --allow-sign-up``)."""
+    keep_audio: bool = True
+    """Keep the recordings (``serve --keep-audio no``: only their 20-dim signals are stored)."""
+    url_token: str | None = None
+    """The token of the URL a loopback server prints (random when None; $PARLANCE_TOKEN)."""
+
+
+def is_loopback(host: str) -> bool:
+    """Whether an address reaches this computer only (a loopback server's URL signs in)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False

@@ -159,25 +159,32 @@ class Accounts:
     # --- tokens ---------------------------------------------------------------------------
 
     def issue(self, user_id: int, kind: str, lifetime: float | None = None,
-              label: str | None = None) -> str:
+              label: str | None = None, token: str | None = None) -> str:
         """A new token of ``kind`` (cookie | api | url) for the account; only its hash is kept,
-        so this is the one time it can be read. ``lifetime``: seconds, None until revoked."""
-        token = new_token()
+        so this is the one time it can be read. ``lifetime``: seconds, None until revoked.
+        ``token``: a value chosen by the owner of the server (``$PARLANCE_TOKEN``) instead."""
+        if token is not None and len(token) < 16:
+            raise AccountError("A chosen token needs at least 16 characters.")
+        token = token or new_token()
         now = time.time()
         with self._store.writing() as db:
             db.execute("DELETE FROM tokens WHERE expires IS NOT NULL AND expires <= ?", (now,))
             db.execute("INSERT INTO tokens (hash, user_id, kind, label, created, expires) "
-                       "VALUES (?, ?, ?, ?, ?, ?)", (token_hash(token), user_id, kind, label, now,
-                                                     None if lifetime is None else now + lifetime))
+                       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (hash) DO UPDATE SET "
+                       "user_id = excluded.user_id, kind = excluded.kind, label = excluded.label, "
+                       "created = excluded.created, expires = excluded.expires",
+                       (token_hash(token), user_id, kind, label, now,
+                        None if lifetime is None else now + lifetime))
         return token
 
-    def identify(self, token: str) -> User | None:
-        """The account a token (of any kind) signs in, if it is known and not expired."""
+    def identify(self, token: str, kind: str | None = None) -> User | None:
+        """The account a token (of ``kind``, or any) signs in, if it is known and not expired."""
+        where, args = ("", ()) if kind is None else (" AND t.kind = ?", (kind,))
         with self._store.reading() as db:
             row = db.execute(
                 f"SELECT {_USER} FROM tokens t JOIN users u ON u.id = t.user_id "
-                "WHERE t.hash = ? AND (t.expires IS NULL OR t.expires > ?)",
-                (token_hash(token), time.time()),
+                "WHERE t.hash = ? AND (t.expires IS NULL OR t.expires > ?)" + where,
+                (token_hash(token), time.time(), *args),
             ).fetchone()
         return None if row is None else _user(row)
 

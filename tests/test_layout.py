@@ -1,6 +1,7 @@
 """The house: which package may import which. Arrows point one way (the brief, issue 23):
 `server` uses the rest, `learner` and `speech` import nothing of `server`, `sessions` or `webui`;
-inside `server`, cli -> http -> teaching, with scene beside teaching, and no import circle."""
+inside `server`, cli -> http -> teaching, with scene and auth beside teaching, and no import
+circle."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 TOPS = ("learner", "speech", "sessions", "server", "webui")
 
 # room -> the rooms it may import (settings is the server's shared leaf)
-SERVER_ROOMS = {"cli": {"http", "teaching", "scene", "settings"}, "http": {"teaching", "scene", "settings"},
-                "teaching": {"settings"}, "scene": {"settings"}, "settings": set()}
+SERVER_ROOMS = {"cli": {"http", "teaching", "scene", "auth", "settings"},
+                "http": {"teaching", "scene", "auth", "settings"},
+                "teaching": {"settings"}, "scene": {"settings"}, "auth": {"settings"},
+                "settings": set()}
 FORBIDDEN = {"learner": {"server", "sessions", "webui"}, "speech": {"server", "sessions", "webui"},
              "sessions": {"server", "webui"}}
 

@@ -11,6 +11,11 @@ the CPU time per answer of the server (with its workers) and of this client proc
 shared machine these move far less with the load than the latencies do. A saturation run
 then has a few clients answer without pause: the most answers per second the server gives.
 
+With ``--auth on`` every teacher has an account of their own and signs in with its password
+before the run (the cookie then rides on every answer, as a browser's does); with
+``--auth off`` the server asks no one (`serve --auth off`), the reference the cost of
+authentication is measured against. `time_sign_ins` times sign-ins one at a time.
+
 Everything runs on loopback, and every loop is bounded by a duration.
 """
 
@@ -52,15 +57,53 @@ def server_timing(header: str | None) -> dict[str, float]:
     return out
 
 
+PASSWORD = "load-bench-password"
+
+
+def make_accounts(data_dir: pathlib.Path, teachers: int) -> list[tuple[str, str]]:
+    """``teachers`` accounts in a data dir (before its server starts): (name, password)."""
+    from parlance.sessions import SessionStore
+
+    with SessionStore(data_dir) as store:
+        known = {u.name for u in store.accounts.list()}
+        names = [f"teacher-{i:03d}" for i in range(teachers)]
+        for name in names:
+            if name not in known:
+                store.accounts.add(name, password=PASSWORD)
+    return [(name, PASSWORD) for name in names]
+
+
+def sign_in(client: httpx.Client, name: str, password: str) -> float:
+    """Sign ``client`` in (its cookie jar keeps the cookie); the seconds it took."""
+    t0 = time.perf_counter()
+    client.post("/api/auth/sign-in", json={"name": name, "password": password}).raise_for_status()
+    return time.perf_counter() - t0
+
+
+def time_sign_ins(base: str, credentials: list[tuple[str, str]], count: int = 10) -> dict:
+    """Sign-ins one after the other (a person signing in, not 40 at once): milliseconds."""
+    ms = []
+    for i in range(count):
+        with httpx.Client(base_url=base, timeout=60.0, headers={"Origin": base}) as client:
+            ms.append(sign_in(client, *credentials[i % len(credentials)]) * 1000.0)
+    return {"count": count, "p50_ms": round(float(np.median(ms)), 1),
+            "p95_ms": round(float(np.percentile(ms, 95)), 1), "max_ms": round(max(ms), 1),
+            "ms": [round(v, 1) for v in ms]}
+
+
 def teach_for(base: str, database, *, seconds: float, think: float, seed: int,
               ready: threading.Barrier, samples: list[Sample], lock: threading.Lock,
-              frame: str = "feedback") -> None:
-    """One teacher: create a session, wait for the others (``ready``), then answer and think
-    for ``seconds``."""
+              frame: str = "feedback", credentials: tuple[str, str] | None = None,
+              headers: dict | None = None) -> None:
+    """One teacher: sign in (``credentials``: name, password), create a session, wait for
+    the others (``ready``), then answer and think for ``seconds``."""
     rng = np.random.default_rng([seed, 1])
     goal = int(rng.integers(624))
-    with httpx.Client(base_url=base, timeout=60.0) as client:
+    with httpx.Client(base_url=base, timeout=60.0,
+                      headers={"Origin": base, **(headers or {})}) as client:
         try:
+            if credentials is not None:
+                sign_in(client, *credentials)
             session = client.post("/api/sessions", json={
                 "frame": frame, "modality": "words", "seed": seed, "secret_goal": goal,
             }).raise_for_status().json()
@@ -95,9 +138,13 @@ def teach_for(base: str, database, *, seconds: float, think: float, seed: int,
 
 
 def run_load(base: str, database, *, teachers: int, think: float, seconds: float,
-             seed: int = 0, server_pid: int | None = None) -> dict:
+             seed: int = 0, server_pid: int | None = None,
+             credentials: list[tuple[str, str]] | None = None,
+             headers: dict | None = None) -> dict:
     """``teachers`` threads for ``seconds`` (after all have their session); the figures of
-    their answers (and the CPU they cost the server ``server_pid`` and this client)."""
+    their answers (and the CPU they cost the server ``server_pid`` and this client).
+    ``credentials``: each teacher signs in with its own (name, password); else ``headers``
+    (e.g. the owner's Bearer token) ride on every request."""
     from parlance.learner.planning import optimal_actions
     from parlance.learner.world import default_world
 
@@ -107,7 +154,9 @@ def run_load(base: str, database, *, teachers: int, think: float, seconds: float
     ready = threading.Barrier(teachers + 1)
     threads = [threading.Thread(target=teach_for, args=(base, database), kwargs=dict(
         seconds=seconds, think=think, seed=seed * 10_000 + i, ready=ready, samples=samples,
-        lock=lock)) for i in range(teachers)]
+        lock=lock, headers=headers,
+        credentials=None if credentials is None else credentials[i % len(credentials)]))
+        for i in range(teachers)]
     for t in threads:
         t.start()
     ready.wait()
@@ -173,11 +222,11 @@ def summarise(samples: list[Sample], *, teachers: int, think: float, wall: float
 
 
 def store_sessions(base: str, database, *, sessions: int, steps: int, seed: int,
-                   clients: int = 2) -> None:
+                   clients: int = 2, headers: dict | None = None) -> None:
     """Fill the server with ``sessions`` taught sessions of ``steps`` answers (words and
     buttons), before the measured runs (their learners stay in the server's cache)."""
     def work(indices):
-        with httpx.Client(base_url=base, timeout=60.0) as client:
+        with httpx.Client(base_url=base, timeout=60.0, headers=headers) as client:
             for i in indices:
                 goal = int(np.random.default_rng([seed, 2, i]).integers(624))
                 s = client.post("/api/sessions", json={

@@ -16,6 +16,7 @@ def build_parser() -> argparse.ArgumentParser:
     from parlance.learner import cli as learner_cli
     from parlance.speech import cli as speech_cli
     from parlance.server.cli import serve as server_commands
+    from parlance.server.cli import users as user_commands
 
     parser = argparse.ArgumentParser(
         prog="parlance",
@@ -26,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="bench", required=True, metavar="WHAT"
     )
     server_commands.register(sub, bench)
+    user_commands.register(sub)
     learner_cli.register(sub, bench)
     speech_cli.register(sub, bench)
     return parser

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import secrets
 import socket
 import subprocess
 import sys
@@ -21,14 +22,18 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
                  extra: tuple[str, ...] = ("--no-scene",),
                  env: dict | None = None) -> tuple[subprocess.Popen, float]:
     """Start ``parlance serve`` as a child process; return it and the seconds until
-    /api/config answered. Raises RuntimeError if it dies or does not answer in time."""
+    /api/config answered. Raises RuntimeError if it dies or does not answer in time.
+    The process's ``token`` is the token of the URL it prints (chosen here, through
+    $PARLANCE_TOKEN): `auth_headers` signs a client in as the server's owner with it."""
     import httpx
 
     command = [sys.executable, "-m", "parlance.server.cli", "serve", "--port", str(port),
                "--data-dir", str(data_dir), *extra]
+    token = (env or {}).get("PARLANCE_TOKEN") or secrets.token_urlsafe(32)
     t0 = time.perf_counter()
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            env=None if env is None else {**os.environ, **env})
+                            env={**os.environ, **(env or {}), "PARLANCE_TOKEN": token})
+    proc.token = token
     url = f"http://127.0.0.1:{port}/api/config"
     while True:
         if proc.poll() is not None:
@@ -43,6 +48,11 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
             proc.kill()
             raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
         time.sleep(0.05)
+
+
+def auth_headers(proc: subprocess.Popen) -> dict[str, str]:
+    """Headers that sign a request in as the owner of a server `start_server` started."""
+    return {"Authorization": f"Bearer {proc.token}"}
 
 
 def stop_server(proc: subprocess.Popen) -> None:

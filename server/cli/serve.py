@@ -4,13 +4,12 @@ uvicorn until stopped (the `bench` subcommands register here too, beside `serve`
 from __future__ import annotations
 
 import argparse
-import ipaddress
 import os
 import pathlib
 import socket
 import sys
 
-from parlance.server.settings import LEARNER_MEMORY_BYTES
+from parlance.server.settings import LEARNER_MEMORY_BYTES, is_loopback
 
 
 def _cores() -> int:
@@ -54,6 +53,15 @@ def register(sub, bench) -> None:
     serve.add_argument("--learner-memory-mb", type=int, default=LEARNER_MEMORY_BYTES // 2**20,
                        help="memory for the learners kept between answers (default: "
                        f"{LEARNER_MEMORY_BYTES // 2**20})")
+    serve.add_argument("--allow-sign-up", action="store_true",
+                       help="let visitors make their own teacher accounts (default: only "
+                       "`parlance users add` makes accounts)")
+    serve.add_argument("--keep-audio", choices=("yes", "no"), default="yes",
+                       help="keep the recordings (default: yes); no: keep only their 20-dim "
+                       "signals, so learning and reuse work but nothing can be played back")
+    serve.add_argument("--auth", choices=("on", "off"), default="on",
+                       help="off: every request is the owner's, for `bench load --auth off` "
+                       "(loopback only; never on a network)")
     serve.set_defaults(func=serve_command)
 
     b = bench.add_parser(
@@ -95,17 +103,12 @@ def register(sub, bench) -> None:
     load.add_argument("--startup", action="store_true",
                       help="also time two start-ups: the first with an empty numba cache (as "
                       "after an install), then a later one")
+    load.add_argument("--auth", choices=("on", "off", "compare"), default="on",
+                      help="on (default): each teacher signs in with an account of their own; "
+                      "off: a `serve --auth off` server; compare: both servers, loaded in turn, "
+                      "and the p95 of on over off, with sign-in times")
     load.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
     load.set_defaults(func=bench_commands.load_command)
-
-
-def is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
 
 
 def serve_command(args: argparse.Namespace) -> int:
@@ -118,9 +121,15 @@ def serve_command(args: argparse.Namespace) -> int:
             print(f"parlance serve: there is no file {path}.", file=sys.stderr)
             return 2
     https = args.ssl_keyfile is not None
+    if args.auth == "off" and not is_loopback(args.host):
+        print("parlance serve: --auth off is for benchmarks on this computer only; it cannot "
+              f"be used with --host {args.host}.", file=sys.stderr)
+        return 2
     if not is_loopback(args.host):
-        print(f"Listening on {args.host}: anyone who can reach this computer on the network can "
-              "open the page and teach (and listen to the recordings).", file=sys.stderr)
+        print(f"Listening on {args.host}: everyone who can reach this computer must sign in "
+              "with an account (`parlance users add NAME` makes one"
+              + (", and visitors may sign up" if args.allow_sign_up else "") + ").",
+              file=sys.stderr)
         if not https:
             print("Browsers give the microphone to a page only over HTTPS (or on localhost): "
                   "from another computer, words will not record. Start with --ssl-keyfile and "
@@ -148,12 +157,22 @@ def serve_command(args: argparse.Namespace) -> int:
         return 2
     settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
                         viser_port=args.viser_port, workers=args.workers,
-                        learner_memory_bytes=args.learner_memory_mb * 2**20)
-    shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host
+                        learner_memory_bytes=args.learner_memory_mb * 2**20,
+                        auth=args.auth == "on", allow_sign_up=args.allow_sign_up,
+                        keep_audio=args.keep_audio == "yes",
+                        url_token=os.environ.get("PARLANCE_TOKEN") or None)
+    shown = {"0.0.0.0": "localhost", "::": "localhost", "::1": "[::1]"}.get(args.host, args.host)
     scheme = "https" if https else "http"
-    ready = (f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
-             f"sessions are stored in {args.data_dir.resolve()}")
-    return run_until_stopped(create_app(settings), sock, ready, args)
+    app = create_app(settings)
+
+    def ready() -> str:
+        identity = getattr(app.state, "identity", None)  # set once the app has started
+        token = identity and identity.url_token
+        url = f"{scheme}://{shown}:{args.port}/" + (f"?token={token}" if token else "")
+        return (f"Parlance: open {url} (API documentation at /docs); sessions are stored in "
+                f"{args.data_dir.resolve()}")
+
+    return run_until_stopped(app, sock, ready, args)
 
 
 def listen(host: str, port: int) -> socket.socket:
@@ -186,9 +205,9 @@ def bind_problem(host: str, port: int, exc: OSError) -> str:
     return f"cannot listen on {host}:{port}: {exc.strerror or exc}."
 
 
-def run_until_stopped(app, sock: socket.socket, ready: str, args: argparse.Namespace) -> int:
-    """Run uvicorn on ``sock``; print ``ready`` only once start-up (store, speech and learner
-    warm-up, the scene) is done and the socket accepts requests."""
+def run_until_stopped(app, sock: socket.socket, ready, args: argparse.Namespace) -> int:
+    """Run uvicorn on ``sock``; print ``ready()`` only once start-up (store, speech and learner
+    warm-up, the scene, the printed URL's token) is done and the socket accepts requests."""
     import uvicorn
 
     https = args.ssl_keyfile is not None
@@ -201,7 +220,7 @@ def run_until_stopped(app, sock: socket.socket, ready: str, args: argparse.Names
         async def startup(self, sockets=None):
             await super().startup(sockets)
             if self.started:
-                print(ready, flush=True)
+                print(ready() if callable(ready) else ready, flush=True)
 
     server = Server(config)
     try:

@@ -11,13 +11,16 @@ from __future__ import annotations
 import pathlib
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request
+from fastapi import Depends, FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from parlance.server.http import routes
+from parlance.server.auth.errors import Forbidden, NotSignedIn
+from parlance.server.auth.identity import IdentityProvider
+from parlance.server.http import auth_routes, routes, study_routes
+from parlance.server.http.access import authorize
 from parlance.server.scene import relay as scene_routes
 from parlance.server.teaching.learners import warm_up_learners
 from parlance.server.http.limits import BodyLimit
@@ -25,7 +28,8 @@ from parlance.server.teaching.service import BadRequest, TeachingService
 from parlance.server.settings import Settings
 from parlance.sessions import ArchiveError, SessionError, SessionStore, StepConflict
 from parlance.sessions.errors import (
-    ModelNotFound, NoRecording, NothingToUndo, SessionNotFound, StepNotFound,
+    AccountError, LinkNotFound, ModelNotFound, NoRecording, NothingToUndo, SessionNotFound,
+    StepNotFound, UnknownAccount,
 )
 from parlance.speech.errors import AudioError
 
@@ -34,6 +38,18 @@ DESCRIPTION = """Teach a robot arm a pick-and-place task with your own words.
 Start a session (`POST /api/sessions`); the robot performs an action. Answer it
 (`POST /api/sessions/{id}/instructions` with the session's `step`, a recording and/or a button);
 the robot learns from the answer, performs its next action and answers with its belief.
+
+**Signing in.** Every route but `/api/config` and `/api/auth/*` needs an account. A browser
+signs in with a name and password (`POST /api/auth/sign-in`) or the token of a URL (`POST
+/api/auth/link`) and gets a cookie. A script sends `Authorization: Bearer TOKEN`, with a token
+from `parlance users token NAME` (on the server's computer) or from `POST /api/auth/token`
+(form fields `username`, `password`: the "Authorize" button above does this):
+
+    curl -d username=ada -d password=... http://127.0.0.1:8000/api/auth/token
+    curl -H "Authorization: Bearer TOKEN" http://127.0.0.1:8000/api/sessions
+
+On a loopback server the token in the URL `parlance serve` prints works as a Bearer token too.
+A teacher sees only their own sessions: another's id answers 404, as a missing one would.
 """
 
 
@@ -58,9 +74,12 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
         else:
             app.state.service = service
         app.state.scene = scene
+        app.state.identity = IdentityProvider(app.state.service.store.accounts, settings)
+        app.state.identity.start()
         try:
             yield
         finally:
+            app.state.identity.stop()
             if scene is not None:
                 scene.stop()
             if host is not None:
@@ -74,8 +93,12 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
     app.state.viser_port = None
     app.add_middleware(BodyLimit)
     _add_error_handlers(app)
+    app.include_router(routes.public)
+    app.include_router(auth_routes.public)
+    app.include_router(auth_routes.signed_in)
     app.include_router(routes.router)
-    app.include_router(scene_routes.router)
+    app.include_router(study_routes.router)
+    app.include_router(scene_routes.router, dependencies=[Depends(authorize)])
     # Last: everything the API does not answer is the page.
     app.mount("/", StaticFiles(directory=_webui_dir(), html=True), name="webui")
     return app
@@ -111,9 +134,12 @@ def _webui_dir() -> str:
 
 
 _STATUS = (
+    (NotSignedIn, 401), (Forbidden, 403),
     (SessionNotFound, 404), (StepNotFound, 404), (NoRecording, 404), (ModelNotFound, 404),
+    (LinkNotFound, 404), (UnknownAccount, 404),
     (StepConflict, 409),
     (AudioError, 422), (ArchiveError, 422), (BadRequest, 422), (NothingToUndo, 422),
+    (AccountError, 422),
     (SessionError, 503),
 )
 
@@ -126,8 +152,10 @@ def _add_error_handlers(app: FastAPI) -> None:
 
 
 def _handler(code: int):
+    headers = {"WWW-Authenticate": "Bearer"} if code == 401 else None
+
     async def handle(request: Request, exc: Exception) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=code)
+        return JSONResponse({"detail": str(exc)}, status_code=code, headers=headers)
 
     return handle
 

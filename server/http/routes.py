@@ -1,4 +1,8 @@
-"""The HTTP API: each route translates HTTP into one call on the `TeachingService` and back."""
+"""The HTTP API: each route translates HTTP into one call on the `TeachingService` and back.
+
+Every route of `router` passes through `access.authorize` first: who is asking, and whether
+they may act on the session in the path (another teacher's is a 404, as a missing one). Only
+`public` (the page's configuration) answers anyone."""
 
 from __future__ import annotations
 
@@ -10,17 +14,23 @@ from fastapi import APIRouter, Depends, File, Form, Request, Response, UploadFil
 from parlance.learner.frames import FRAMES
 from parlance.learner.selection import STRATEGIES
 from parlance.learner.world import ACTIONS, COLOURS, default_world
+from parlance.server.http.access import DOCUMENTED, Who, authorize
 from parlance.server.teaching import schemas
 from parlance.server.teaching.service import MODALITIES, Recording, TeachingService, content_type_of
-from parlance.server.settings import DEFAULT_ACTION_SELECTION, MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES
+from parlance.server.settings import (
+    DEFAULT_ACTION_SELECTION, MAX_IMPORT_BYTES, MAX_UPLOAD_BYTES, is_loopback,
+)
 from parlance.speech.decode import MAX_SECONDS
 from starlette.exceptions import HTTPException
 
-router = APIRouter(prefix="/api")
+public = APIRouter(prefix="/api")
+router = APIRouter(prefix="/api", dependencies=[Depends(authorize), *DOCUMENTED])
 
 _PROBLEMS = {
     400: {"model": schemas.Problem, "description": "A body that is not a readable form."},
-    404: {"model": schemas.Problem, "description": "No such session (or step, or recording)."},
+    401: {"model": schemas.Problem, "description": "Not signed in."},
+    404: {"model": schemas.Problem, "description": "No such session of yours (or step, or "
+          "recording): another teacher's session is not found either."},
     409: {"model": schemas.Problem, "description": "The answer is not for the current step."},
     413: {"model": schemas.Problem, "description": "The upload is too large."},
     422: {"model": schemas.Problem, "description": "Input we cannot use; the message says why."},
@@ -41,9 +51,11 @@ def _version() -> str:
         return "0+unknown"
 
 
-@router.get("/config", response_model=schemas.Config, tags=["config"])
+@public.get("/config", response_model=schemas.Config, tags=["config"])
 def config(request: Request) -> schemas.Config:
-    """Limits, the frames' meanings, the action names and where the 3D scene listens."""
+    """Limits, the frames' meanings, the action names, where the 3D scene listens and how
+    to sign in (anyone may read it: it holds nothing of anyone's)."""
+    settings = request.app.state.settings
     return schemas.Config(
         version=_version(),
         frames={name: list(f.meanings) for name, f in FRAMES.items()},
@@ -55,27 +67,31 @@ def config(request: Request) -> schemas.Config:
             max_audio_seconds=MAX_SECONDS, max_name_length=schemas.MAX_NAME_LENGTH,
         ),
         viser_port=request.app.state.viser_port,
+        auth={"sign_up": settings.allow_sign_up, "loopback": is_loopback(settings.host),
+              "keep_audio": settings.keep_audio},
     )
 
 
 @router.post("/sessions", response_model=schemas.Session, status_code=status.HTTP_201_CREATED,
              responses=_PROBLEMS, tags=["sessions"])
-def create_session(body: schemas.SessionCreate, service: Service) -> schemas.Session:
+def create_session(body: schemas.SessionCreate, service: Service, who: Who) -> schemas.Session:
     """Start teaching: the robot performs its first action, which the teacher answers."""
-    return service.create(body)
+    return service.create(body, owner=who.user.id)
 
 
 @router.get("/sessions", response_model=list[schemas.SessionSummary], tags=["sessions"])
-def list_sessions(service: Service) -> list[schemas.SessionSummary]:
-    return service.list()
+def list_sessions(service: Service, who: Who) -> list[schemas.SessionSummary]:
+    """My sessions (a researcher's study of everyone's: /api/study/sessions)."""
+    return service.list(owner=who.user.id)
 
 
 @router.post("/sessions/import", response_model=schemas.Session,
              status_code=status.HTTP_201_CREATED, responses=_PROBLEMS, tags=["sessions"])
 def import_session(archive: Annotated[UploadFile, File(description="A zip from .../export.")],
-                   service: Service) -> schemas.Session:
-    """A new session (with a new id) from an exported archive."""
-    return service.import_archive(_read_capped(archive, MAX_IMPORT_BYTES, "session archive"))
+                   service: Service, who: Who) -> schemas.Session:
+    """A new session of mine (with a new id) from an exported archive."""
+    return service.import_archive(_read_capped(archive, MAX_IMPORT_BYTES, "session archive"),
+                                  owner=who.user.id, keep_audio=who.keep_audio)
 
 
 @router.get("/sessions/{session_id}", response_model=schemas.Session, responses=_PROBLEMS,
@@ -102,6 +118,7 @@ def delete_session(session_id: str, service: Service) -> Response:
 def answer(
     session_id: str,
     service: Service,
+    who: Who,
     response: Response,
     step: Annotated[int, Form(ge=0, description="The step answered: the session's `step`.")],
     audio: Annotated[UploadFile | None, File(description="A recording (WAV, FLAC or OGG) "
@@ -117,7 +134,8 @@ def answer(
         recording = Recording(data, content_type_of(data, audio.content_type))
     button = (button or "").strip() or None
     timings: dict[str, float] = {}
-    session = service.answer(session_id, step, recording, button, timings)
+    session = service.answer(session_id, step, recording, button, timings,
+                             keep_audio=who.keep_audio)
     # Where the answer's time went (decode+features, learner, SQLite commit, view), for
     # `parlance bench load` and the browser's network panel.
     response.headers["Server-Timing"] = ", ".join(

@@ -136,6 +136,7 @@ class SessionSummary(BaseModel):
     confidence: float | None = Field(description="After the last answered step (null before).")
     created: float
     updated: float
+    owner: str | None = Field(None, description="The account it belongs to (in a study's list).")
 
 
 class Step(BaseModel):
@@ -177,6 +178,9 @@ class Config(BaseModel):
     n_states: int
     limits: Limits
     viser_port: int | None = Field(description="The 3D scene's port (null when disabled).")
+    auth: dict = Field(default_factory=dict, description="Sign-in: `sign_up` (visitors may "
+                       "make accounts), `loopback` (the printed URL signs the owner in), "
+                       "`keep_audio` (this server keeps recordings).")
 
 
 class Problem(BaseModel):

@@ -16,7 +16,8 @@ from __future__ import annotations
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
+from contextlib import ExitStack
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -32,7 +33,9 @@ from parlance.server.teaching.host import LocalHost
 from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, SessionLocks
 from parlance.server.settings import DEFAULT_ACTION_SELECTION
 from parlance.server.teaching.views import Views, action_selection_of, inputs
-from parlance.sessions import NewStep, Pending, SessionRecord, SessionStore, StepConflict
+from parlance.sessions import (
+    NewStep, Pending, SessionNotFound, SessionRecord, SessionStore, StepConflict,
+)
 from parlance.sessions.archive import read_archive, write_archive
 
 __all__ = ["BadRequest", "MODALITIES", "Recording", "TeachingService", "content_type_of"]
@@ -82,7 +85,8 @@ class TeachingService:
 
     # --- sessions -------------------------------------------------------------------------
 
-    def create(self, req: schemas.SessionCreate) -> schemas.Session:
+    def create(self, req: schemas.SessionCreate, owner: int | None = None) -> schemas.Session:
+        """A new session of ``owner``; it may reuse the words of ``owner``'s sessions only."""
         frame = FRAMES[req.frame]
         selection = req.action_selection or DEFAULT_ACTION_SELECTION
         if selection not in STRATEGIES:
@@ -96,7 +100,7 @@ class TeachingService:
             if req.modality == "buttons":
                 raise BadRequest("A buttons-only session has no words to reuse; choose the "
                                  "modality 'words' or 'both' to reuse a session's words.")
-            reused_model_id, reused = self._reuse(req.reuse_from, frame.name)
+            reused_model_id, reused = self._reuse(req.reuse_from, frame.name, owner)
         rng = np.random.default_rng([seed, 0])
         start = int(rng.integers(self.world.n_states))
         while secret is not None and start == secret:
@@ -106,20 +110,20 @@ class TeachingService:
         record = self.store.create(
             frame=frame.name, modality=req.modality, seed=seed, start_state=start,
             pending=pending, name=req.name, secret_goal=secret, reused_from=req.reuse_from,
-            reused_model_id=reused_model_id, action_selection=selection,
+            reused_model_id=reused_model_id, action_selection=selection, owner=owner,
         )
         self._show(record, pending)
         return self._view(record)
 
-    def list(self) -> list[schemas.SessionSummary]:
-        confidences = self.store.last_confidences()
+    def list(self, owner: int | None = None) -> list[schemas.SessionSummary]:
+        confidences = self.store.last_confidences(owner)
         return [
             schemas.SessionSummary(
                 id=r.id, name=r.name, frame=r.frame, modality=r.modality, step=r.step,
                 reused_from=r.reused_from, confidence=confidences.get(r.id), created=r.created,
                 updated=r.updated,
             )
-            for r in self.store.list()
+            for r in self.store.list(owner)
         ]
 
     def get(self, session_id: str) -> schemas.Session:
@@ -133,16 +137,34 @@ class TeachingService:
     def delete(self, session_id: str) -> None:
         with self.locks(session_id):
             self.store.delete(session_id)
-            self.host.drop(session_id)
-            self.locks.drop(session_id)
+            self._forget(session_id)
+
+    def delete_all(self, owner: int) -> list[str]:
+        """Every session and saved word model of ``owner`` ("delete all my data")."""
+        with ExitStack() as held:  # no answer to any of them is half-way meanwhile
+            for record in sorted(self.store.list(owner), key=lambda r: r.id):
+                try:
+                    held.enter_context(self.locks(record.id))
+                except SessionNotFound:  # deleted meanwhile
+                    pass
+            deleted = self.store.delete_owned(owner)
+            for session_id in deleted:
+                self._forget(session_id)
+        return deleted
+
+    def _forget(self, session_id: str) -> None:
+        self.host.drop(session_id)
+        self.locks.drop(session_id)
         if self.scene is not None and hasattr(self.scene, "forget"):
             self.scene.forget(session_id)
 
     # --- teaching -------------------------------------------------------------------------
 
     def answer(self, session_id: str, step: int, recording: Recording | None,
-               button: str | None, timings: dict | None = None) -> schemas.Session:
-        """The teacher's answer to pending step ``step``: a recording, a button, or both."""
+               button: str | None, timings: dict | None = None,
+               keep_audio: bool = True) -> schemas.Session:
+        """The teacher's answer to pending step ``step``: a recording, a button, or both.
+        ``keep_audio=False`` stores the recording's signal only, not its bytes."""
         clock = time.perf_counter()
         record = self.store.get(session_id)
         frame = FRAMES[record.frame]
@@ -177,8 +199,9 @@ class TeachingService:
                 new = NewStep(
                     n=step, previous_state=p.previous_state, action=p.action, state=p.state,
                     button=button, signal=signal,
-                    audio=None if recording is None else recording.data,
-                    audio_type=None if recording is None else recording.content_type,
+                    audio=None if recording is None or not keep_audio else recording.data,
+                    audio_type=None if recording is None or not keep_audio
+                    else recording.content_type,
                     time=time.time(), confidence=float(q.max()),
                     secret_p=None if record.secret_goal is None else float(q[record.secret_goal]),
                 )
@@ -258,10 +281,16 @@ class TeachingService:
             model = None if record.reused_model_id is None else self.store.model(record.reused_model_id)
         return f"parlance-session-{record.id}.zip", write_archive(record, steps, recordings, model)
 
-    def import_archive(self, data: bytes) -> schemas.Session:
-        """A new session (new id) from an exported zip; it replays to the same belief."""
+    def import_archive(self, data: bytes, owner: int | None = None,
+                       keep_audio: bool = True) -> schemas.Session:
+        """A new session (new id) of ``owner`` from an exported zip; it replays to the same
+        belief. ``keep_audio=False`` keeps the signals only."""
         archive = read_archive(data)
+        if not keep_audio:
+            archive = replace(archive, steps=[replace(s, audio=None, audio_type=None)
+                                              for s in archive.steps])
         record, reused = check_archive(archive, self.world, _new_id(self.store), reused_from_dict)
+        record = replace(record, owner=owner)
         learner = self._make_learner(record.frame, record.modality, reused,
                                      action_selection_of(record))
         steps = replay_archive(archive, record, learner)
@@ -271,11 +300,14 @@ class TeachingService:
 
     # --- learners -------------------------------------------------------------------------
 
-    def _reuse(self, source_id: str, frame: str) -> tuple[int, dict]:
+    def _reuse(self, source_id: str, frame: str, owner: int | None) -> tuple[int, dict]:
         """Save the instruction model of the source session's most likely hypothesis and
-        return (its id, the model as a dict)."""
-        if not self.store.exists(source_id):
-            raise BadRequest(f"There is no session '{source_id}' to reuse the words of.")
+        return (its id, the model as a dict). Only ``owner``'s sessions can be reused (another
+        teacher's words come only through export and import)."""
+        try:
+            self.store.get(source_id, owner=owner)
+        except SessionNotFound:
+            raise BadRequest(f"There is no session '{source_id}' to reuse the words of.") from None
         with self.locks(source_id):
             source = self.store.get(source_id)
             if source.frame != frame:
@@ -289,7 +321,7 @@ class TeachingService:
                                  "some steps with words before reusing it.")
             goal, model_dict = self.host.reusable(source)
         model_id = self.store.save_model(frame=frame, model=model_dict, source_session=source_id,
-                                         goal=goal)
+                                         goal=goal, owner=owner)
         return model_id, model_dict
 
     def _view(self, record: SessionRecord, q: np.ndarray | None = None,

@@ -1,6 +1,6 @@
-"""Fixtures for the server tests: an app on a temporary data dir (scene off), recordings from
-the shipped speech database, and a snapshot of a session to check that bad input changed
-nothing."""
+"""Fixtures for the server tests: an app on a temporary data dir (scene off), signed in as its
+loopback owner through the printed URL's token (as a browser is), recordings from the shipped
+speech database, and a snapshot of a session to check that bad input changed nothing."""
 
 from __future__ import annotations
 
@@ -31,11 +31,43 @@ def word(database) -> bytes:
     return database.recordings("good")[0].read_bytes()
 
 
+BASE_URL = "http://127.0.0.1"
+
+
 @pytest.fixture
 def client(tmp_path):
     app = create_app(Settings(data_dir=tmp_path / "data", warm_up=False))
-    with TestClient(app) as c:
+    with signed_in(TestClient(app, base_url=BASE_URL)) as c:
         yield c
+
+
+class signed_in:
+    """``with signed_in(TestClient(app)) as c``: the app started, and ``c`` signed in as the
+    loopback owner by trading the printed URL's token for the cookie, as the page does."""
+
+    def __init__(self, client: TestClient):
+        self.client = client
+
+    def __enter__(self) -> TestClient:
+        c = self.client.__enter__()
+        c.headers["Origin"] = str(c.base_url).rstrip("/")  # a same-origin page's requests
+        token = c.app.state.identity.url_token
+        r = c.post("/api/auth/link", json={"token": token})
+        assert r.status_code == 200, r.text
+        return c
+
+    def __exit__(self, *exc):
+        return self.client.__exit__(*exc)
+
+
+def account_client(app, name: str, role: str = "teacher", password: str = "a long password"):
+    """A second TestClient on the same running app, signed in with a new account's password."""
+    app.state.service.store.accounts.add(name, role, password)
+    c = TestClient(app, base_url=BASE_URL)
+    c.headers["Origin"] = BASE_URL
+    r = c.post("/api/auth/sign-in", json={"name": name, "password": password})
+    assert r.status_code == 200, r.text
+    return c
 
 
 def wav(samples: np.ndarray, rate: int = 16000) -> bytes:

@@ -10,6 +10,7 @@ from parlance.learner.selection import STRATEGIES
 from parlance.server.http.app import create_app
 from parlance.server.settings import DEFAULT_ACTION_SELECTION, Settings
 from tests.server.conftest import answer, new_session
+from tests.server.conftest import BASE_URL, signed_in
 
 
 def test_config_lists_the_action_selections_and_the_default(client):
@@ -51,7 +52,7 @@ def test_a_session_stored_without_an_action_selection_replays_and_goes_on_as_egr
     must replay, and go on, exactly as before (as a twin taught with "egreedy" named)."""
     settings = Settings(data_dir=tmp_path / "data", warm_up=False)
     buttons = ("correct", "wrong", "wrong", "correct")
-    with TestClient(create_app(settings)) as client:
+    with signed_in(TestClient(create_app(settings), base_url=BASE_URL)) as client:
         old = new_session(client, seed=13)
         twin = new_session(client, seed=13, action_selection="egreedy")
         for b in buttons:
@@ -61,7 +62,7 @@ def test_a_session_stored_without_an_action_selection_replays_and_goes_on_as_egr
     conn.execute("UPDATE sessions SET action_selection = NULL WHERE id = ?", (old["id"],))
     conn.commit()
     conn.close()
-    with TestClient(create_app(settings)) as client:  # a new process: the learners are replayed
+    with signed_in(TestClient(create_app(settings), base_url=BASE_URL)) as client:  # a new process: the learners are replayed
         assert client.get(f"/api/sessions/{old['id']}").json() == old
         for b in ("wrong", "wrong", "correct", "wrong", "correct", "correct"):
             old = answer(client, old, button=b, audio=word).json()

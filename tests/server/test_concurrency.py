@@ -12,10 +12,14 @@ from parlance.server.cli.process import free_port, start_server, stop_server
 from parlance.server.cli.scripted import ScriptedTeacher
 
 
+TOKEN = "test-concurrency-token-0123456789"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}  # the printed URL's token: the server's owner
+
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     port = free_port()
-    proc, _ = start_server(tmp_path_factory.mktemp("data"), port)
+    proc, _ = start_server(tmp_path_factory.mktemp("data"), port, env={"PARLANCE_TOKEN": TOKEN})
     yield f"http://127.0.0.1:{port}"
     stop_server(proc)
 
@@ -27,14 +31,14 @@ def create(http, **body):
 
 
 def test_two_answers_to_the_same_step_at_once_one_wins_the_other_gets_409(server, word):
-    with httpx.Client(base_url=server, timeout=30) as http:
+    with httpx.Client(base_url=server, timeout=30, headers=AUTH) as http:
         s = create(http, seed=5)
         for round_ in range(4):
             barrier = threading.Barrier(3)
             results = []
 
             def post(button):
-                with httpx.Client(base_url=server, timeout=30) as own:
+                with httpx.Client(base_url=server, timeout=30, headers=AUTH) as own:
                     barrier.wait()
                     r = own.post(f"/api/sessions/{s['id']}/instructions",
                                  data={"step": str(s["step"]), "button": button},
@@ -63,7 +67,7 @@ def test_two_sessions_taught_at_once_never_see_each_others_steps(server, databas
 
     out = {}
     def run(key, *args):
-        with httpx.Client(base_url=server, timeout=30) as http:
+        with httpx.Client(base_url=server, timeout=30, headers=AUTH) as http:
             out[key] = teach(http, *args)
 
     threads = [threading.Thread(target=run, args=("a", "feedback", 1, 30)),
@@ -72,7 +76,7 @@ def test_two_sessions_taught_at_once_never_see_each_others_steps(server, databas
         t.start()
     for t in threads:
         t.join()
-    with httpx.Client(base_url=server, timeout=30) as http:
+    with httpx.Client(base_url=server, timeout=30, headers=AUTH) as http:
         for key, frame, seed, goal in (("a", "feedback", 1, 30), ("b", "guidance", 2, 400)):
             together = out[key].last
             alone = teach(http, frame, seed, goal).last  # the same lesson, on its own

@@ -11,7 +11,7 @@ import time
 import httpx
 import pytest
 
-from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.process import auth_headers, free_port, start_server, stop_server
 from parlance.server.cli.scripted import ScriptedTeacher
 from tests.server.conftest import assert_same_belief
 
@@ -25,7 +25,7 @@ def test_sigkill_mid_teaching_then_restart_keeps_every_acknowledged_step(tmp_pat
     base = f"http://127.0.0.1:{port}"
     acknowledged: list[dict] = []
     try:
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=auth_headers(proc)) as http:
             s = http.post("/api/sessions", json={"frame": "feedback", "modality": "both",
                                                  "seed": 8, "secret_goal": 77}).json()
             teacher = ScriptedTeacher(http, "feedback", 77, database=database, press=True, seed=8)
@@ -64,7 +64,7 @@ def test_sigkill_mid_teaching_then_restart_keeps_every_acknowledged_step(tmp_pat
 
     proc, _ = start_server(data, port)
     try:
-        with httpx.Client(base_url=base, timeout=30) as http:
+        with httpx.Client(base_url=base, timeout=30, headers=auth_headers(proc)) as http:
             after = http.get(f"/api/sessions/{s['id']}").json()
             steps = http.get(f"/api/sessions/{s['id']}/steps").json()
             # every acknowledged step is there (one more may have committed unacknowledged)

@@ -26,6 +26,8 @@ from parlance.server.settings import Settings
 from parlance.sessions import SessionStore
 
 BIG = 6 * 2**20  # over the 5 MB cap of a recording
+TOKEN = "test-serve-url-token-0123456789"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}  # the printed URL's token works as a Bearer token
 
 
 def serve(port: int, data_dir, *extra: str) -> list[str]:
@@ -39,9 +41,17 @@ def test_the_address_is_printed_only_once_the_server_answers(tmp_path):
                             stderr=subprocess.PIPE, text=True)
     try:
         line = proc.stdout.readline()  # blocks until the server prints
-        assert f"http://localhost:{port}/" in line
+        url = line.split()[line.split().index("open") + 1]
+        assert url.startswith(f"http://127.0.0.1:{port}/?token=")
         r = httpx.get(f"http://127.0.0.1:{port}/api/config", timeout=5)  # at once, no retry
         assert r.status_code == 200
+        token = url.partition("?token=")[2]  # the printed URL signs its opener in
+        assert httpx.get(f"http://127.0.0.1:{port}/api/sessions", timeout=5).status_code == 401
+        signed = httpx.post(f"http://127.0.0.1:{port}/api/auth/link", json={"token": token},
+                            headers={"Origin": f"http://127.0.0.1:{port}"}, timeout=5)
+        assert signed.status_code == 200 and signed.json()["name"] == "owner"
+        assert httpx.get(f"http://127.0.0.1:{port}/api/sessions", cookies=signed.cookies,
+                         timeout=5).json() == []
     finally:
         stop_server(proc)
 
@@ -64,7 +74,7 @@ def server(tmp_path_factory):
     """The app under uvicorn (as `parlance serve` runs it) in a thread, on a real socket;
     no speech is needed to refuse an upload."""
     store = SessionStore(tmp_path_factory.mktemp("data")).open()
-    app = create_app(Settings(data_dir=store.data_dir, warm_up=False),
+    app = create_app(Settings(data_dir=store.data_dir, warm_up=False, url_token=TOKEN),
                      service=TeachingService(store, extractor=None))
     sock = listen("127.0.0.1", 0)
     server = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
@@ -83,7 +93,8 @@ def server(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def session(server):
-    r = httpx.post(f"{server}/api/sessions", json={"frame": "feedback", "modality": "both"})
+    r = httpx.post(f"{server}/api/sessions", json={"frame": "feedback", "modality": "both"},
+                   headers=AUTH)
     assert r.status_code == 201
     return r.json()
 
@@ -99,7 +110,7 @@ def _multipart(step: int, size: int) -> tuple[bytes, str]:
 def test_urllib_sending_6_mb_reads_the_413_message(server, session):
     body, content_type = _multipart(session["step"], BIG)
     request = urllib.request.Request(f"{server}/api/sessions/{session['id']}/instructions",
-                                     data=body, headers={"Content-Type": content_type})
+                                     data=body, headers={"Content-Type": content_type, **AUTH})
     with pytest.raises(urllib.error.HTTPError) as info:
         urllib.request.urlopen(request, timeout=30)
     assert info.value.code == 413
@@ -115,7 +126,8 @@ def test_httpx_sending_6_mb_with_or_without_a_length_reads_the_413_message(serve
             yield body[i:i + 2**16]
 
     for content in (body, chunks()):
-        r = httpx.post(url, content=content, headers={"Content-Type": content_type}, timeout=30)
+        r = httpx.post(url, content=content, headers={"Content-Type": content_type, **AUTH},
+                       timeout=30)
         assert r.status_code == 413 and "5 MB" in r.json()["detail"]
-    after = httpx.get(f"{server}/api/sessions/{session['id']}").json()
+    after = httpx.get(f"{server}/api/sessions/{session['id']}", headers=AUTH).json()
     assert after["step"] == session["step"]
