@@ -1,5 +1,5 @@
 // Talking to the server (the HTTP API documented at /docs). Every failure becomes an ApiError
-// whose message is a sentence for the person.
+// whose message is a sentence for the person; a 401 (signed out meanwhile) also tells account.js.
 
 export class ApiError extends Error {
   constructor(status, detail) {
@@ -29,6 +29,9 @@ export async function api(method, path, body) {
     data = text ? JSON.parse(text) : null;
   } catch (e) {
     data = null;
+  }
+  if (response.status === 401 && !path.startsWith("/api/auth/")) {
+    window.dispatchEvent(new CustomEvent("parlance:signed-out"));
   }
   if (!response.ok) {
     const detail = data && typeof data.detail === "string" ? data.detail

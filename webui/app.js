@@ -1,10 +1,12 @@
 // The teaching page: start or resume a session, answer the robot by voice or with the known
 // buttons, and watch what it believes. Talks to the HTTP API only (see /docs). This module only
-// wires the others together: api.js (the server), session-view.js (a session on screen),
+// wires the others together: api.js (the server), account.js (who is signed in),
+// session-view.js (a session on screen),
 // teaching.js (answer, undo, show me), speak.js and listening.js (the microphone),
 // sessions-dialog.js, goal-picker.js, scene-frame.js, colours.js (every colour), drawing.js.
 
-import { api } from "./api.js";
+import { signIn, setUpAccount } from "./account.js";
+import { api, sessionPath } from "./api.js";
 import { applyColours } from "./colours.js";
 import { $, clearError, guarded, showError } from "./dom.js";
 import { setUpPicker } from "./goal-picker.js";
@@ -12,7 +14,7 @@ import { resetView } from "./scene-frame.js";
 import { openDialog, refreshSessions, setUpDialog } from "./sessions-dialog.js";
 import { setUpSpeak } from "./speak.js";
 import { app } from "./state.js";
-import { answer, openSession, showMe, undo } from "./teaching.js";
+import { answer, closeSession, openSession, showMe, undo } from "./teaching.js";
 
 window.addEventListener("error", (e) => showError(`Something went wrong in the page: ${e.message}`));
 window.addEventListener("unhandledrejection", (e) => showError(`Something went wrong in the page: ${e.reason && e.reason.message ? e.reason.message : e.reason}`));
@@ -38,10 +40,20 @@ async function main() {
   setUpKeys();
   try {
     app.config = await api("GET", "/api/config");
+    await signIn(app.config);
   } catch (e) {
     showError(e.message);
     return;
   }
+  setUpAccount({ onDeleted: async () => { closeSession(); await refreshSessions(); openDialog(); } });
+  $("delete-session").addEventListener("click", () => guarded(async () => {
+    const s = app.session;
+    if (!s || !confirm(`Delete the session “${s.name}” and its recordings? This cannot be undone.`)) return;
+    await api("DELETE", sessionPath(s.id));
+    closeSession();
+    await refreshSessions();
+    openDialog();
+  }));
   setUpPicker(app.config.colours);
   setUpDialog();
   await guarded(refreshSessions);

@@ -1,6 +1,7 @@
 """Fixtures for the page tests: a real server (FastAPI + viser in one process, as `parlance
 serve` runs them) and Debian's chromium driven by playwright, with a fake microphone that plays
-a WAV file the test chooses."""
+a WAV file the test chooses. Every page opens signed in, through the token in its address as
+the URL `parlance serve` prints it."""
 
 from __future__ import annotations
 
@@ -71,6 +72,23 @@ class LiveServer:
     @property
     def scene(self):
         return self.app.state.scene
+
+    @property
+    def token(self) -> str:
+        """The token of the URL `parlance serve` would print (signs in the server's owner)."""
+        return self.app.state.identity.url_token
+
+    @property
+    def headers(self) -> dict[str, str]:
+        """For the tests' own API calls: the owner's token as a Bearer token."""
+        return {"Authorization": f"Bearer {self.token}"}
+
+    def signed_in_url(self, path: str = "/") -> str:
+        """``path`` opened as the printed URL is: with ``?token=`` (the page trades it for the
+        sign-in cookie and drops it from the address)."""
+        base, _, fragment = path.partition("#")
+        joiner = "&" if "?" in base else "?"
+        return f"{self.url}{base}{joiner}token={self.token}" + (f"#{fragment}" if fragment else "")
 
     def __enter__(self) -> "LiveServer":
         self.thread.start()
@@ -195,7 +213,7 @@ def open_page(live_server):
         context.set_default_timeout(60_000)  # generous: CI machines with 2 cores share them
         page = context.new_page()
         log = PageLog(page)
-        page.goto(live_server.url + path)
+        page.goto(live_server.signed_in_url(path))  # signed in as the printed URL signs in
         page.wait_for_selector("body[data-ready=true]", timeout=30_000)
         pages.append(context)
         return page, log

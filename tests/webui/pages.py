@@ -82,7 +82,7 @@ def feedback_word(session: dict) -> str:
 
 
 def session_of(live_server, session_id: str) -> dict:
-    return httpx.get(f"{live_server.url}/api/sessions/{session_id}").json()
+    return httpx.get(f"{live_server.url}/api/sessions/{session_id}", headers=live_server.headers).json()
 
 
 def wav_seconds(path) -> float:

@@ -124,7 +124,8 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
     assert page.get_by_test_id("confidence").get_attribute("data-value") != uniform
 
     for n, word in enumerate(played):
-        got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio")
+        got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio",
+                        headers=live_server.headers)
         assert got.status_code == 200 and got.content[:4] == b"RIFF"
         rec, rate = read_wav(got.content)
         ref, ref_rate = read_wav(words[word].read_bytes())
@@ -201,7 +202,7 @@ def test_a_session_with_the_words_of_a_finished_one_shows_the_reused_meanings(
     live_server, browser_with_mic, open_page, words
 ):
     # A finished session taught over HTTP with the two words.
-    api = httpx.Client(base_url=live_server.url, timeout=60)
+    api = httpx.Client(base_url=live_server.url, timeout=60, headers=live_server.headers)
     source = api.post("/api/sessions", json={"frame": "feedback", "modality": "words", "seed": 7,
                                              "name": "yes and no"}).json()
     for n in range(8):
@@ -229,7 +230,7 @@ def test_a_session_with_the_words_of_a_finished_one_shows_the_reused_meanings(
 def test_when_the_robot_is_confident_the_page_says_so_and_show_me_performs_the_task(
     live_server, browser_without_mic, open_page
 ):
-    api = httpx.Client(base_url=live_server.url, timeout=60)
+    api = httpx.Client(base_url=live_server.url, timeout=60, headers=live_server.headers)
     session = api.post("/api/sessions", json={"frame": "feedback", "modality": "buttons",
                                               "seed": 3, "secret_goal": GOAL}).json()
     optimal = optimal_actions(default_world())

@@ -77,13 +77,13 @@ def test_over_https_the_scene_comes_over_https_and_wss_from_the_same_server(
     with LiveServer(tmp_path / "data", tls=(key, cert)) as server:
         import httpx
 
-        session = httpx.post(f"{server.url}/api/sessions", verify=False,
+        session = httpx.post(f"{server.url}/api/sessions", verify=False, headers=server.headers,
                              json={"frame": "feedback", "modality": "buttons"}).json()
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         sockets, insecure = [], []
         page.on("websocket", lambda ws: sockets.append(ws.url))
         page.on("request", lambda r: r.url.startswith(("http:", "ws:")) and insecure.append(r.url))
-        page.goto(f"{server.url}/#session={session['id']}")
+        page.goto(server.signed_in_url(f"/#session={session['id']}"))
         page.wait_for_selector("body[data-ready=true]", timeout=30_000)
         deadline = time.time() + 60
         while server.scene.viewers(session["id"]) < 1 and time.time() < deadline:

@@ -53,7 +53,8 @@ document.addEventListener("DOMContentLoaded", () => {
 
 
 def recorded(live_server, session_id: str, n: int):
-    got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio")
+    got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio",
+                        headers=live_server.headers)
     assert got.status_code == 200
     return read_wav(got.content)[0]
 
