@@ -47,11 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     inner: list[tuple[float, dict]] = []
     answer = TeachingService.answer
 
-    def timed(self, session_id, step, recording, button, timings=None):
+    def timed(self, session_id, step, recording, button, timings=None, **options):
         parts: dict = {}
         t = time.perf_counter()
         try:
-            return answer(self, session_id, step, recording, button, parts)
+            return answer(self, session_id, step, recording, button, parts, **options)
         finally:
             inner.append((time.perf_counter() - t, parts))
             if timings is not None:
@@ -62,9 +62,10 @@ def main(argv: list[str] | None = None) -> int:
 
     async def run() -> list[tuple[float, float, int]]:
         async with app.router.lifespan_context(app):
+            owner = {"authorization": f"Bearer {app.state.identity.url_token}"}
             status, body = await _call(app, "POST", "/api/sessions", json.dumps({
                 "frame": "feedback", "modality": "words", "seed": 1, "secret_goal": 17}).encode(),
-                {"content-type": "application/json"})
+                {"content-type": "application/json", **owner})
             session = json.loads(body)
             teacher = ScriptedTeacher(None, "feedback", 17, seed=0,
                                       database=SpeechDatabase(shipped_database_dir()))
@@ -75,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                 request = httpx.Request(
                     "POST", f"http://x/api/sessions/{session['id']}/instructions",
                     data={"step": str(session["step"])}, files={"audio": (name, content, "audio/flac")})
-                content, headers = request.read(), dict(request.headers)
+                content, headers = request.read(), {**dict(request.headers), **owner}
                 wall, cpu = time.perf_counter(), time.process_time()
                 if profiler:
                     profiler.enable()
