@@ -24,6 +24,9 @@ DEFAULT_ACTION_SELECTION = "egreedy"
 class Settings:
     data_dir: pathlib.Path = pathlib.Path("parlance-data")
     host: str = "127.0.0.1"
+    allowed_hosts: tuple[str, ...] = ()
+    """More names the server answers to besides loopback names, IP addresses and ``host``
+    (``--allowed-host``; ``.example.org`` also allows its subdomains, ``*`` any name)."""
     scene: bool = False
     """Start the viser 3D scene (``parlance serve`` does; tests do not)."""
     viser_port: int = 8080

@@ -37,12 +37,17 @@ def register(sub, bench) -> None:
     serve.add_argument("--host", default="127.0.0.1",
                        help="address to listen on (default: 127.0.0.1, this computer only)")
     serve.add_argument("--port", type=int, default=8000, help="HTTP port (default: 8000)")
+    serve.add_argument("--allowed-host", action="append", default=[], metavar="NAME",
+                       help="another name the server answers to (repeatable; .example.org "
+                       "also allows its subdomains): requests that name the server otherwise "
+                       "than loopback names, IP addresses or --host are refused (DNS rebinding)")
     serve.add_argument("--data-dir", type=pathlib.Path, default=pathlib.Path("parlance-data"),
                        help="where sessions are stored (default: ./parlance-data)")
     serve.add_argument("--ssl-keyfile", type=pathlib.Path, help="TLS key (serve over HTTPS)")
     serve.add_argument("--ssl-certfile", type=pathlib.Path, help="TLS certificate (with --ssl-keyfile)")
     serve.add_argument("--viser-port", type=int, default=8080,
-                       help="port of the 3D scene (default: 8080; the next free one if busy)")
+                       help="loopback port of the 3D scene, reached only through this server "
+                       "(default: 8080; the next free one if busy)")
     serve.add_argument("--no-scene", action="store_true", help="do not start the 3D scene")
     serve.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                        help="worker processes for the learners and speech (default: "
@@ -146,7 +151,8 @@ def serve_command(args: argparse.Namespace) -> int:
         print("parlance serve: --workers must be 0 or more and --learner-memory-mb at least 1.",
               file=sys.stderr)
         return 2
-    settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
+    settings = Settings(data_dir=args.data_dir, host=args.host,
+                        allowed_hosts=tuple(args.allowed_host), scene=not args.no_scene,
                         viser_port=args.viser_port, workers=args.workers,
                         learner_memory_bytes=args.learner_memory_mb * 2**20)
     shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host

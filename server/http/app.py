@@ -20,7 +20,9 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from parlance.server.http import routes
 from parlance.server.scene import relay as scene_routes
 from parlance.server.teaching.learners import warm_up_learners
+from parlance.server.http.boundary import Boundary
 from parlance.server.http.limits import BodyLimit
+from parlance.server.http.ratelimit import SignInLimiter, TooManyAttempts
 from parlance.server.teaching.service import BadRequest, TeachingService
 from parlance.server.settings import Settings
 from parlance.sessions import ArchiveError, SessionError, SessionStore, StepConflict
@@ -52,7 +54,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
             if settings.scene:
                 from parlance.server.scene.robots import SceneServer
 
-                scene = SceneServer(port=settings.viser_port, host=settings.host)
+                scene = SceneServer(port=settings.viser_port)
                 app.state.viser_port = scene.start()
             app.state.service = TeachingService(store, scene=scene, host=host)
         else:
@@ -72,7 +74,10 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
                   lifespan=lifespan)
     app.state.settings = settings
     app.state.viser_port = None
+    app.state.sign_in_limiter = SignInLimiter()
     app.add_middleware(BodyLimit)
+    # Outermost: a request the browser boundary refuses reaches nothing else.
+    app.add_middleware(Boundary, host=settings.host, allowed_hosts=settings.allowed_hosts)
     _add_error_handlers(app)
     app.include_router(routes.router)
     app.include_router(scene_routes.router)
@@ -122,6 +127,7 @@ def _add_error_handlers(app: FastAPI) -> None:
     for exc_type, code in _STATUS:
         app.add_exception_handler(exc_type, _handler(code))
     app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(TooManyAttempts, _too_many_attempts)
     app.add_exception_handler(StarletteHTTPException, _http_error)
 
 
@@ -130,6 +136,11 @@ def _handler(code: int):
         return JSONResponse({"detail": str(exc)}, status_code=code)
 
     return handle
+
+
+async def _too_many_attempts(request: Request, exc: TooManyAttempts) -> JSONResponse:
+    return JSONResponse({"detail": str(exc)}, status_code=429,
+                        headers={"Retry-After": str(exc.retry_after)})
 
 
 async def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:

@@ -48,7 +48,7 @@ class BodyLimit:
         length = _content_length(scope)
         if length is not None and length > cap:
             if length <= MAX_DRAIN_BYTES:
-                await _drain(receive, 0)
+                await drain(receive, 0)
             return await _too_large(send, message)
         seen = 0
 
@@ -59,7 +59,7 @@ class BodyLimit:
                 seen += len(msg.get("body", b""))
                 if seen > cap:
                     if msg.get("more_body", False):
-                        await _drain(receive, seen)
+                        await drain(receive, seen)
                     # Raised inside body parsing: FastAPI lets HTTPExceptions through as they are.
                     raise HTTPException(status_code=413, detail=message)
             return msg
@@ -67,7 +67,7 @@ class BodyLimit:
         await self.app(scope, counted, send)
 
 
-async def _drain(receive: Receive, seen: int) -> None:
+async def drain(receive: Receive, seen: int) -> None:
     """Read and discard the rest of a request body, at most up to `MAX_DRAIN_BYTES` in all."""
     while seen <= MAX_DRAIN_BYTES:
         msg = await receive()

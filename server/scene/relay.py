@@ -3,7 +3,10 @@
 The page embeds viser's client from ``GET /scene/`` (viser's own page, its developer panel
 hidden) with ``?websocket=<ws|wss>://<this host>/scene/session/<id>``; that websocket is relayed
 to viser's port. So the scene shares the page's scheme (https and wss under ``serve --ssl-*``),
-host and origin, and a page never talks to a second port.
+host and origin, and a page never talks to a second port: viser's listens on loopback only and
+shows nothing to a client without the relay's key (server/scene/robots.py). The relay's
+websocket passes the browser boundary's Host and Origin checks (server/http/boundary.py) like
+every request.
 
 ``GET /api/sessions/{id}/scene`` says where that is; ``POST`` on the same address makes the scene
 show the session's current state and most likely goal (a page calls it when it opens a session,
@@ -93,9 +96,7 @@ async def relay(socket: WebSocket, session_id: str) -> None:
         return
     offered = [p.strip() for p in socket.headers.get("sec-websocket-protocol", "").split(",")]
     protocols = [p for p in offered if p.startswith("viser-v")]
-    host = "127.0.0.1" if scene.host in ("", "0.0.0.0", "::") else scene.host
-    host = f"[{host}]" if ":" in host else host
-    url = f"ws://{host}:{socket.app.state.viser_port}{scene_path(session_id)}"
+    url = f"ws://{scene.host}:{socket.app.state.viser_port}{scene.upstream_path(session_id)}"
     try:
         upstream = await websockets.connect(url, subprotocols=protocols or None, max_size=None,
                                             compression=None)

@@ -2,8 +2,10 @@
 
 Each page shows its own session's robot. The page embeds viser's client (served by
 ``server/scene/relay.py`` on the page's own origin) whose websocket address names the session
-(``/scene/session/<id>``, proxied to viser's ``/session/<id>``, see :func:`scene_path`); on
-connect we read that path and build the scene for that client only (``client.scene``). Every
+(``/scene/session/<id>``, proxied to viser's ``/<relay key>/session/<id>``, see
+:meth:`SceneServer.upstream_path`); on connect we read that path and build the scene for that
+client only (``client.scene``). viser listens on loopback only, and a client that connects to
+it directly (without the relay's key, a secret of this process) is shown nothing. Every
 client watching a session is animated together; a client that connects later starts from the
 pose on screen. One worker thread per session plays its queue of moves and ends when the queue
 has been idle for ``IDLE_S`` seconds (the next move starts a new one).
@@ -15,6 +17,7 @@ import json
 import math
 import pathlib
 import queue
+import secrets
 import threading
 import time
 
@@ -180,9 +183,10 @@ class _Session:
 class SceneServer:
     """The viser server showing every session's robot; each browser tab watches one session."""
 
-    def __init__(self, port: int = 8080, host: str = "127.0.0.1") -> None:
+    def __init__(self, port: int = 8080) -> None:
         self.port = port
-        self.host = host
+        self.host = viser_adapter.LOOPBACK
+        self.relay_key = secrets.token_urlsafe(24)
         self.server: viser.ViserServer | None = None
         self._sessions: dict[str, _Session] = {}
         self._lock = threading.RLock()
@@ -196,11 +200,11 @@ class SceneServer:
         """Start viser; returns the port it really listens on (it moves on when busy). Raises
         :class:`server.viser_adapter.ViserIncompatible` when viser lacks what the scene reads."""
         self._stopping.clear()
-        self.server = viser.ViserServer(host=self.host, port=self.port, verbose=False)
+        self.server = viser_adapter.start(self.port)
         try:
             viser_adapter.check(self.server)
         except viser_adapter.ViserIncompatible:
-            self.server.stop()
+            viser_adapter.stop(self.server)
             self.server = None
             raise
         self.server.gui.configure_theme(show_logo=False, show_share_button=False)
@@ -220,8 +224,12 @@ class SceneServer:
         for s in sessions:
             s.queue.put(None)
         if self.server is not None:
-            self.server.stop()
+            viser_adapter.stop(self.server)
             self.server = None
+
+    def upstream_path(self, session_id: str) -> str:
+        """viser's websocket path that shows ``session_id``: the relay's key, then the session."""
+        return f"/{self.relay_key}{scene_path(session_id)}"
 
     # What the server calls.
 
@@ -345,7 +353,7 @@ class SceneServer:
                 session.thread = None
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session_id = _session_of(self.server, client)
+        session_id = _session_of(self.server, client, self.relay_key)
         if session_id is None:
             return  # a bare viser tab: nothing to show
         session = self._session(session_id)
@@ -365,9 +373,12 @@ class SceneServer:
                 session.clients.pop(client.client_id, None)
 
 
-def _session_of(server: viser.ViserServer | None, client: viser.ClientHandle) -> str | None:
-    """The session named by the client's websocket path (``/session/<id>``), or None."""
+def _session_of(server: viser.ViserServer | None, client: viser.ClientHandle,
+                relay_key: str) -> str | None:
+    """The session named by the client's websocket path (``/<relay key>/session/<id>``), or
+    None (a client that did not come through the relay)."""
     path = None if server is None else viser_adapter.websocket_path(server, client.client_id)
-    if path is None or not path.startswith(WEBSOCKET_PREFIX):
+    prefix = f"/{relay_key}{WEBSOCKET_PREFIX}"
+    if path is None or not secrets.compare_digest(path[:len(prefix)], prefix):
         return None
-    return path[len(WEBSOCKET_PREFIX):] or None
+    return path[len(prefix):] or None

@@ -1,10 +1,14 @@
-"""The two things Parlance needs from viser that its public API does not give, in one place.
+"""What Parlance needs from viser that its public API does not give, in one place.
 
 1. Which websocket path a client connected on (each page names its session in the path):
    viser 1.x keeps the connection per client in ``ViserServer._websock_server._live_connections``.
 2. The client page without viser's developer panel (websocket address, "Save Canvas", "Dev
    Settings"), which covers the scene when it is embedded: viser's own client build with a style
    that hides the floating panel and the phone bottom sheet.
+3. A quiet start: viser prints a banner ("viser ... HTTP http://localhost:8080") with
+   ``rich.print`` whatever ``verbose`` says, which reads as the app's address; it is not the
+   app's address (the scene is reached only through the app's relay), so :func:`start` and
+   :func:`stop` silence rich's console while viser starts and stops.
 
 Both rest on viser internals, so the versions are bounded in pyproject.toml (``viser<1.2``) and
 :func:`check` fails loudly at start-up when a running server does not have them.
@@ -12,10 +16,15 @@ Both rest on viser internals, so the versions are bounded in pyproject.toml (``v
 
 from __future__ import annotations
 
+import contextlib
 import pathlib
+import threading
 from urllib.parse import unquote
 
 import viser
+
+LOOPBACK = "127.0.0.1"
+"""viser listens here whatever ``parlance serve --host`` says: only the relay talks to it."""
 
 TESTED = ((1, 0), (1, 2))  # [lowest, highest) major.minor this adapter was checked with
 
@@ -52,6 +61,37 @@ def check(server: viser.ViserServer) -> None:
         )
     if not client_build().is_file():
         raise ViserIncompatible(f"viser's client page is missing ({client_build()}).")
+
+
+_quiet_lock = threading.Lock()
+
+
+@contextlib.contextmanager
+def _quiet():
+    import rich
+
+    console = rich.get_console()
+    with _quiet_lock:
+        was, console.quiet = console.quiet, True
+        try:
+            yield
+        finally:
+            console.quiet = was
+
+
+def start(port: int) -> viser.ViserServer:
+    """A viser server on loopback (``port``, or the next free one), its banner unprinted."""
+    with _quiet():
+        return viser.ViserServer(host=LOOPBACK, port=port, verbose=False)
+
+
+def stop(server: viser.ViserServer) -> None:
+    """Stop ``server`` without its "Server stopped" line."""
+    with _quiet():
+        server.stop()
+        thread = getattr(server._websock_server, "_server_thread", None)  # noqa: SLF001 (see module)
+        if isinstance(thread, threading.Thread):
+            thread.join(timeout=5)
 
 
 def websocket_path(server: viser.ViserServer, client_id: int) -> str | None:

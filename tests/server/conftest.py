@@ -20,6 +20,11 @@ from parlance.server.settings import Settings
 from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
 
+BASE_URL = "http://127.0.0.1"
+"""What the test clients ask for: a name the server answers to (TestClient's default,
+"testserver", is refused by the Host check of server/http/boundary.py)."""
+
+
 @pytest.fixture(scope="session")
 def database() -> SpeechDatabase:
     return SpeechDatabase(shipped_database_dir())
@@ -34,7 +39,7 @@ def word(database) -> bytes:
 @pytest.fixture
 def client(tmp_path):
     app = create_app(Settings(data_dir=tmp_path / "data", warm_up=False))
-    with TestClient(app) as c:
+    with TestClient(app, base_url=BASE_URL) as c:
         yield c
 
 

@@ -51,7 +51,7 @@ def test_a_session_stored_without_an_action_selection_replays_and_goes_on_as_egr
     must replay, and go on, exactly as before (as a twin taught with "egreedy" named)."""
     settings = Settings(data_dir=tmp_path / "data", warm_up=False)
     buttons = ("correct", "wrong", "wrong", "correct")
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), base_url="http://127.0.0.1") as client:
         old = new_session(client, seed=13)
         twin = new_session(client, seed=13, action_selection="egreedy")
         for b in buttons:
@@ -61,7 +61,7 @@ def test_a_session_stored_without_an_action_selection_replays_and_goes_on_as_egr
     conn.execute("UPDATE sessions SET action_selection = NULL WHERE id = ?", (old["id"],))
     conn.commit()
     conn.close()
-    with TestClient(create_app(settings)) as client:  # a new process: the learners are replayed
+    with TestClient(create_app(settings), base_url="http://127.0.0.1") as client:  # a new process: the learners are replayed
         assert client.get(f"/api/sessions/{old['id']}").json() == old
         for b in ("wrong", "wrong", "correct", "wrong", "correct", "correct"):
             old = answer(client, old, button=b, audio=word).json()

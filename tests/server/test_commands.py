@@ -9,6 +9,7 @@ import warnings
 import pytest
 
 from parlance.server.cli import serve as commands
+from parlance.server.cli.process import free_port
 from parlance.server.http.app import create_app
 from parlance.server.cli.main import build_parser, main
 from parlance.server.settings import Settings
@@ -42,7 +43,7 @@ def no_uvicorn(monkeypatch):
 
 
 def test_serve_runs_the_app_on_loopback_and_says_where_once_ready(no_uvicorn, tmp_path, capsys):
-    port = commands.free_port()
+    port = free_port()
     assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--port", str(port)]) == 0
     (app, kw), = no_uvicorn
     assert kw["address"] == ("127.0.0.1", port) and kw["ssl_keyfile"] is None
@@ -56,17 +57,17 @@ def test_serve_runs_the_app_on_loopback_and_says_where_once_ready(no_uvicorn, tm
 def test_serve_passes_the_workers_and_the_learners_memory_and_refuses_negative_ones(
         no_uvicorn, tmp_path, capsys):
     assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--workers", "3",
-                 "--learner-memory-mb", "64", "--port", str(commands.free_port())]) == 0
+                 "--learner-memory-mb", "64", "--port", str(free_port())]) == 0
     settings = no_uvicorn[0][0].state.settings
     assert settings.workers == 3 and settings.learner_memory_bytes == 64 * 2**20
     assert main(["serve", "--no-scene", "--data-dir", str(tmp_path), "--workers", "-1",
-                 "--port", str(commands.free_port())]) == 2
+                 "--port", str(free_port())]) == 2
     assert "--workers" in capsys.readouterr().err
 
 
 def test_serving_on_the_network_warns_about_https_and_strangers(no_uvicorn, tmp_path, capsys):
     main(["serve", "--no-scene", "--host", "0.0.0.0", "--data-dir", str(tmp_path),
-          "--port", str(commands.free_port())])
+          "--port", str(free_port())])
     err = capsys.readouterr().err
     assert "anyone" in err and "HTTPS" in err and "--ssl-keyfile" in err
 
@@ -80,7 +81,7 @@ def test_https_needs_both_files(no_uvicorn, tmp_path, capsys):
     cert.write_text("c")
     main(["serve", "--no-scene", "--host", "0.0.0.0", "--ssl-keyfile", str(key),
           "--ssl-certfile", str(cert), "--data-dir", str(tmp_path),
-          "--port", str(commands.free_port())])
+          "--port", str(free_port())])
     (_, kw), = no_uvicorn
     assert kw["ssl_keyfile"] == str(key) and kw["ssl_certfile"] == str(cert)
     assert kw["ready"].startswith("Parlance: open https://")
@@ -115,7 +116,7 @@ def test_the_scene_starts_with_the_app_and_is_shown_every_move(monkeypatch, tmp_
 
     monkeypatch.setattr(robots, "SceneServer", FakeScene)
     app = create_app(Settings(data_dir=tmp_path, scene=True, viser_port=9000, warm_up=False))
-    with TestClient(app) as client:
+    with TestClient(app, base_url="http://127.0.0.1") as client:
         scene = FakeScene.instances[-1]
         assert client.get("/api/config").json()["viser_port"] == 9001
         s = new_session(client, secret_goal=12)

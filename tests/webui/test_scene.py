@@ -119,9 +119,10 @@ def test_the_visibility_check_sees_a_cube_behind_the_arm_from_behind_the_robot()
     assert worst < 0.5
 
 
-def test_a_viser_client_is_told_its_session_by_its_websocket_path():
+def test_a_viser_client_is_told_its_session_by_its_websocket_path_and_only_through_the_relay():
     """Pins the one private viser detail the scene relies on (see ``_session_of``); the browser
-    tests check the whole path (a page's iframe shows its own session)."""
+    tests check the whole path (a page's iframe shows its own session). A client that connects
+    to viser's port itself, without the relay's key, is shown no session."""
     from types import SimpleNamespace
 
     import websockets
@@ -137,16 +138,18 @@ def test_a_viser_client_is_told_its_session_by_its_websocket_path():
             while not live and time.time() < deadline:
                 await asyncio.sleep(0.02)
             (client_id,) = live.keys()
-            return scene._session_of(server.server, SimpleNamespace(client_id=client_id))
+            return scene._session_of(server.server, SimpleNamespace(client_id=client_id),
+                                     server.relay_key)
 
     def run(path):  # in its own thread: playwright may own this thread's event loop
         with ThreadPoolExecutor(1) as pool:
             return pool.submit(asyncio.run, session_named_by(path)).result()
 
     try:
-        assert run("/session/abc123") == "abc123"
-        time.sleep(0.2)
-        assert run("/") is None
+        assert run(server.upstream_path("abc123")) == "abc123"
+        for path in ("/session/abc123", f"/{server.relay_key[:-1]}/session/abc123", "/"):
+            time.sleep(0.2)
+            assert run(path) is None
     finally:
         server.stop()
 
