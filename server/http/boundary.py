@@ -40,13 +40,15 @@ PAGE_CSP = (
 )
 """The teaching page (webui/) and every API answer: nothing inline, nothing from elsewhere."""
 SCENE_CSP = (
-    "default-src 'self'; script-src 'self' 'unsafe-inline' 'wasm-unsafe-eval'; "
+    "default-src 'self'; script-src 'self' 'unsafe-inline' 'unsafe-eval'; "
     "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
     "connect-src 'self' data: blob:; worker-src 'self' blob:; object-src 'none'; "
     "base-uri 'none'; form-action 'none'; frame-ancestors 'self'"
 )
 """viser's client (GET /scene/): one HTML file whose inline script unpacks the app (WebAssembly)
-and inserts it as an inline module, with its styles; still nothing from another origin."""
+and inserts it as an inline module, with its styles, and whose WebAssembly bindings (Embind)
+build functions with ``new Function`` (seen as a violation in Chromium without 'unsafe-eval');
+still nothing from another origin. The scene page holds no teacher's data."""
 DOCS_CSP = (
     "default-src 'self'; script-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net; "
     "style-src 'self' 'unsafe-inline' https://cdn.jsdelivr.net; "

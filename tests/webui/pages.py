@@ -56,7 +56,7 @@ def wait_step(page, n: int) -> None:
     """Until the page shows ``n`` answered steps and has finished the answer (it takes the next
     one: undo is enabled again once it is no longer busy)."""
     page.wait_for_function(
-        f"(document.querySelector('[data-testid=step-count]').textContent === '{n}'"
+        f"() => (document.querySelector('[data-testid=step-count]').textContent === '{n}'"
         " && (!document.getElementById('undo').disabled || " + str(n) + " === 0))"
         " || !document.getElementById('error').hidden"
     )

@@ -108,7 +108,7 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
         played.append(word)
         rows = page.get_by_test_id("history").locator("tbody tr[data-step]")
         page.wait_for_function(
-            f"document.querySelectorAll('[data-testid=history] tbody tr[data-step]').length === {n + 1}"
+            f"() => document.querySelectorAll('[data-testid=history] tbody tr[data-step]').length === {n + 1}"
             " || !document.getElementById('error').hidden"
         )
         assert page.locator("#error").is_hidden(), page.locator("#error-text").inner_text()
@@ -248,7 +248,7 @@ def test_when_the_robot_is_confident_the_page_says_so_and_show_me_performs_the_t
     assert "your secret goal" in page.get_by_test_id("confidence").inner_text()
     assert page.locator("#words-off").inner_text().startswith("This session is taught with the buttons")
     page.get_by_role("button", name="Show me").click()
-    page.wait_for_function("document.getElementById('message').textContent.includes('went to the goal')")
+    page.wait_for_function("() => document.getElementById('message').textContent.includes('went to the goal')")
     after = session_of(live_server, session["id"])
     assert after["previous_state"]["index"] == session["belief"]["top"][0]["goal"]["index"]
     assert log.errors == []

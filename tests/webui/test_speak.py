@@ -75,7 +75,7 @@ def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
     page.get_by_label("Hands-free").check()  # the only input: from here on the page listens
     wait_step(page, 3)
     # Listening on to the quiet room posts nothing.
-    page.wait_for_function("window.__opened.length >= 4")
+    page.wait_for_function("() => window.__opened.length >= 4")
     time.sleep(3.0)
     assert step_count(page) == 3
     page.get_by_label("Hands-free").uncheck()

@@ -35,10 +35,10 @@ def test_undo_and_ctrl_z_withdraw_the_latest_answer_and_the_belief_goes_back_exa
         page.get_by_role("button", name="Wrong").click()
         wait_step(page, 2)
         assert not same_belief(page.evaluate(BELIEF), belief_one)
-        page.wait_for_function("!document.getElementById('undo').disabled")  # the answer is done
+        page.wait_for_function("() => !document.getElementById('undo').disabled")  # the answer is done
         withdraw()
         wait_step(page, 1)
-        page.wait_for_function("document.querySelectorAll('[data-testid=history] tr[data-step]').length === 1")
+        page.wait_for_function("() => document.querySelectorAll('[data-testid=history] tr[data-step]').length === 1")
         assert same_belief(page.evaluate(BELIEF), belief_one)
         assert page.locator("#did-action").inner_text() == did_one  # the same move, to answer again
         now = session_of(live_server, session_id)
