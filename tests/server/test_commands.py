@@ -13,7 +13,7 @@ from parlance.server.cli.process import free_port
 from parlance.server.http.app import create_app
 from parlance.server.cli.main import build_parser, main
 from parlance.server.settings import Settings
-from tests.server.conftest import answer, new_session
+from tests.server.conftest import BASE_URL, answer, new_session, signed_in
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -49,9 +49,12 @@ def test_serve_runs_the_app_on_loopback_and_says_where_once_ready(no_uvicorn, tm
     assert kw["address"] == ("127.0.0.1", port) and kw["ssl_keyfile"] is None
     assert app.state.settings.scene is False and app.state.settings.data_dir == tmp_path
     assert app.state.settings.workers == commands.DEFAULT_WORKERS
-    assert f"http://localhost:{port}/" in kw["ready"]
     out = capsys.readouterr()
-    assert "http://" not in out.out and "anyone" not in out.err  # printed only once it answers
+    assert "http://" not in out.out and "sign in" not in out.err  # printed only once it answers
+    with TestClient(app):  # started: the printed URL carries the token that signs its owner in
+        url = kw["ready"]().split()[2]
+        token = app.state.identity.url_token
+        assert url == f"http://127.0.0.1:{port}/?token={token}" and len(token) >= 40
 
 
 def test_serve_passes_the_workers_and_the_learners_memory_and_refuses_negative_ones(
@@ -69,7 +72,11 @@ def test_serving_on_the_network_warns_about_https_and_strangers(no_uvicorn, tmp_
     main(["serve", "--no-scene", "--host", "0.0.0.0", "--data-dir", str(tmp_path),
           "--port", str(free_port())])
     err = capsys.readouterr().err
-    assert "anyone" in err and "HTTPS" in err and "--ssl-keyfile" in err
+    assert "must sign in" in err and "parlance users add" in err
+    assert "HTTPS" in err and "--ssl-keyfile" in err
+    (app, kw), = no_uvicorn
+    with TestClient(app):  # no token on the network: the printed URL signs no one in
+        assert app.state.identity.url_token is None and "token" not in kw["ready"]()
 
 
 def test_https_needs_both_files(no_uvicorn, tmp_path, capsys):
@@ -84,9 +91,9 @@ def test_https_needs_both_files(no_uvicorn, tmp_path, capsys):
           "--port", str(free_port())])
     (_, kw), = no_uvicorn
     assert kw["ssl_keyfile"] == str(key) and kw["ssl_certfile"] == str(cert)
-    assert kw["ready"].startswith("Parlance: open https://")
+    assert kw["ready"]().startswith("Parlance: open https://")
     err = capsys.readouterr().err
-    assert "anyone" in err and "microphone" not in err
+    assert "must sign in" in err and "microphone" not in err
 
 
 def test_loopback_addresses():
@@ -116,7 +123,7 @@ def test_the_scene_starts_with_the_app_and_is_shown_every_move(monkeypatch, tmp_
 
     monkeypatch.setattr(robots, "SceneServer", FakeScene)
     app = create_app(Settings(data_dir=tmp_path, scene=True, viser_port=9000, warm_up=False))
-    with TestClient(app, base_url="http://127.0.0.1") as client:
+    with signed_in(TestClient(app, base_url=BASE_URL)) as client:
         scene = FakeScene.instances[-1]
         assert client.get("/api/config").json()["viser_port"] == 9001
         s = new_session(client, secret_goal=12)
