@@ -63,7 +63,7 @@ def test_a_cross_site_multipart_answer_is_refused_and_changes_nothing(client):
     assert r.status_code == 403
     assert "cross-site request forgery" in r.json()["detail"] and EVIL in r.json()["detail"]
     assert snapshot(client, s["id"]) == before
-    assert answer(client, s, button="correct").status_code == 200  # a script still may
+    assert answer(client, s, button="correct").status_code == 200  # the page itself may
 
 
 @pytest.mark.parametrize("headers, says", [
@@ -78,6 +78,7 @@ def test_a_cross_site_multipart_answer_is_refused_and_changes_nothing(client):
 ])
 def test_every_state_changing_route_refuses_a_request_from_elsewhere(client, headers, says):
     s = new_session(client)
+    del client.headers["Origin"]  # the fixture's client is the page, signed in (a cookie)
     before = snapshot(client, s["id"])
     sid = s["id"]
     for method, path, kw in (
@@ -93,11 +94,15 @@ def test_every_state_changing_route_refuses_a_request_from_elsewhere(client, hea
         assert says in r.json()["detail"]
     assert snapshot(client, s["id"]) == before
     assert len(client.get("/api/sessions").json()) == 1
+    client.cookies.clear()  # a script: no cookie, no Origin, a token
+    token = client.app.state.identity.url_token
+    r = client.post(f"/api/sessions/{sid}/goal", headers={"Authorization": f"Bearer {token}"})
+    assert r.status_code == 200
 
 
 def test_the_pages_own_requests_pass(client):
     own = {"Origin": "http://127.0.0.1", "Sec-Fetch-Site": "same-origin", "Sec-Fetch-Mode": "cors",
-           "User-Agent": BROWSER, "Cookie": "a=b"}
+           "User-Agent": BROWSER}  # and the sign-in cookie
     r = client.post("/api/sessions", json={"frame": "feedback", "modality": "both", "seed": 1},
                     headers=own)
     assert r.status_code == 201
@@ -149,6 +154,7 @@ def test_the_scene_websocket_from_another_origin_or_host_is_refused(client):
     from starlette.testclient import WebSocketDenialResponse
 
     s = new_session(client)
+    del client.headers["Origin"]
     url = f"ws://127.0.0.1/scene/session/{s['id']}"  # (TestClient's default host is refused)
     for headers, says in (({"Origin": EVIL}, "another site"), ({"Host": "evil.example"}, "name"),
                           ({"User-Agent": BROWSER}, "without an Origin")):
