@@ -20,7 +20,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from parlance.server.auth.errors import Forbidden, NotSignedIn
 from parlance.server.auth.identity import IdentityProvider
 from parlance.server.http import auth_routes, routes, study_routes
-from parlance.server.http.access import authorize
+from parlance.server.http.access import DOCUMENTED, authorize
 from parlance.server.scene import relay as scene_routes
 from parlance.server.teaching.learners import warm_up_learners
 from parlance.server.http.boundary import Boundary
@@ -103,7 +103,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
     app.include_router(auth_routes.signed_in)
     app.include_router(routes.router)
     app.include_router(study_routes.router)
-    app.include_router(scene_routes.router, dependencies=[Depends(authorize)])
+    app.include_router(scene_routes.router, dependencies=[Depends(authorize), *DOCUMENTED])
     # Last: everything the API does not answer is the page.
     app.mount("/", StaticFiles(directory=_webui_dir(), html=True), name="webui")
     return app

@@ -245,3 +245,11 @@ def test_print_the_matrix(world):
     totals = [sum(c[i] for c in by_attacker.values()) for i in range(4)]
     print("all: cases {}, accepted {}, 5xx {}, changed {}".format(*totals))
     assert totals[0] > 0 and totals[1:] == [0, 0, 0]
+
+
+def test_every_route_but_the_public_ones_says_in_the_schema_that_it_needs_a_credential(world):
+    """So /docs shows the lock, and this suite attacks a new route as a protected one."""
+    victim = _victim(world)
+    loose = [c.name for c in calls(world.app, victim)
+             if c.method != "WS" and c.name not in PUBLIC and not c.protected]
+    assert loose == []
