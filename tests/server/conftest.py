@@ -20,6 +20,11 @@ from parlance.server.settings import Settings
 from parlance.speech.database import SpeechDatabase, shipped_database_dir
 
 
+BASE_URL = "http://127.0.0.1"
+"""What the test clients ask for: a name the server answers to (TestClient's default,
+"testserver", is refused by the Host check of server/http/boundary.py)."""
+
+
 @pytest.fixture(scope="session")
 def database() -> SpeechDatabase:
     return SpeechDatabase(shipped_database_dir())
@@ -29,9 +34,6 @@ def database() -> SpeechDatabase:
 def word(database) -> bytes:
     """One real recording (FLAC) of a word."""
     return database.recordings("good")[0].read_bytes()
-
-
-BASE_URL = "http://127.0.0.1"
 
 
 @pytest.fixture
