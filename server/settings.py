@@ -23,6 +23,9 @@ DEFAULT_ACTION_SELECTION = "egreedy"
 @dataclass(frozen=True)
 class Settings:
     data_dir: pathlib.Path = pathlib.Path("parlance-data")
+    database: str | None = None
+    """A PostgreSQL URL (postgresql://USER@HOST/DATABASE) that several servers share; None:
+    SQLite in ``data_dir``."""
     host: str = "127.0.0.1"
     scene: bool = False
     """Start the viser 3D scene (``parlance serve`` does; tests do not)."""

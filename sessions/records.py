@@ -38,6 +38,9 @@ class SessionRecord:
     action_selection: str | None = None
     """How the robot chooses its actions (a name of `learner.selection.STRATEGIES`); None for
     sessions stored before it was a choice, which used "egreedy"."""
+    last_answered: float | None = None
+    """When the latest answered step was answered (None before the first): with ``step``, what
+    tells a server that the session was answered, or an answer undone, through another one."""
 
 
 @dataclass(frozen=True)

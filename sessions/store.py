@@ -15,27 +15,27 @@ import json
 import os
 import pathlib
 import sqlite3
-import threading
 import time
 import uuid
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import numpy as np
 
 from parlance.sessions.errors import (
-    ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound, StepConflict,
-    StepNotFound, StoreUnusable,
+    ModelNotFound, NoRecording, NothingToUndo, SessionNotFound, StepConflict, StepNotFound,
+    StoreUnusable,
 )
+from parlance.sessions.backends import backend_for
 from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
-from parlance.sessions.schema import (
-    DATABASE_NAME, advice, check_usable, set_up, transaction,
-)
 
 _SESSION_COLUMNS = (
     "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
     "step, previous_state, action, state, shows, created, updated, action_selection"
 )
+_SELECT_SESSION = (
+    _SESSION_COLUMNS + ", (SELECT time FROM steps WHERE session_id = sessions.id AND "
+    "n = sessions.step - 1)"
+)
+"""A session's columns and when its latest step was answered (`SessionRecord.last_answered`)."""
 _STEP_COLUMNS = (
     "n, previous_state, action, state, button, signal, audio IS NOT NULL, audio_type, time, "
     "confidence, secret_p"
@@ -47,67 +47,51 @@ class SessionStore:
     (SQLite serialises writers anyway, and every operation here takes well under a
     millisecond: a commit writes the WAL file without an fsync)."""
 
-    def __init__(self, data_dir: str | os.PathLike):
+    def __init__(self, data_dir: str | os.PathLike, database: str | None = None,
+                 pool_size: int = 8):
         self.data_dir = pathlib.Path(data_dir)
-        self.path = self.data_dir / DATABASE_NAME
-        self._lock = threading.RLock()
-        self._conn: sqlite3.Connection | None = None
+        self.backend = backend_for(self.data_dir, database,
+                                   **({"max_size": pool_size} if database else {}))
+        self.path = self.backend.path
+        """The SQLite file (None with PostgreSQL)."""
+        self.location = self.backend.location
+        """Where the sessions are: the file, or the database's URL without its password."""
 
     # --- lifecycle ------------------------------------------------------------------------
 
     def open(self) -> "SessionStore":
-        """Open (creating or migrating) the file. A damaged file, a directory that cannot be
-        written and a full disk raise `StoreUnusable` naming the path and what to do; a file
-        that is refused is not written to."""
-        check_usable(self.data_dir, self.path)
-        try:
-            conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
-        except sqlite3.Error as exc:
-            raise StoreUnusable(f"Cannot open {self.path}: {exc}. Check that the data "
-                                "directory exists and can be written, or use another "
-                                "--data-dir.") from exc
-        try:
-            set_up(conn, self.path)
-        except BaseException as exc:
-            conn.close()
-            if isinstance(exc, sqlite3.Error) and not isinstance(exc, SessionError):
-                raise StoreUnusable(advice(self.path, exc)) from exc
-            raise
-        self._conn = conn
+        """Open (creating or migrating) the file or database. A damaged file, a directory
+        that cannot be written, a full disk and a database that cannot be reached raise
+        `StoreUnusable` naming where and what to do; a file that is refused is not written to."""
+        self.backend.open()
         return self
 
     def close(self) -> None:
-        with self._lock:
-            if self._conn is not None:
-                self._conn.close()
-                self._conn = None
+        self.backend.close()
 
     def __enter__(self) -> "SessionStore":
-        return self.open() if self._conn is None else self
+        return self if self.backend.is_open else self.open()
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     @property
     def schema_version(self) -> int:
-        with self._lock:
-            return self._db.execute("PRAGMA user_version").fetchone()[0]
+        return self.backend.schema_version()
 
     @property
     def _db(self) -> sqlite3.Connection:
-        if self._conn is None:
-            raise RuntimeError("the session store is not open")
-        return self._conn
+        """The SQLite connection (tests that damage the file on purpose)."""
+        return self.backend.conn
 
-    @contextmanager
-    def _write(self) -> Iterator[sqlite3.Connection]:
-        """One transaction; a full disk (or a file gone bad meanwhile) becomes `StoreUnusable`
-        and the transaction is rolled back, so nothing of it is stored."""
-        try:
-            with self._lock, transaction(self._db) as conn:
-                yield conn
-        except sqlite3.Error as exc:
-            raise StoreUnusable(advice(self.path, exc)) from exc
+    def reading(self):
+        """A connection for reads (nested calls share it)."""
+        return self.backend.read()
+
+    def writing(self):
+        """One transaction; a full disk, a file gone bad or a database gone away meanwhile
+        becomes `StoreUnusable` and the transaction is rolled back, so nothing of it is stored."""
+        return self.backend.write()
 
     # --- sessions -------------------------------------------------------------------------
 
@@ -119,7 +103,7 @@ class SessionStore:
         """A new session waiting for the answer to step 0 (``pending``)."""
         now = time.time()
         session_id = session_id or uuid.uuid4().hex[:12]
-        with self._write() as db:
+        with self.writing() as db:
             if name is None:
                 count = db.execute("SELECT COUNT(*) FROM sessions").fetchone()[0]
                 name = f"Session {count + 1}"
@@ -133,23 +117,23 @@ class SessionStore:
         return self.get(session_id)
 
     def get(self, session_id: str) -> SessionRecord:
-        with self._lock:
-            row = self._db.execute(
-                f"SELECT {_SESSION_COLUMNS} FROM sessions WHERE id = ?", (session_id,)
+        with self.reading() as db:
+            row = db.execute(
+                f"SELECT {_SELECT_SESSION} FROM sessions WHERE id = ?", (session_id,)
             ).fetchone()
         if row is None:
             raise SessionNotFound(session_id)
         return _session(row)
 
     def list(self) -> list[SessionRecord]:
-        with self._lock:
-            rows = self._db.execute(
-                f"SELECT {_SESSION_COLUMNS} FROM sessions ORDER BY created, rowid"
+        with self.reading() as db:
+            rows = db.execute(
+                f"SELECT {_SELECT_SESSION} FROM sessions ORDER BY {self.backend.session_order}"
             ).fetchall()
         return [_session(r) for r in rows]
 
     def rename(self, session_id: str, name: str) -> SessionRecord:
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute("UPDATE sessions SET name = ?, updated = ? WHERE id = ?",
                              (name, time.time(), session_id))
             if cur.rowcount == 0:
@@ -159,7 +143,7 @@ class SessionStore:
     def delete(self, session_id: str) -> None:
         """The session and all its steps. Instruction models learnt in it stay (sessions that
         reused them still replay)."""
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute("DELETE FROM sessions WHERE id = ?", (session_id,))
             if cur.rowcount == 0:
                 raise SessionNotFound(session_id)
@@ -172,7 +156,7 @@ class SessionStore:
         Raises `StepConflict` unless the session waits for exactly step ``step.n``.
         """
         now = time.time()
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute(
                 "UPDATE sessions SET step = step + 1, previous_state = ?, action = ?, state = ?, "
                 "updated = ? WHERE id = ? AND step = ?",
@@ -192,7 +176,7 @@ class SessionStore:
     def move(self, session_id: str, expected_step: int, pending: Pending) -> SessionRecord:
         """Replace the pending step without answering it (the robot was asked to show its
         goal). Counts the show; `StepConflict` if a step was answered meanwhile."""
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute(
                 "UPDATE sessions SET previous_state = ?, action = ?, state = ?, shows = shows + 1, "
                 "updated = ? WHERE id = ? AND step = ?",
@@ -207,8 +191,9 @@ class SessionStore:
         """Withdraw the latest answer (step ``expected_step - 1``): delete it, with its
         recording, and make its move pending again, in one transaction. `StepConflict` unless
         the session has answered exactly ``expected_step`` steps; `NothingToUndo` at step 0."""
-        with self._write() as db:
-            row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
+        with self.writing() as db:
+            row = db.execute("SELECT step FROM sessions WHERE id = ?" + self.backend.for_update,
+                             (session_id,)).fetchone()
             if row is None:
                 raise SessionNotFound(session_id)
             if int(row[0]) != int(expected_step):
@@ -230,9 +215,9 @@ class SessionStore:
 
     def steps(self, session_id: str) -> list[StepRecord]:
         """Every answered step, in order (without the recordings' bytes)."""
-        with self._lock:
+        with self.reading() as db:
             self.get(session_id)
-            rows = self._db.execute(
+            rows = db.execute(
                 f"SELECT {_STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
             ).fetchall()
         try:
@@ -243,15 +228,15 @@ class SessionStore:
     def unreadable(self, session_id: str, reason) -> StoreUnusable:
         """The error for a session whose stored steps no longer read back as steps."""
         return StoreUnusable(
-            f"Session '{session_id}' in {self.path} cannot be read back ({reason}); nothing was "
+            f"Session '{session_id}' in {self.location} cannot be read back ({reason}); nothing was "
             "changed. Restore the file from a backup, or delete this session to go on teaching "
             "the others."
         )
 
     def history(self, session_id: str) -> list[tuple[int, float, float | None]]:
         """``(n, confidence, secret_p)`` after every answered step, in order."""
-        with self._lock:
-            rows = self._db.execute(
+        with self.reading() as db:
+            rows = db.execute(
                 "SELECT n, confidence, secret_p FROM steps WHERE session_id = ? ORDER BY n",
                 (session_id,),
             ).fetchall()
@@ -259,8 +244,8 @@ class SessionStore:
 
     def last_confidences(self) -> dict[str, float]:
         """Each session's confidence after its last answered step (sessions with steps only)."""
-        with self._lock:
-            rows = self._db.execute(
+        with self.reading() as db:
+            rows = db.execute(
                 "SELECT s.session_id, s.confidence FROM steps s JOIN sessions ON sessions.id = "
                 "s.session_id WHERE s.n = sessions.step - 1"
             ).fetchall()
@@ -268,9 +253,9 @@ class SessionStore:
 
     def audio(self, session_id: str, n: int) -> tuple[bytes, str]:
         """The recording of step ``n`` exactly as uploaded, and its content type."""
-        with self._lock:
+        with self.reading() as db:
             self.get(session_id)
-            row = self._db.execute(
+            row = db.execute(
                 "SELECT audio, audio_type FROM steps WHERE session_id = ? AND n = ?",
                 (session_id, int(n)),
             ).fetchone()
@@ -282,9 +267,9 @@ class SessionStore:
 
     def recordings(self, session_id: str) -> dict[int, bytes]:
         """Every recording of a session by step number (for export)."""
-        with self._lock:
+        with self.reading() as db:
             self.get(session_id)
-            rows = self._db.execute(
+            rows = db.execute(
                 "SELECT n, audio FROM steps WHERE session_id = ? AND audio IS NOT NULL ORDER BY n",
                 (session_id,),
             ).fetchall()
@@ -295,18 +280,18 @@ class SessionStore:
     def save_model(self, *, frame: str, model: dict, source_session: str | None,
                    goal: int | None) -> int:
         """Keep an instruction model (JSON-serialisable dict) for reuse; returns its id."""
-        with self._write() as db:
+        with self.writing() as db:
             cur = db.execute(
                 "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
-                "VALUES (?, ?, ?, ?, ?)",
+                "VALUES (?, ?, ?, ?, ?) RETURNING id",
                 (source_session, _opt_int(goal), frame, json.dumps(model), time.time()),
             )
-            return int(cur.lastrowid)
+            return int(cur.fetchone()[0])
 
     def model(self, model_id: int) -> dict:
         """A saved model: ``{"id", "frame", "goal", "source_session", "model"}``."""
-        with self._lock:
-            row = self._db.execute(
+        with self.reading() as db:
+            row = db.execute(
                 "SELECT id, frame, goal, source_session, model FROM instruction_models WHERE id = ?",
                 (int(model_id),),
             ).fetchone()
@@ -321,16 +306,16 @@ class SessionStore:
                         model: dict | None) -> SessionRecord:
         """Store a whole session read from an archive in one transaction (new id given by the
         caller in ``record``). ``model``: the instruction model it reused, if any."""
-        with self._write() as db:
+        with self.writing() as db:
             model_id = None
             if model is not None:
                 cur = db.execute(
                     "INSERT INTO instruction_models (source_session, goal, frame, model, created) "
-                    "VALUES (?, ?, ?, ?, ?)",
+                    "VALUES (?, ?, ?, ?, ?) RETURNING id",
                     (model.get("source_session"), _opt_int(model.get("goal")), record.frame,
                      json.dumps(model["model"]), time.time()),
                 )
-                model_id = int(cur.lastrowid)
+                model_id = int(cur.fetchone()[0])
             p = record.pending
             db.execute(
                 f"INSERT INTO sessions ({_SESSION_COLUMNS}) "
@@ -349,8 +334,8 @@ class SessionStore:
         return self.get(record.id)
 
     def exists(self, session_id: str) -> bool:
-        with self._lock:
-            return self._db.execute(
+        with self.reading() as db:
+            return db.execute(
                 "SELECT 1 FROM sessions WHERE id = ?", (session_id,)
             ).fetchone() is not None
 
@@ -370,12 +355,13 @@ def _opt_int(value) -> int | None:
 
 def _session(row) -> SessionRecord:
     (sid, name, frame, modality, seed, start, secret, reused_from, model_id, step, prev, action,
-     state, shows, created, updated, action_selection) = row
+     state, shows, created, updated, action_selection, last_answered) = row
     return SessionRecord(
         id=sid, name=name, frame=frame, modality=modality, seed=int(seed), start_state=int(start),
         secret_goal=secret, reused_from=reused_from, reused_model_id=model_id, step=int(step),
         pending=Pending(int(prev), int(action), int(state)), shows=int(shows),
         created=float(created), updated=float(updated), action_selection=action_selection,
+        last_answered=None if last_answered is None else float(last_answered),
     )
 
 

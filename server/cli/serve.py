@@ -11,6 +11,7 @@ import socket
 import sys
 
 from parlance.server.settings import LEARNER_MEMORY_BYTES
+from parlance.sessions.backends import DATABASE_ENV, is_postgres
 
 
 def _cores() -> int:
@@ -39,6 +40,11 @@ def register(sub, bench) -> None:
     serve.add_argument("--port", type=int, default=8000, help="HTTP port (default: 8000)")
     serve.add_argument("--data-dir", type=pathlib.Path, default=pathlib.Path("parlance-data"),
                        help="where sessions are stored (default: ./parlance-data)")
+    serve.add_argument("--database", metavar="URL", default=os.environ.get(DATABASE_ENV) or None,
+                       help="store the sessions in this PostgreSQL database "
+                       "(postgresql://USER[:PASSWORD]@HOST[:PORT]/DATABASE), which several "
+                       f"servers can share (default: ${DATABASE_ENV} if set, else SQLite in "
+                       "--data-dir)")
     serve.add_argument("--ssl-keyfile", type=pathlib.Path, help="TLS key (serve over HTTPS)")
     serve.add_argument("--ssl-certfile", type=pathlib.Path, help="TLS certificate (with --ssl-keyfile)")
     serve.add_argument("--viser-port", type=int, default=8080,
@@ -130,13 +136,19 @@ def serve_command(args: argparse.Namespace) -> int:
     from parlance.server.settings import Settings
     from parlance.sessions import SessionError, SessionStore
 
+    database = getattr(args, "database", None)
+    if database and not is_postgres(database):
+        print(f"parlance serve: --database takes a PostgreSQL URL (postgresql://USER@HOST/"
+              f"DATABASE), not '{database}'; without it the sessions are stored in SQLite in "
+              "--data-dir.", file=sys.stderr)
+        return 2
     try:
         sock = listen(args.host, args.port)
     except OSError as exc:
         print(f"parlance serve: {bind_problem(args.host, args.port, exc)}", file=sys.stderr)
         return 1
     try:  # a damaged or unwritable data dir: say so before anything starts
-        SessionStore(args.data_dir).open().close()
+        SessionStore(args.data_dir, database=database).open().close()
     except SessionError as exc:
         sock.close()
         print(f"parlance serve: {exc}", file=sys.stderr)
@@ -146,13 +158,19 @@ def serve_command(args: argparse.Namespace) -> int:
         print("parlance serve: --workers must be 0 or more and --learner-memory-mb at least 1.",
               file=sys.stderr)
         return 2
-    settings = Settings(data_dir=args.data_dir, host=args.host, scene=not args.no_scene,
-                        viser_port=args.viser_port, workers=args.workers,
+    settings = Settings(data_dir=args.data_dir, database=database, host=args.host,
+                        scene=not args.no_scene, viser_port=args.viser_port, workers=args.workers,
                         learner_memory_bytes=args.learner_memory_mb * 2**20)
     shown = "localhost" if args.host in ("127.0.0.1", "::1", "0.0.0.0", "::") else args.host
     scheme = "https" if https else "http"
+    if database:
+        from parlance.sessions.backends.postgres import redacted
+
+        where = redacted(database)
+    else:
+        where = str(args.data_dir.resolve())
     ready = (f"Parlance: open {scheme}://{shown}:{args.port}/ (API documentation at /docs); "
-             f"sessions are stored in {args.data_dir.resolve()}")
+             f"sessions are stored in {where}")
     return run_until_stopped(create_app(settings), sock, ready, args)
 
 

@@ -47,7 +47,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
         store = None
         host = None
         if service is None:
-            store = SessionStore(settings.data_dir).open()
+            store = SessionStore(settings.data_dir, database=settings.database).open()
             host = _learner_host(settings, store)
             if settings.scene:
                 from parlance.server.scene.robots import SceneServer
@@ -88,7 +88,7 @@ def _learner_host(settings: Settings, store: SessionStore):
         from parlance.server.teaching.workers import WorkerPool
 
         return WorkerPool(settings.workers, settings.data_dir, settings.learner_memory_bytes,
-                          warm_up=settings.warm_up)
+                          warm_up=settings.warm_up, database=settings.database)
     from parlance.server.teaching.host import LocalHost
     from parlance.server.teaching.factory import make_learner, reused_from_dict
     from parlance.speech.features import SignalExtractor

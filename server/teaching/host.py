@@ -48,10 +48,11 @@ class LocalHost:
         learner = self.learners.get(record)
         return np.asarray(learner.posterior()), float(learner.unknown_probability())
 
-    def answer(self, record: SessionRecord, signal, button,
-               rng: np.random.Generator) -> tuple[np.ndarray, float, int]:
+    def answer(self, record: SessionRecord, signal, button, rng: np.random.Generator,
+               answered_at: float) -> tuple[np.ndarray, float, int]:
         """Observe the answer to the pending step and choose the next action from where it
-        led: (belief, unknown, next action). The caller stores the step, or calls `forget`."""
+        led: (belief, unknown, next action). The caller stores the step with the time
+        ``answered_at``, or calls `forget`."""
         learner = self.learners.get(record)
         p = record.pending
         try:
@@ -61,7 +62,7 @@ class LocalHost:
         except BaseException:
             self.learners.forget(record.id)  # the learner may be ahead of the store
             raise
-        self.learners.touch(record.id, learner)
+        self.learners.touch(record.id, learner, answered_at)
         return q, float(learner.unknown_probability()), action
 
     def show(self, record: SessionRecord, rng: np.random.Generator) -> tuple[int, int]:

@@ -5,6 +5,11 @@ any time and rebuilt by replaying them. Replay only observes the steps and asks 
 posterior once at the end: the default learner runs EM lazily in ``posterior()``, so a
 replay costs one EM per equivalence class, not one per stored step.
 
+Several servers can share one database (PostgreSQL), so a session may be answered, or an
+answer withdrawn, through another process: a learner is served only if it has observed exactly
+the stored steps, which `stamp` tells apart by their count and the time of the latest (an
+undone and re-answered step has another time); otherwise it is replayed.
+
 The cache is bounded by memory (the learners' arrays), not by a count: a session with a
 long history costs more than a fresh one, and a fixed count either thrashes or overflows.
 """
@@ -55,6 +60,11 @@ def learner_nbytes(learner) -> int:
     return total
 
 
+def stamp(record: SessionRecord) -> tuple[int, float | None]:
+    """What identifies a session's stored steps: how many, and when the latest was answered."""
+    return record.step, record.last_answered
+
+
 class LearnerCache:
     """Learners by session id, least recently used first out once their arrays pass
     ``max_bytes`` (the one in use is never evicted). ``factory(record, reused)`` builds an
@@ -68,6 +78,7 @@ class LearnerCache:
         self.max_bytes = int(max_bytes)
         self._learners: OrderedDict[str, object] = OrderedDict()
         self._sizes: dict[str, int] = {}
+        self._stamps: dict[str, tuple] = {}
         self._guard = threading.Lock()
         self.replays = 0
         """Learners rebuilt from the store so far (a measure of thrashing)."""
@@ -87,25 +98,29 @@ class LearnerCache:
             learner = self._learners.get(record.id)
             if learner is not None:
                 self._learners.move_to_end(record.id)
-        if learner is not None and learner.n_steps == record.step:
+            fresh = self._stamps.get(record.id) == stamp(record)
+        if learner is not None and fresh and learner.n_steps == record.step:
             return learner
         reused = None
         if record.reused_model_id is not None:
             reused = self.reused_model(self.store.model(record.reused_model_id)["model"])
         learner = self.factory(record, reused)
-        for s in self.store.steps(record.id):
+        steps = self.store.steps(record.id)
+        for s in steps:
             try:
                 learner.observe(s.previous_state, s.action, s.state, signal=s.signal,
                                 button=s.button)
             except ValueError as exc:  # a step this learner cannot take: the file is damaged
                 raise self.store.unreadable(record.id, f"step {s.n}: {exc}") from exc
         self.replays += 1
-        self.put(record.id, learner)
+        self.put(record.id, learner, (len(steps), steps[-1].time if steps else None))
         return learner
 
-    def put(self, session_id: str, learner) -> None:
+    def put(self, session_id: str, learner, steps_stamp: tuple) -> None:
+        """Keep ``learner``, which has observed the steps ``steps_stamp`` identifies."""
         size = learner_nbytes(learner)
         with self._guard:
+            self._stamps[session_id] = steps_stamp
             self._learners[session_id] = learner
             self._learners.move_to_end(session_id)
             self._sizes[session_id] = size
@@ -113,21 +128,26 @@ class LearnerCache:
             while total > self.max_bytes and len(self._learners) > 1:
                 old, _ = self._learners.popitem(last=False)
                 total -= self._sizes.pop(old)
+                self._stamps.pop(old, None)
 
-    def touch(self, session_id: str, learner) -> None:
-        """After a learner observed a step (its arrays grew): re-measured every
-        `MEASURE_EVERY` steps (walking its arrays costs ~1 ms, a fifth of a short step)."""
+    def touch(self, session_id: str, learner, answered_at: float) -> None:
+        """After a learner observed the answer stored as answered at ``answered_at`` (its
+        arrays grew): re-measured every `MEASURE_EVERY` steps (walking its arrays costs ~1 ms,
+        a fifth of a short step)."""
+        steps_stamp = (learner.n_steps, answered_at)
         if learner.n_steps % MEASURE_EVERY == 0 or session_id not in self._sizes:
-            self.put(session_id, learner)
+            self.put(session_id, learner, steps_stamp)
         else:
             with self._guard:
                 if session_id in self._learners:
                     self._learners.move_to_end(session_id)
+                    self._stamps[session_id] = steps_stamp
 
     def forget(self, session_id: str) -> None:
         with self._guard:
             self._learners.pop(session_id, None)
             self._sizes.pop(session_id, None)
+            self._stamps.pop(session_id, None)
 
 
 class SessionLocks:

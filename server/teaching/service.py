@@ -171,7 +171,8 @@ class TeachingService:
                 raise StepConflict(session_id, expected=record.step, given=step)
             p = record.pending
             rng = np.random.default_rng([record.seed, step + 1])
-            q, unknown, action = self.host.answer(record, signal, button, rng)
+            answered_at = time.time()
+            q, unknown, action = self.host.answer(record, signal, button, rng, answered_at)
             try:
                 pending = Pending(p.state, action, int(self.world.next_state[p.state, action]))
                 new = NewStep(
@@ -179,7 +180,7 @@ class TeachingService:
                     button=button, signal=signal,
                     audio=None if recording is None else recording.data,
                     audio_type=None if recording is None else recording.content_type,
-                    time=time.time(), confidence=float(q.max()),
+                    time=answered_at, confidence=float(q.max()),
                     secret_p=None if record.secret_goal is None else float(q[record.secret_goal]),
                 )
                 parts["learner"] = time.perf_counter() - clock

@@ -90,14 +90,15 @@ class WorkerPool:
     """``n`` worker processes, each a `LocalHost` on the store in ``data_dir``; the same calls
     as `LocalHost`, each sent to the worker of its session."""
 
-    def __init__(self, n: int, data_dir, memory_bytes: int, warm_up: bool = True):
+    def __init__(self, n: int, data_dir, memory_bytes: int, warm_up: bool = True,
+                 database: str | None = None):
         if n < 1:
             raise ValueError("a worker pool needs at least one worker")
         # The HTTP process has threads: workers are forked from a single-threaded fork server
         # that has imported the heavy modules once (a restart then takes no imports).
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(PRELOAD)
-        args = (str(data_dir), max(1, memory_bytes // n), warm_up)
+        args = (str(data_dir), max(1, memory_bytes // n), warm_up, database)
         self._workers = [_Worker(ctx, i, args) for i in range(n)]
         self._next = 0
         self._pinned: dict[str, _Worker] = {}
@@ -139,8 +140,8 @@ class WorkerPool:
     def belief(self, record):
         return self._of(record.id).call("belief", record)
 
-    def answer(self, record, signal, button, rng):
-        return self._of(record.id).call("answer", record, signal, button, rng)
+    def answer(self, record, signal, button, rng, answered_at):
+        return self._of(record.id).call("answer", record, signal, button, rng, answered_at)
 
     def show(self, record, rng):
         return self._of(record.id).call("show", record, rng)
@@ -171,10 +172,10 @@ class WorkerPool:
             w.stop()
 
 
-def _serve(conn, data_dir: str, memory_bytes: int, warm_up: bool) -> None:
+def _serve(conn, data_dir: str, memory_bytes: int, warm_up: bool, database: str | None) -> None:
     """A worker's loop: one call at a time, answered with ("ok", value) or ("error", ...)."""
     try:
-        host = _make_host(data_dir, memory_bytes, warm_up)
+        host = _make_host(data_dir, memory_bytes, warm_up, database)
     except BaseException as exc:
         conn.send(("error", _describe(exc)))
         return
@@ -193,13 +194,14 @@ def _serve(conn, data_dir: str, memory_bytes: int, warm_up: bool) -> None:
         conn.send(reply)
 
 
-def _make_host(data_dir: str, memory_bytes: int, warm_up: bool) -> LocalHost:
+def _make_host(data_dir: str, memory_bytes: int, warm_up: bool, database: str | None) -> LocalHost:
     from parlance.server.teaching.learners import warm_up_learners
     from parlance.server.teaching.factory import make_learner, reused_from_dict
     from parlance.sessions import SessionStore
     from parlance.speech.features import SignalExtractor
 
-    store = SessionStore(data_dir).open()
+    # a worker only reads (its replays), one call at a time: a small pool is enough
+    store = SessionStore(data_dir, database=database, pool_size=2).open()
     extractor = SignalExtractor.default()
     if warm_up:
         extractor.warm_up()

@@ -9,15 +9,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from parlance.sessions import ArchiveError, Pending, SessionStore
+from parlance.sessions import ArchiveError, Pending
 from parlance.sessions.archive import read_archive, write_archive
 from tests.sessions.test_store import make, step
-
-
-@pytest.fixture
-def store(tmp_path):
-    with SessionStore(tmp_path) as s:
-        yield s
 
 
 def test_write_then_read_gives_back_the_session_steps_recordings_and_model(store):

@@ -1,4 +1,4 @@
-"""The SQLite session store (sessions/store.py)."""
+"""The session store (sessions/store.py), on both backends (tests/sessions/conftest.py)."""
 
 from __future__ import annotations
 
@@ -13,12 +13,6 @@ from parlance.sessions import (
     StepConflict, StepNotFound,
 )
 from parlance.sessions.errors import ModelNotFound
-
-
-@pytest.fixture
-def store(tmp_path):
-    with SessionStore(tmp_path / "data") as s:
-        yield s
 
 
 def make(store, **kw):
@@ -137,12 +131,12 @@ def test_deleting_a_session_deletes_its_steps_but_keeps_its_models(store):
         store.model(model_id + 1)
 
 
-def test_everything_survives_reopening(tmp_path):
-    with SessionStore(tmp_path) as store:
+def test_everything_survives_reopening(new_store):
+    with new_store() as store:
         r = make(store, secret_goal=9)
         r = store.record_step(r.id, step(0), Pending(10, 2, 10))
         steps = store.steps(r.id)
-    with SessionStore(tmp_path) as store:
+    with new_store() as store:
         assert store.get(r.id) == r
         again = store.steps(r.id)
         assert [s.n for s in again] == [s.n for s in steps]
@@ -150,17 +144,29 @@ def test_everything_survives_reopening(tmp_path):
         assert store.schema_version == SCHEMA_VERSION
 
 
-def test_the_database_is_in_wal_mode(store):
-    assert store._db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+def test_the_sqlite_file_is_in_wal_mode(tmp_path):
+    with SessionStore(tmp_path) as store:
+        assert store._db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
 
 
-def test_a_newer_schema_is_refused(tmp_path):
+def test_a_newer_sqlite_schema_is_refused(tmp_path):
     SessionStore(tmp_path).open().close()
     conn = sqlite3.connect(tmp_path / "parlance.sqlite3")
     conn.execute(f"PRAGMA user_version={SCHEMA_VERSION + 1}")
     conn.close()
     with pytest.raises(SessionError, match="newer Parlance"):
         SessionStore(tmp_path).open()
+
+
+def test_a_newer_postgresql_schema_is_refused(postgres_cluster):
+    import psycopg
+
+    url = postgres_cluster.create_schema()
+    SessionStore("unused", database=url).open().close()
+    with psycopg.connect(url, autocommit=True) as conn:
+        conn.execute("UPDATE parlance_schema SET version = version + 1")
+    with pytest.raises(SessionError, match="newer Parlance"):
+        SessionStore("unused", database=url).open()
 
 
 def test_an_unusable_data_dir_is_a_session_error(tmp_path):

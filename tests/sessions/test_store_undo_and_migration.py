@@ -29,12 +29,6 @@ CREATE TABLE steps (session_id TEXT NOT NULL REFERENCES sessions(id) ON DELETE C
 """
 
 
-@pytest.fixture
-def store(tmp_path):
-    with SessionStore(tmp_path / "data") as s:
-        yield s
-
-
 def test_undo_deletes_the_latest_step_and_its_recording_and_makes_its_move_pending_again(store):
     r = make(store)
     r = store.record_step(r.id, step(0, audio=b"RIFF-zero"), Pending(10, 2, 10))
@@ -79,10 +73,38 @@ def _schema_1_file(path) -> None:
     conn.close()
 
 
-def test_a_schema_1_file_is_migrated_in_place_and_its_sessions_read_as_before(tmp_path):
-    data = tmp_path / "data"
-    _schema_1_file(data)
-    with SessionStore(data) as store:
+def _schema_1_database(url: str) -> None:
+    """The same, in PostgreSQL: schema 1's tables in the backend's types, version 1."""
+    import psycopg
+
+    from parlance.sessions.backends.postgres import ddl
+
+    with psycopg.connect(url, autocommit=True) as conn, conn.transaction():
+        for statement in SCHEMA_1.split(";"):
+            if statement.strip():
+                conn.execute(ddl(statement))
+        conn.execute("INSERT INTO sessions VALUES ('old', 'Old one', 'feedback', 'words', 5, 10, "
+                     "NULL, NULL, NULL, 1, 11, 0, 10, 0, 100.0, 101.0)")
+        conn.execute("INSERT INTO steps VALUES ('old', 0, 10, 1, 11, 'correct', NULL, %s, "
+                     "'audio/wav', 100.5, 0.25, NULL)", (b"RIFF",))
+        conn.execute("CREATE TABLE parlance_schema (version INTEGER NOT NULL)")
+        conn.execute("INSERT INTO parlance_schema VALUES (1)")
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def schema_1_store(request, tmp_path):
+    """A callable opening a store on a file or database of schema 1 holding one session."""
+    url = None
+    if request.param == "sqlite":
+        _schema_1_file(tmp_path / "data")
+    else:
+        url = request.getfixturevalue("postgres_cluster").create_schema()
+        _schema_1_database(url)
+    return lambda: SessionStore(tmp_path / "data", database=url)
+
+
+def test_a_schema_1_store_is_migrated_in_place_and_its_sessions_read_as_before(schema_1_store):
+    with schema_1_store() as store:
         assert store.schema_version == SCHEMA_VERSION == 2
         old = store.get("old")
         assert old.action_selection is None  # stored before the choice: replays as "egreedy"
@@ -91,7 +113,7 @@ def test_a_schema_1_file_is_migrated_in_place_and_its_sessions_read_as_before(tm
         assert (s.button, s.confidence, s.has_audio) == ("correct", 0.25, True)
         assert store.audio("old", 0) == (b"RIFF", "audio/wav")
         new = make(store, action_selection="random")
-    with SessionStore(data) as store:  # opening again migrates nothing more
+    with schema_1_store() as store:  # opening again migrates nothing more
         assert store.get(new.id).action_selection == "random"
         assert store.get("old") == old
 
