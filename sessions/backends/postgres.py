@@ -171,6 +171,9 @@ class PostgresBackend:
             with conn.raw.transaction():
                 yield conn
 
+    def checkpoint(self) -> None:
+        """Nothing: a deleted row's space is freed by (auto)vacuum."""
+
     def schema_version(self) -> int:
         with self.read() as db:
             return int(db.execute("SELECT version FROM parlance_schema").fetchone()[0])

@@ -80,6 +80,14 @@ class SQLiteBackend:
         except sqlite3.Error as exc:
             raise StoreUnusable(advice(self.path, exc)) from exc
 
+    def checkpoint(self) -> None:
+        """Copy the WAL into the file and truncate it, so that pages a delete zeroed are zero
+        in the file and their old contents are not left in the -wal file. Another connection
+        reading meanwhile (a worker replaying) can keep the WAL alive until its read ends:
+        SQLite then checkpoints as much as it can, and the next checkpoint finishes."""
+        with self.read() as db:
+            db.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
+
     def schema_version(self) -> int:
         with self.read() as db:
             return db.execute("PRAGMA user_version").fetchone()[0]

@@ -105,7 +105,7 @@ def schema_1_store(request, tmp_path):
 
 def test_a_schema_1_store_is_migrated_in_place_and_its_sessions_read_as_before(schema_1_store):
     with schema_1_store() as store:
-        assert store.schema_version == SCHEMA_VERSION == 2
+        assert store.schema_version == SCHEMA_VERSION == 3
         old = store.get("old")
         assert old.action_selection is None  # stored before the choice: replays as "egreedy"
         assert (old.name, old.seed, old.step, old.pending) == ("Old one", 5, 1, Pending(11, 0, 10))
