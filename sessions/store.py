@@ -245,12 +245,14 @@ class SessionStore:
             )
         return self.get(session_id)
 
-    def steps(self, session_id: str) -> list[StepRecord]:
-        """Every answered step, in order (without the recordings' bytes)."""
+    def steps(self, session_id: str, since: int = 0) -> list[StepRecord]:
+        """Every answered step from number ``since`` on, in order (without the recordings'
+        bytes)."""
         with self.reading() as db:
             self.get(session_id)
             found = db.execute(
-                f"SELECT {STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
+                f"SELECT {STEP_COLUMNS} FROM steps WHERE session_id = ? AND n >= ? ORDER BY n",
+                (session_id, int(since)),
             ).fetchall()
         try:
             return [rows.step(r) for r in found]

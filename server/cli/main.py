@@ -15,6 +15,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 def build_parser() -> argparse.ArgumentParser:
     from parlance.learner import cli as learner_cli
     from parlance.speech import cli as speech_cli
+    from parlance.server.cli import multibench
     from parlance.server.cli import serve as server_commands
 
     parser = argparse.ArgumentParser(
@@ -26,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="bench", required=True, metavar="WHAT"
     )
     server_commands.register(sub, bench)
+    multibench.register(bench)
     learner_cli.register(sub, bench)
     speech_cli.register(sub, bench)
     return parser

@@ -93,27 +93,44 @@ class LearnerCache:
             return sum(self._sizes.values())
 
     def get(self, record: SessionRecord):
-        """The session's learner, up to date with its stored steps (call under its lock)."""
+        """The session's learner, up to date with its stored steps (call under its lock). A
+        learner behind by steps answered through another server observes just those; one
+        whose steps are no longer all stored (an answer undone there) is replayed."""
         with self._guard:
             learner = self._learners.get(record.id)
             if learner is not None:
                 self._learners.move_to_end(record.id)
-            fresh = self._stamps.get(record.id) == stamp(record)
-        if learner is not None and fresh and learner.n_steps == record.step:
+            seen = self._stamps.get(record.id)
+        if learner is not None and seen == stamp(record) and learner.n_steps == record.step:
             return learner
-        reused = None
-        if record.reused_model_id is not None:
-            reused = self.reused_model(self.store.model(record.reused_model_id)["model"])
-        learner = self.factory(record, reused)
-        steps = self.store.steps(record.id)
+        steps = []
+        if learner is not None and seen is not None and seen[0] == learner.n_steps < record.step:
+            steps = self.store.steps(record.id, since=max(seen[0] - 1, 0))
+            if seen[0] > 0:  # the latest step it saw is still stored as it saw it
+                if steps and steps[0].n == seen[0] - 1 and steps[0].time == seen[1]:
+                    steps = steps[1:]
+                else:
+                    learner = None
+        else:
+            learner = None
+        if learner is None:
+            reused = None
+            if record.reused_model_id is not None:
+                reused = self.reused_model(self.store.model(record.reused_model_id)["model"])
+            learner = self.factory(record, reused)
+            steps = self.store.steps(record.id)
+            self.replays += 1
         for s in steps:
             try:
                 learner.observe(s.previous_state, s.action, s.state, signal=s.signal,
                                 button=s.button)
             except ValueError as exc:  # a step this learner cannot take: the file is damaged
                 raise self.store.unreadable(record.id, f"step {s.n}: {exc}") from exc
-        self.replays += 1
-        self.put(record.id, learner, (len(steps), steps[-1].time if steps else None))
+        if steps:
+            seen = (learner.n_steps, steps[-1].time)
+        elif learner.n_steps == 0:
+            seen = (0, None)
+        self.put(record.id, learner, seen)
         return learner
 
     def put(self, session_id: str, learner, steps_stamp: tuple) -> None:
