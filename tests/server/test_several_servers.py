@@ -122,7 +122,7 @@ def test_two_answers_to_one_step_through_two_servers_give_one_409(servers):
         session = winner
 
 
-def test_the_database_restarting_gives_503s_in_seconds_then_recovery_losing_nothing(
+def test_a_database_restart_gives_503s_in_seconds_then_recovery_and_the_server_says_so(
         servers, postgres_cluster):
     _, ((proc_a, a), (_, b)) = servers
     session = new_session(a, seed=14)
@@ -154,3 +154,7 @@ def test_the_database_restarting_gives_503s_in_seconds_then_recovery_losing_noth
     assert session["step"] == acknowledged[-1] + 1  # nothing acknowledged lost, nothing doubled
     assert_same_session(view(b, session["id"]), session)
     assert len(httpx.get(f"{b}/api/sessions/{session['id']}/steps", timeout=30).json()) == 4
+    stop_server(proc_a)  # the last test of the module: read what A said meanwhile
+    said = proc_a.stderr.read().decode()
+    assert "cannot be reached" in said and "answers are refused (503)" in said
+    assert "is reachable again" in said and "Traceback" not in said
