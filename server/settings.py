@@ -24,6 +24,9 @@ DEFAULT_ACTION_SELECTION = "egreedy"
 @dataclass(frozen=True)
 class Settings:
     data_dir: pathlib.Path = pathlib.Path("parlance-data")
+    database: str | None = None
+    """A PostgreSQL URL (postgresql://USER@HOST/DATABASE) that several servers share; None:
+    SQLite in ``data_dir``."""
     host: str = "127.0.0.1"
     allowed_hosts: tuple[str, ...] = ()
     """More names the server answers to besides loopback names, IP addresses and ``host``

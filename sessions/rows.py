@@ -11,6 +11,11 @@ SESSION_COLUMNS = (
     "id, name, frame, modality, seed, start_state, secret_goal, reused_from, reused_model_id, "
     "step, previous_state, action, state, shows, created, updated, action_selection, owner"
 )
+SELECT_SESSION = (
+    SESSION_COLUMNS + ", (SELECT time FROM steps WHERE session_id = sessions.id AND "
+    "n = sessions.step - 1)"
+)
+"""A session's columns and when its latest step was answered (`SessionRecord.last_answered`)."""
 STEP_COLUMNS = (
     "n, previous_state, action, state, button, signal, audio IS NOT NULL, audio_type, time, "
     "confidence, secret_p"
@@ -26,14 +31,16 @@ def opt_int(value) -> int | None:
 
 
 def session(row) -> SessionRecord:
+    """A session read with `SELECT_SESSION`."""
     (sid, name, frame, modality, seed, start, secret, reused_from, model_id, step, prev, action,
-     state, shows, created, updated, action_selection, owner) = row
+     state, shows, created, updated, action_selection, owner, last_answered) = row
     return SessionRecord(
         id=sid, name=name, frame=frame, modality=modality, seed=int(seed), start_state=int(start),
         secret_goal=secret, reused_from=reused_from, reused_model_id=model_id, step=int(step),
         pending=Pending(int(prev), int(action), int(state)), shows=int(shows),
         created=float(created), updated=float(updated), action_selection=action_selection,
         owner=opt_int(owner),
+        last_answered=None if last_answered is None else float(last_answered),
     )
 
 

@@ -15,6 +15,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 def build_parser() -> argparse.ArgumentParser:
     from parlance.learner import cli as learner_cli
     from parlance.speech import cli as speech_cli
+    from parlance.server.cli import multibench
     from parlance.server.cli import serve as server_commands
     from parlance.server.cli import users as user_commands
 
@@ -28,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     server_commands.register(sub, bench)
     user_commands.register(sub)
+    multibench.register(bench)
     learner_cli.register(sub, bench)
     speech_cli.register(sub, bench)
     return parser

@@ -10,6 +10,7 @@ import socket
 import sys
 
 from parlance.server.settings import LEARNER_MEMORY_BYTES, is_loopback
+from parlance.sessions.backends import DATABASE_ENV, is_postgres
 
 
 def _cores() -> int:
@@ -42,6 +43,11 @@ def register(sub, bench) -> None:
                        "than loopback names, IP addresses or --host are refused (DNS rebinding)")
     serve.add_argument("--data-dir", type=pathlib.Path, default=pathlib.Path("parlance-data"),
                        help="where sessions are stored (default: ./parlance-data)")
+    serve.add_argument("--database", metavar="URL", default=os.environ.get(DATABASE_ENV) or None,
+                       help="store the sessions in this PostgreSQL database "
+                       "(postgresql://USER[:PASSWORD]@HOST[:PORT]/DATABASE), which several "
+                       f"servers can share (default: ${DATABASE_ENV} if set, else SQLite in "
+                       "--data-dir)")
     serve.add_argument("--ssl-keyfile", type=pathlib.Path, help="TLS key (serve over HTTPS)")
     serve.add_argument("--ssl-certfile", type=pathlib.Path, help="TLS certificate (with --ssl-keyfile)")
     serve.add_argument("--viser-port", type=int, default=8080,
@@ -144,13 +150,19 @@ def serve_command(args: argparse.Namespace) -> int:
     from parlance.server.settings import Settings
     from parlance.sessions import SessionError, SessionStore
 
+    database = getattr(args, "database", None)
+    if database and not is_postgres(database):
+        print(f"parlance serve: --database takes a PostgreSQL URL (postgresql://USER@HOST/"
+              f"DATABASE), not '{database}'; without it the sessions are stored in SQLite in "
+              "--data-dir.", file=sys.stderr)
+        return 2
     try:
         sock = listen(args.host, args.port)
     except OSError as exc:
         print(f"parlance serve: {bind_problem(args.host, args.port, exc)}", file=sys.stderr)
         return 1
     try:  # a damaged or unwritable data dir: say so before anything starts
-        SessionStore(args.data_dir).open().close()
+        SessionStore(args.data_dir, database=database).open().close()
     except SessionError as exc:
         sock.close()
         print(f"parlance serve: {exc}", file=sys.stderr)
@@ -160,7 +172,7 @@ def serve_command(args: argparse.Namespace) -> int:
         print("parlance serve: --workers must be 0 or more and --learner-memory-mb at least 1.",
               file=sys.stderr)
         return 2
-    settings = Settings(data_dir=args.data_dir, host=args.host,
+    settings = Settings(data_dir=args.data_dir, database=database, host=args.host,
                         allowed_hosts=tuple(args.allowed_host), scene=not args.no_scene,
                         viser_port=args.viser_port, workers=args.workers,
                         learner_memory_bytes=args.learner_memory_mb * 2**20,
@@ -169,14 +181,19 @@ def serve_command(args: argparse.Namespace) -> int:
                         url_token=os.environ.get("PARLANCE_TOKEN") or None)
     shown = {"0.0.0.0": "localhost", "::": "localhost", "::1": "[::1]"}.get(args.host, args.host)
     scheme = "https" if https else "http"
+    if database:
+        from parlance.sessions.backends.postgres import redacted
+
+        where = redacted(database)
+    else:
+        where = str(args.data_dir.resolve())
     app = create_app(settings)
 
     def ready() -> str:
         identity = getattr(app.state, "identity", None)  # set once the app has started
         token = identity and identity.url_token
         url = f"{scheme}://{shown}:{args.port}/" + (f"?token={token}" if token else "")
-        return (f"Parlance: open {url} (API documentation at /docs); sessions are stored in "
-                f"{args.data_dir.resolve()}")
+        return f"Parlance: open {url} (API documentation at /docs); sessions are stored in {where}"
 
     return run_until_stopped(app, sock, ready, args)
 

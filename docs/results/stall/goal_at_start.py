@@ -9,9 +9,9 @@ goal-at-start-egreedy-0e60e30.txt, goal-at-start-uncertainty-0e60e30.txt, 60 run
 """
 import sys, time
 import numpy as np
-from learner.agent import LearnerConfig
-from learner.simulation import RunConfig, run
-from learner.teacher import SyntheticSource
+from parlance.learner.agent import LearnerConfig
+from parlance.learner.simulation import RunConfig, run
+from parlance.learner.teacher import SyntheticSource
 
 sel = sys.argv[1]; n = int(sys.argv[2]); it = int(sys.argv[3]) if len(sys.argv) > 3 else 150
 src = SyntheticSource(seed=0)

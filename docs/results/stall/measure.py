@@ -21,8 +21,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from learner.experiments.runner import curve_run, limit_threads
-from learner.experiments.specs import DISTANCE_SELECTIONS, EXPERIMENTS, _cfg, distance_label
+from parlance.learner.experiments.runner import curve_run, limit_threads
+from parlance.learner.experiments.specs import DISTANCE_SELECTIONS, EXPERIMENTS, _cfg, distance_label
 
 SEED = 0
 SPEECH = None   # the simulation set (300 distinct takes a word, issue 20); "shipped": its 12 takes
@@ -71,7 +71,7 @@ def one(label, config, source, r):
 def main(path: str, runs: int, names: list[str]) -> None:
     from joblib import Parallel, delayed
 
-    from speech.source import simulation_source
+    from parlance.speech.source import simulation_source
 
     limit_threads()
     source = simulation_source(SPEECH, progress=False)

@@ -34,9 +34,9 @@ def figure(path, png):
     from dataclasses import replace
     from pathlib import Path
 
-    from learner.experiments.report import plot
-    from learner.experiments.runner import ExperimentResult
-    from learner.experiments.specs import EXPERIMENTS
+    from parlance.learner.experiments.report import plot
+    from parlance.learner.experiments.runner import ExperimentResult
+    from parlance.learner.experiments.specs import EXPERIMENTS
 
     q = {}
     rows = load(path, q)
