@@ -23,6 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from parlance.learner.separation import STALL_WINDOW
 from parlance.server.settings import LEARNER_MEMORY_BYTES
 from parlance.sessions import SessionNotFound, SessionRecord, SessionStore
 from parlance.speech.params import N_BASE
@@ -113,6 +114,7 @@ class LearnerCache:
                     learner = None
         else:
             learner = None
+        rebuilt = learner is None
         if learner is None:
             reused = None
             if record.reused_model_id is not None:
@@ -120,10 +122,12 @@ class LearnerCache:
             learner = self.factory(record, reused)
             steps = self.store.steps(record.id)
             self.replays += 1
-        for s in steps:
+        # a rebuilt learner records its belief for the stall guard only where the guard reads it
+        traced_from = len(steps) - STALL_WINDOW if rebuilt else 0
+        for i, s in enumerate(steps):
             try:
                 learner.observe(s.previous_state, s.action, s.state, signal=s.signal,
-                                button=s.button)
+                                button=s.button, trace=i >= traced_from)
             except ValueError as exc:  # a step this learner cannot take: the file is damaged
                 raise self.store.unreadable(record.id, f"step {s.n}: {exc}") from exc
         if steps:

@@ -1,11 +1,13 @@
 """The learners in memory (server/teaching/learners.py): bounded by their arrays' bytes, replayed from
-the store when missing, at the cost of one EM (the posterior evaluated once), not one per step."""
+the store when missing, at the cost of the few EMs the stall guard reads (the posterior after each of
+the last STALL_WINDOW steps), not one per step."""
 
 from __future__ import annotations
 
 import pytest
 
 from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.separation import STALL_WINDOW
 from parlance.server.teaching import schemas
 from parlance.server.teaching.learners import SessionLocks, learner_nbytes
 from parlance.server.teaching.service import TeachingService
@@ -49,14 +51,15 @@ def teach(service, n_sessions, steps):
     return views
 
 
-def test_a_replay_after_eviction_evaluates_the_posterior_once_not_once_per_step(store):
+def test_a_replay_after_eviction_evaluates_the_posterior_only_where_the_stall_guard_reads_it(store):
     service = TeachingService(store, extractor=None, learner_factory=counting_factory)
     (taught,) = teach(service, 1, 20)
     service.learners.forget(taught.id)
     replays = service.learners.replays
     again = service.get(taught.id)
     learner = service.learners.get(store.get(taught.id))
-    assert learner.evaluated_at == [20]  # 20 steps observed, one EM at the end
+    # 20 steps observed; the belief after each of the last STALL_WINDOW, which the guard reads
+    assert learner.evaluated_at == list(range(20 - STALL_WINDOW + 1, 21))
     assert again.belief == taught.belief and service.learners.replays == replays + 1
 
 
