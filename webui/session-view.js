@@ -75,6 +75,20 @@ function renderFirstAnswers() {
   }
 }
 
+/** When the answers stop moving the belief: say which goals the robot cannot tell apart yet,
+ * rather than asking the same question again (`belief.torn`, issue 21). */
+function renderTorn() {
+  const torn = app.session.belief.torn || [];
+  $("torn").hidden = torn.length < 2;
+  if (torn.length < 2) return;
+  const names = torn.map(({ goal }) => `“${describeState(goal)}”`);
+  const more = (app.session.belief.torn_count || torn.length) - torn.length;
+  const list = names.slice(0, -1).join(", ") + " or " + names[names.length - 1]
+    + (more > 0 ? ` (and ${more} more)` : "");
+  $("torn-text").textContent = `I cannot tell these goals apart yet: ${list}. My next moves try `
+    + "to separate them — keep answering as before.";
+}
+
 function renderBelief() {
   const s = app.session;
   const list = $("belief");
@@ -111,6 +125,7 @@ function renderBelief() {
   $("confidence").dataset.value = String(c);
   $("confident").hidden = !(c > CONFIDENT);
   renderFirstAnswers();
+  renderTorn();
   const width = Math.max(240, Math.round($("plot").clientWidth || 400));
   $("plot").replaceChildren(drawPlot(s.belief_history || [], { width, height: 96 }));
   $("secret-legend").hidden = !s.secret_goal;

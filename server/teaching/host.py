@@ -14,6 +14,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from parlance.learner import separation
+
 from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, LearnerCache
 from parlance.server.teaching.views import action_selection_of
 from parlance.sessions import SessionRecord, SessionStore
@@ -47,6 +49,15 @@ class LocalHost:
         """(the (624,) mass of each task, the mass on no task) after the stored steps."""
         learner = self.learners.get(record)
         return np.asarray(learner.posterior()), float(learner.unknown_probability())
+
+    def reading(self, record: SessionRecord) -> dict:
+        """What the robot says of its belief beyond q: the goals it cannot tell apart once its
+        answers stop moving it (issue 21), and how it thinks the teacher teaches (issue 24)."""
+        learner = self.learners.get(record)
+        torn = separation.torn_between(learner)
+        return {"torn": [] if torn is None else [int(g) for g in torn],
+                "torn_count": separation.torn_count(learner) if torn is not None else 0,
+                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
 
     def answer(self, record: SessionRecord, signal, button, rng: np.random.Generator,
                answered_at: float) -> tuple[np.ndarray, float, int]:

@@ -86,6 +86,15 @@ class Belief(BaseModel):
     confidence: float = Field(description="The probability of the most likely goal.")
     unknown: float = Field(description="Posterior mass of 'the signals carry no meaning yet': "
                            "I can't tell yet.")
+    torn: list[GoalProbability] = Field(
+        default_factory=list, description="Once the answers stop moving the belief and no goal "
+        "is above 0.9: the 2 or 3 goals the robot cannot tell apart yet (empty otherwise); it "
+        "then makes the move that separates them best.")
+    torn_count: int = Field(0, description="How many goals it is torn between (more than "
+                            "`torn` lists when several are tied).")
+    frames: dict[str, float] = Field(
+        default_factory=dict, description="q(frame): how the robot thinks the teacher teaches "
+        "(1 for the session's known frame).")
 
 
 class BeliefPoint(BaseModel):

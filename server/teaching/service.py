@@ -329,7 +329,8 @@ class TeachingService:
               unknown: float | None = None) -> schemas.Session:
         if q is None:
             q, unknown = self.host.belief(record)
-        return self.views.session(record, np.asarray(q), unknown, self.store.history(record.id))
+        return self.views.session(record, np.asarray(q), unknown, self.store.history(record.id),
+                                  self.host.reading(record))
 
     def _show(self, record: SessionRecord, pending: Pending, ghost: int | None = None) -> None:
         """Animate the robot's move; the ghost is the robot's most likely goal (none before the

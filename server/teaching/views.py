@@ -48,8 +48,10 @@ class Views:
                              "most two cubes.") from None
 
     def session(self, record: SessionRecord, q: np.ndarray, unknown: float,
-                history: list[tuple[int, float, float | None]]) -> schemas.Session:
-        """``q``: the (624,) mass of each task; ``unknown``: the mass on no task."""
+                history: list[tuple[int, float, float | None]],
+                reading: dict | None = None) -> schemas.Session:
+        """``q``: the (624,) mass of each task; ``unknown``: the mass on no task; ``reading``:
+        the host's :meth:`reading` (torn goals, q(frame))."""
         q = np.asarray(q)
         top = np.argsort(-q, kind="stable")[:TOP_GOALS]
         uses_words, uses_buttons = inputs(record.modality)
@@ -62,6 +64,10 @@ class Views:
             belief=schemas.Belief(
                 top=[schemas.GoalProbability(goal=self.state(g), p=float(q[g])) for g in top],
                 confidence=float(q[top[0]]), unknown=float(unknown),
+                torn=[schemas.GoalProbability(goal=self.state(g), p=float(q[g]))
+                      for g in (reading or {}).get("torn", [])],
+                torn_count=int((reading or {}).get("torn_count", 0)),
+                frames=dict((reading or {}).get("frames", {record.frame: 1.0})),
             ),
             buttons=list(FRAMES[record.frame].meanings) if uses_buttons else [],
             words=uses_words, reused_from=record.reused_from,
