@@ -70,7 +70,7 @@ def test_delete_this_session_and_delete_all_my_data_ask_first_then_delete(
                      headers=live_server.headers).status_code == 404
     start_session(page, modality="buttons", scene=False)
     page.get_by_role("button", name="Delete all my data…").click()
-    page.wait_for_function("document.getElementById('message').textContent.startsWith('Deleted')")
+    page.wait_for_function("() => document.getElementById('message').textContent.startsWith('Deleted')")
     assert "cannot be undone" in answers[-1]
     assert httpx.get(f"{live_server.url}/api/sessions", headers=live_server.headers).json() == []
     assert log.errors == []

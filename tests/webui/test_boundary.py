@@ -34,7 +34,8 @@ def test_the_page_and_the_scene_work_under_their_csp_without_a_violation(
     violations = page.evaluate("window.__csp") + scene.evaluate("window.__csp")
     assert violations == [] and log.errors == []
     for path in ("/", "/scene/"):
-        csp = httpx.get(live_server.url + path).headers["content-security-policy"]
+        csp = httpx.get(live_server.url + path, headers=live_server.headers).headers[
+            "content-security-policy"]
         assert "frame-ancestors 'self'" in csp
 
 
@@ -54,11 +55,15 @@ fetch("{target}", {{method: "POST", mode: "no-cors", body: (() => {{
 
 def test_another_sites_page_cannot_post_into_read_or_frame_a_session(
         live_server, browser_without_mic, tmp_path):
-    base = live_server.url
-    session = httpx.post(f"{base}/api/sessions",
+    base, owner = live_server.url, live_server.headers
+    session = httpx.post(f"{base}/api/sessions", headers=owner,
                          json={"frame": "feedback", "modality": "both", "seed": 4}).json()
     target = f"{base}/api/sessions/{session['id']}/instructions"
-    context = browser_without_mic.new_context()
+    signed_in = httpx.post(f"{base}/api/auth/link", json={"token": live_server.token},
+                           headers={"Origin": base})
+    context = browser_without_mic.new_context()  # the teacher's browser, signed in
+    context.add_cookies([{"name": "parlance_session", "url": base,
+                          "value": signed_in.cookies["parlance_session"]}])
     context.route("http://evil.example/**", lambda route: route.fulfill(
         content_type="text/html",
         body=EVIL_PAGE.format(base=base, target=target, step=session["step"])))
@@ -77,6 +82,6 @@ def test_another_sites_page_cannot_post_into_read_or_frame_a_session(
     finally:
         context.close()
     assert refused and set(refused) == {403}
-    after = httpx.get(f"{base}/api/sessions/{session['id']}").json()
+    after = httpx.get(f"{base}/api/sessions/{session['id']}", headers=owner).json()
     assert after["step"] == session["step"]
-    assert httpx.get(f"{base}/api/sessions/{session['id']}/steps").json() == []
+    assert httpx.get(f"{base}/api/sessions/{session['id']}/steps", headers=owner).json() == []
