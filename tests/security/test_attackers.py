@@ -176,6 +176,7 @@ STRANGERS = {
     "forged token": lambda w, c: _bearer(secrets.token_urlsafe(32)),
     "forged cookie": lambda w, c: _cookie(secrets.token_urlsafe(32)),
     "expired token": lambda w, c: _bearer(c["expired"]),
+    "expired cookie": lambda w, c: _cookie(c["expired"]),
     "revoked token": lambda w, c: _bearer(c["revoked"]),
     "tampered token": lambda w, c: _bearer(c["tampered"]),
     "tampered cookie": lambda w, c: _cookie(c["tampered"]),
