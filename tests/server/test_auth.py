@@ -100,6 +100,7 @@ def test_an_imported_session_belongs_to_the_importer(client, word):
 def test_signing_in_sets_an_httponly_lax_cookie_and_a_wrong_password_signs_in_no_one(client):
     client.app.state.service.store.accounts.add("ada", password="correct horse")
     browser = TestClient(client.app, base_url=BASE_URL)
+    browser.headers["Origin"] = BASE_URL  # a page's requests (a cookie without it is refused)
     wrong = browser.post("/api/auth/sign-in", json={"name": "ada", "password": "wrong horse"})
     unknown = browser.post("/api/auth/sign-in", json={"name": "eve", "password": "wrong horse"})
     assert wrong.status_code == unknown.status_code == 401
@@ -195,6 +196,7 @@ def test_a_participant_link_signs_in_to_own_sessions_only_until_revoked(client):
     token = link["url"].partition("?token=")[2]
     assert link["url"].startswith(BASE_URL) and token
     tablet = TestClient(client.app, base_url=BASE_URL)
+    tablet.headers["Origin"] = BASE_URL  # the participant's page
     me = tablet.post("/api/auth/link", json={"token": token}).json()
     assert me["role"] == "participant" and me["name"] == link["participant"]
     assert tablet.get("/api/sessions").json() == []
