@@ -130,7 +130,8 @@ def split_host(value: str) -> tuple[str, int | None]:
 
 
 def _same_place(origin: str, host_header: str, scheme: str) -> bool:
-    """Whether an Origin (or Referer) URL names the server the request was sent to."""
+    """Whether an Origin (or Referer) URL names the server the request was sent to (a Host
+    without a port: the default port of the request's scheme)."""
     parts = urlsplit(origin)
     if parts.scheme not in ("http", "https") or not parts.hostname:
         return False
@@ -140,8 +141,7 @@ def _same_place(origin: str, host_header: str, scheme: str) -> bool:
     except ValueError:
         return False
     name, asked_port = split_host(host_header)
-    asked_port = asked_port or default.get(scheme, 80)
-    return parts.hostname == name.lower() and port == asked_port
+    return parts.hostname == name.lower() and port == (asked_port or default[scheme])
 
 
 def refusal(scope: Scope, names: HostNames) -> str | None:
@@ -160,7 +160,11 @@ def refusal(scope: Scope, names: HostNames) -> str | None:
     websocket = scope["type"] == "websocket"
     origin = headers.get("origin")
     site = headers.get("sec-fetch-site")
-    scheme = "https" if scope.get("scheme") in ("https", "wss") else "http"
+    # Behind a reverse proxy that ends TLS the request arrives over http; the proxy says what
+    # the browser used (a page cannot make another site's browser send this header unasked).
+    forwarded = headers.get("x-forwarded-proto", "").split(",")[0].strip().lower()
+    scheme = forwarded if forwarded in ("http", "https") else (
+        "https" if scope.get("scheme") in ("https", "wss") else "http")
     if method == "OPTIONS" and origin is not None and not _same_place(origin, host, scheme):
         return (f"Cross-origin requests are not allowed (from {origin}): this server's API "
                 "answers its own page only.")

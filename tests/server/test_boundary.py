@@ -13,7 +13,7 @@ import httpx
 import pytest
 
 from parlance.server.cli.process import free_port, stop_server
-from parlance.server.http.boundary import HostNames, PAGE_CSP, SCENE_CSP, split_host
+from parlance.server.http.boundary import HostNames, PAGE_CSP, SCENE_CSP, refusal, split_host
 from tests.server.conftest import answer, new_session, snapshot
 
 EVIL = "http://evil.example"
@@ -108,6 +108,21 @@ def test_the_pages_own_requests_pass(client):
     assert r.status_code == 201
     assert client.patch(f"/api/sessions/{r.json()['id']}", json={"name": "mine"},
                         headers={"Referer": "http://127.0.0.1/", "User-Agent": BROWSER}).status_code == 200
+
+
+def test_behind_a_proxy_that_ends_tls_the_pages_origin_still_matches():
+    """nginx serves https://parlance.lab.example and passes the Host, without a port, over http
+    with X-Forwarded-Proto."""
+    scope = {"type": "http", "method": "POST", "path": "/api/sessions", "scheme": "http",
+             "headers": [(b"host", b"parlance.lab.example"),
+                         (b"origin", b"https://parlance.lab.example")]}
+    allowed = HostNames("127.0.0.1", ("parlance.lab.example",))
+    assert "another site" in refusal(scope, allowed)  # https page, http server: not its own
+    scope["headers"].append((b"x-forwarded-proto", b"https"))
+    assert refusal(scope, allowed) is None
+    scope["headers"][1] = (b"origin", b"https://parlance.lab.example:8443")
+    assert "another site" in refusal(scope, allowed)
+    assert "does not answer" in refusal(scope, HostNames("127.0.0.1"))
 
 
 def test_cors_is_closed(client):
