@@ -30,7 +30,12 @@ API_TOKEN_SECONDS = 365 * 86400
 MIN_PASSWORD = 8
 MAX_NAME = 64
 
-_HASHER = PasswordHasher()  # argon2id, RFC 9106's low-memory profile (~50 ms, 64 MiB)
+_HASHER = PasswordHasher(time_cost=2, memory_cost=19 * 1024, parallelism=1)
+"""argon2id at OWASP's recommended minimum (19 MiB, 2 passes, 1 lane): 39 ms of CPU per check
+on this 2-core machine (166 ms wall under a load average of 23), against 273 ms of CPU (1.2 s
+wall, 4 threads) for argon2-cffi's default, RFC 9106's 64 MiB profile, which would miss the
+300 ms sign-in target whenever the machine is busy (measured 19:35 UTC, 9 checks each).
+A hash made with other parameters is redone at the next sign-in (`check_needs_rehash`)."""
 _DUMMY = _HASHER.hash("parlance: no such account")
 """Checked against when the name is unknown, so that an unknown name costs as long as a
 wrong password (no telling which names exist by timing)."""
