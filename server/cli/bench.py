@@ -183,7 +183,9 @@ def compare_auth(args: argparse.Namespace, database, figures: dict, extra: tuple
         run = figures[f"load_{mode}"]
         print(f"  auth {mode}: p50 {run.get('p50_ms', 0):.1f} ms, p95 {run.get('p95_ms', 0):.1f} ms, "
               f"p99 {run.get('p99_ms', 0):.1f} ms, errors {run['errors']:.0f}, "
-              f"{run['answers']:.0f} answers (median of {args.repeat})")
+              f"{run['answers']:.0f} answers (median of {args.repeat}); CPU per answer: "
+              f"server {run.get('server_cpu_ms_per_answer', 0):.2f} ms, its HTTP process "
+              f"{run.get('http_process_cpu_ms_per_answer', 0):.2f} ms")
     q = figures["p95_on_over_off"]
     print(f"  p95 on / off: {q['of_medians']:.3f} (medians), per pair {q['per_pair']} "
           "(target <= 1.05)")

@@ -172,3 +172,17 @@ def test_bench_load_teaches_a_real_server_with_several_teachers_and_writes_the_f
     assert load["client_cpu_ms_per_answer"] > 0
     printed = capsys.readouterr().out
     assert "p95" in printed and "saturation" in printed and "just before" in printed
+
+
+@pytest.mark.slow
+def test_bench_load_auth_compare_loads_a_server_with_and_one_without_sign_in(tmp_path, capsys):
+    out = tmp_path / "auth.json"
+    assert main(["bench", "load", "--auth", "compare", "--teachers", "2", "--think", "0.2",
+                 "--seconds", "1.5", "--repeat", "1", "--workers", "0", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    for mode in ("off", "on"):
+        run = figures[f"load_{mode}"]
+        assert run["teachers"] == 2 and run["errors"] == 0 and run["answers"] >= 2
+    assert figures["p95_on_over_off"]["per_pair"][0] > 0
+    assert figures["sign_in"]["count"] == 10 and figures["sign_in"]["p50_ms"] > 0
+    assert "p95 on / off" in capsys.readouterr().out
