@@ -10,7 +10,11 @@ from dataclasses import asdict
 def register(sub, bench) -> None:
     p = sub.add_parser("simulate", help="simulated teaching sessions, printing q(goal) over iterations",
                        description="Run simulated teachers and summarise how fast the taught task is learnt.")
-    p.add_argument("--frame", choices=["feedback", "guidance"], default="feedback")
+    p.add_argument("--frame", choices=["feedback", "guidance", "auto"], default="feedback",
+                   help="the learner's frame; auto: inferred with the task (give --teacher-frame)")
+    p.add_argument("--teacher-frame", default="", metavar="FRAMES",
+                   help="how the simulated teacher teaches, if not in the learner's frame: feedback, "
+                        "guidance, or a switch such as feedback:40,guidance (40 answers, then guidance)")
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
     p.add_argument("--em", choices=["full", "none"], default="full", help="full EM or the paper's one step")
     p.add_argument("--score", choices=["batch", "prequential"], default="batch")
@@ -18,14 +22,23 @@ def register(sub, bench) -> None:
     p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     p.add_argument("--buttons", type=float, default=0.0,
                    help="probability the teacher presses the known button instead of speaking")
-    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy", "uncertainty"], default="egreedy")
+    p.add_argument("--action-selection", choices=["egreedy", "random", "greedy", "uncertainty", "separate"],
+                   default="egreedy")
+    p.add_argument("--no-stall-guard", action="store_true",
+                   help="no stall guard: a belief that stopped moving keeps the strategy's moves (learner.separation)")
+    p.add_argument("--goal-distance", type=int, default=None, metavar="D",
+                   help="the goal D moves from the start (0: the start itself; default: a goal drawn at random)")
     p.add_argument("--alpha", type=float, default=0.1, help="the learner's assumed teacher error rate")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=-1, help="processes (default: all cores)")
     p.add_argument("--speech-dir", default=None,
-                   help="speech database DIR/<word>/*.wav (default: the shipped database)")
+                   help="speech database DIR/<word>/*.wav, or 'shipped' (its 12 takes a word); default: "
+                        "the simulation set, 300 distinct takes a word, built once at first use")
+    p.add_argument("--replay", action="store_true",
+                   help="let the teacher say a take of the database again within a run (the simulation "
+                        "before issue 20; replays make the robot confidently wrong)")
     p.add_argument("--synthetic", type=float, default=None, metavar="SEPARATION",
                    help="use synthetic Gaussian words of this separation instead of speech")
     p.add_argument("--json", default=None, metavar="FILE")
@@ -50,9 +63,9 @@ def _source(args):
         from parlance.learner.teacher import SyntheticSource
 
         return SyntheticSource(separation=args.synthetic)
-    from parlance.speech.source import DatabaseSource
+    from parlance.speech.source import simulation_source
 
-    return DatabaseSource.from_dir(args.speech_dir)
+    return simulation_source(args.speech_dir, replay=args.replay)
 
 
 def _simulate(args) -> int:
@@ -65,17 +78,23 @@ def _simulate(args) -> int:
         config = RunConfig(
             learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em,
                                   score=args.score, alpha=args.alpha,
-                                  action_selection=args.action_selection),
+                                  action_selection=args.action_selection,
+                                  stall_guard=not args.no_stall_guard),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
-            mistakes=args.mistakes, buttons=args.buttons)
+            mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
+            goal_distance=args.goal_distance)
+        config.schedule  # a clear error for a bad --teacher-frame, before any run
         source = _source(args)
         results = simulate_runs(config, source, runs=args.runs, seed=args.seed, jobs=args.jobs)
     except ValueError as e:
         print(f"parlance simulate: {e}", file=sys.stderr)
         return 2
     summary = summarise(results)
-    print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}, {args.classifier}, "
-          f"em={args.em}, score={args.score}, source: {type(source).__name__}")
+    teacher = f" (teacher: {args.teacher_frame})" if args.teacher_frame else ""
+    print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}{teacher}, {args.classifier}, "
+          f"em={args.em}, score={args.score}, source: {getattr(source, 'name', type(source).__name__)}"
+          f"{' (takes replayed)' if getattr(source, 'replay', False) else ''}"
+          + (f", goal {args.goal_distance} moves from the start" if args.goal_distance is not None else ""))
     skipped = getattr(source, "skipped", ())
     if skipped:  # unusable takes of the speech database, left out
         from parlance.speech.database import format_skipped
@@ -89,18 +108,32 @@ def _simulate(args) -> int:
         print(f"  iterations until q(goal) > {level}: median {med if med is not None else f'> {args.iterations}'}"
               f" ({reached}/{args.runs} runs got there)")
     print(f"  confidently wrong (another task above 0.9 at the end): {summary['confidently_wrong']}/{args.runs}")
+    cal = summary["calibration"]
+    precision = "no step" if cal["precision"] is None else f"{cal['precision']:.4f}"
+    print(f"  after answer {cal['after']}: precision at {cal['level']} {precision} ({cal['confident_steps']} "
+          f"confident steps); runs confidently wrong at some step {cal['confidently_wrong_runs']}/{args.runs}; "
+          f"flips {cal['flips']}/{args.runs}")
     print(f"  \"I can't tell yet\" (signals carry no meaning) at the end: "
           f"{np.mean([r.q_unknown[-1] for r in results]):.3f} on average")
+    frames = summary.get("frame")
+    if frames:
+        med = frames["first_above_0.99"]["median"]
+        print(f"  q(teacher's frame) at the end: {frames['q_end']:.3f} on average; answers until it is "
+              f"> 0.99: median {med if med is not None else f'> {args.iterations}'} "
+              f"({frames['first_above_0.99']['reached']}/{args.runs} runs got there)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": {**asdict(config), "runs": args.runs, "seed": args.seed,
-                                  "source": type(source).__name__, "speech_dir": args.speech_dir,
+                                  "source": getattr(source, "name", type(source).__name__),
+                                  "speech_dir": args.speech_dir, "replay": args.replay,
                                   "skipped": [s.as_json() for s in skipped]},
                        "summary": summary,
                        "q_true": [r.q_true.tolist() for r in results],
                        "q_top": [r.q_top.tolist() for r in results],
                        "top_goal": [r.top_goal.tolist() for r in results],
                        "q_unknown": [r.q_unknown.tolist() for r in results],
+                       "q_frame": [r.q_frame.tolist() for r in results],
+                       "q_frames": [{k: v.tolist() for k, v in r.q_frames.items()} for r in results],
                        "goals": [r.goal for r in results], "starts": [r.start for r in results]},
                       f, indent=1)
     return 0

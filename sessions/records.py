@@ -41,6 +41,9 @@ class SessionRecord:
     owner: int | None = None
     """The account (`sessions.accounts.User.id`) it belongs to; None only in a file migrated
     from schema 2 before its first account was made."""
+    last_answered: float | None = None
+    """When the latest answered step was answered (None before the first): with ``step``, what
+    tells a server that the session was answered, or an answer undone, through another one."""
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,11 @@
-"""The session store: one SQLite file (WAL mode) holding sessions, steps and instruction models.
+"""The session store: sessions, steps, instruction models and accounts, in one SQLite file (WAL
+mode, the default) or one PostgreSQL database that several servers share (`sessions.backends`:
+the same SQL, the same API, the same guarantees).
 
-Durability: every write is one transaction, committed (WAL, ``synchronous=NORMAL``: see
-`sessions.schema.SYNCHRONOUS`) before the method returns, so whatever the server acknowledged
-survives the process being killed at any moment (a power cut may lose the latest commits).
+Durability: every write is one transaction, committed (SQLite: WAL, ``synchronous=NORMAL``, see
+`sessions.schema.SYNCHRONOUS`; PostgreSQL: flushed to its WAL) before the method returns, so
+whatever the server acknowledged survives the process being killed at any moment (with SQLite
+a power cut may lose the latest commits).
 Answering a step is a compare-and-set on the session's step counter inside that transaction:
 of two answers to the same step, exactly one is stored, the other raises `StepConflict`.
 
@@ -11,11 +14,12 @@ Ownership: every session and instruction model has an ``owner`` (an account of
 teacher's session is simply not found (`SessionNotFound`, the message of a missing one);
 ``owner=None`` means any owner (a researcher reading, or the server's own bookkeeping).
 
-Deleting is for good: the connection runs with ``secure_delete`` (freed pages are zeroed) and
-a delete ends with a WAL checkpoint that truncates the -wal file, so a deleted recording's
-bytes are left nowhere in the data directory.
+Deleting is for good in SQLite: the connection runs with ``secure_delete`` (freed pages are
+zeroed) and a delete ends with a WAL checkpoint that truncates the -wal file, so a deleted
+recording's bytes are left nowhere in the data directory. (PostgreSQL frees a deleted row's
+space at its next VACUUM, which autovacuum runs; its bytes stay until then.)
 
-Opening checks the file and creates or migrates its schema (`sessions.schema`).
+Opening checks the file or database and creates or migrates its schema (`sessions.schema`).
 """
 
 from __future__ import annotations
@@ -24,22 +28,20 @@ import json
 import os
 import pathlib
 import sqlite3
-import threading
 import time
 import uuid
-from collections.abc import Iterator
-from contextlib import contextmanager
 
+from parlance.sessions import rows
+from parlance.sessions.backends import backend_for
 from parlance.sessions.errors import (
-    ModelNotFound, NoRecording, NothingToUndo, SessionError, SessionNotFound, StepConflict,
-    StepNotFound, StoreUnusable,
+    ModelNotFound, NoRecording, NothingToUndo, SessionNotFound, StepConflict, StepNotFound,
+    StoreUnusable,
 )
 from parlance.sessions.records import NewStep, Pending, SessionRecord, StepRecord
-from parlance.sessions import rows
-from parlance.sessions.rows import INSERT_STEP, SESSION_COLUMNS, STEP_COLUMNS, opt_int, step_row
-from parlance.sessions.schema import (
-    DATABASE_NAME, advice, check_usable, set_up, transaction,
+from parlance.sessions.rows import (
+    INSERT_STEP, SELECT_SESSION, SESSION_COLUMNS, STEP_COLUMNS, opt_int, step_row,
 )
+
 
 def _owned(owner: int | None, column: str = "owner") -> tuple[str, tuple]:
     """The owner filter of a query and its parameters: ``owner=None`` passes every row."""
@@ -47,84 +49,62 @@ def _owned(owner: int | None, column: str = "owner") -> tuple[str, tuple]:
 
 
 class SessionStore:
-    """Sessions in ``data_dir/parlance.sqlite3``. Thread-safe: one connection behind a lock
-    (SQLite serialises writers anyway, and every operation here takes well under a
-    millisecond: a commit writes the WAL file without an fsync)."""
+    """Sessions in ``data_dir/parlance.sqlite3``, or in the PostgreSQL database at ``database``
+    (a URL). Thread-safe: SQLite's one connection is behind a lock, PostgreSQL's come from a
+    pool of ``pool_size``."""
 
-    def __init__(self, data_dir: str | os.PathLike):
+    def __init__(self, data_dir: str | os.PathLike, database: str | None = None,
+                 pool_size: int = 8):
         self.data_dir = pathlib.Path(data_dir)
-        self.path = self.data_dir / DATABASE_NAME
-        self._lock = threading.RLock()
-        self._conn: sqlite3.Connection | None = None
+        self.backend = backend_for(self.data_dir, database,
+                                   **({"max_size": pool_size} if database else {}))
+        self.path = self.backend.path
+        """The SQLite file (None with PostgreSQL)."""
+        self.location = self.backend.location
+        """Where the sessions are: the file, or the database's URL without its password."""
 
     # --- lifecycle ------------------------------------------------------------------------
 
     def open(self) -> "SessionStore":
-        """Open (creating or migrating) the file. A damaged file, a directory that cannot be
-        written and a full disk raise `StoreUnusable` naming the path and what to do; a file
-        that is refused is not written to."""
-        check_usable(self.data_dir, self.path)
-        try:
-            conn = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
-        except sqlite3.Error as exc:
-            raise StoreUnusable(f"Cannot open {self.path}: {exc}. Check that the data "
-                                "directory exists and can be written, or use another "
-                                "--data-dir.") from exc
-        try:
-            set_up(conn, self.path)
-        except BaseException as exc:
-            conn.close()
-            if isinstance(exc, sqlite3.Error) and not isinstance(exc, SessionError):
-                raise StoreUnusable(advice(self.path, exc)) from exc
-            raise
-        self._conn = conn
+        """Open (creating or migrating) the file or database. A damaged file, a directory
+        that cannot be written, a full disk and a database that cannot be reached raise
+        `StoreUnusable` naming where and what to do; a file that is refused is not written to."""
+        self.backend.open()
         return self
 
     def close(self) -> None:
-        with self._lock:
-            if self._conn is not None:
-                self._conn.close()
-                self._conn = None
+        self.backend.close()
 
     def __enter__(self) -> "SessionStore":
-        return self.open() if self._conn is None else self
+        return self if self.backend.is_open else self.open()
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     @property
     def accounts(self):
-        """Accounts, sign-in tokens and participant links, in the same file."""
+        """Accounts, sign-in tokens and participant links, in the same file or database."""
         from parlance.sessions.accounts import Accounts
 
         return Accounts(self)
 
     @property
     def schema_version(self) -> int:
-        with self._lock:
-            return self._db.execute("PRAGMA user_version").fetchone()[0]
+        return self.backend.schema_version()
 
     @property
     def _db(self) -> sqlite3.Connection:
-        if self._conn is None:
-            raise RuntimeError("the session store is not open")
-        return self._conn
+        """The SQLite connection (tests that damage the file on purpose)."""
+        return self.backend.conn
 
-    @contextmanager
-    def reading(self) -> Iterator[sqlite3.Connection]:
-        """The connection, for a read (under the store's lock)."""
-        with self._lock:
-            yield self._db
+    def reading(self):
+        """A connection for reads (nested calls share it)."""
+        return self.backend.read()
 
-    @contextmanager
-    def writing(self) -> Iterator[sqlite3.Connection]:
-        """One transaction; a full disk (or a file gone bad meanwhile) becomes `StoreUnusable`
-        and the transaction is rolled back, so nothing of it is stored."""
-        try:
-            with self._lock, transaction(self._db) as conn:
-                yield conn
-        except sqlite3.Error as exc:
-            raise StoreUnusable(advice(self.path, exc)) from exc
+    def writing(self):
+        """One transaction; a full disk, a file gone bad or a database gone away meanwhile
+        becomes `StoreUnusable` and the transaction is rolled back, so nothing of it is stored."""
+        return self.backend.write()
 
     # --- sessions -------------------------------------------------------------------------
 
@@ -154,9 +134,9 @@ class SessionStore:
     def get(self, session_id: str, owner: int | None = None) -> SessionRecord:
         """The session; `SessionNotFound` if there is none, or none of ``owner``'s."""
         where, args = _owned(owner)
-        with self._lock:
-            row = self._db.execute(
-                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE id = ?" + where, (session_id, *args)
+        with self.reading() as db:
+            row = db.execute(
+                f"SELECT {SELECT_SESSION} FROM sessions WHERE id = ?" + where, (session_id, *args)
             ).fetchone()
         if row is None:
             raise SessionNotFound(session_id)
@@ -164,9 +144,9 @@ class SessionStore:
 
     def list(self, owner: int | None = None) -> list[SessionRecord]:
         where, args = _owned(owner)
-        with self._lock:
-            found = self._db.execute(
-                f"SELECT {SESSION_COLUMNS} FROM sessions WHERE 1 = 1{where} ORDER BY created, id",
+        with self.reading() as db:
+            found = db.execute(
+                f"SELECT {SELECT_SESSION} FROM sessions WHERE 1 = 1{where} ORDER BY created, id",
                 args,
             ).fetchall()
         return [rows.session(r) for r in found]
@@ -201,12 +181,9 @@ class SessionStore:
         return ids
 
     def checkpoint(self) -> None:
-        """Copy the WAL into the file and truncate it, so that pages a delete zeroed are zero
-        in the file and their old contents are not left in the -wal file. Another connection
-        reading meanwhile (a worker replaying) can keep the WAL alive until its read ends:
-        SQLite then checkpoints as much as it can, and the next checkpoint finishes."""
-        with self._lock:
-            self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()
+        """After a delete: SQLite copies the WAL into the file and truncates it
+        (`sessions.backends.sqlite.SQLiteBackend.checkpoint`); PostgreSQL has nothing to do."""
+        self.backend.checkpoint()
 
     # --- steps ----------------------------------------------------------------------------
 
@@ -247,7 +224,8 @@ class SessionStore:
         recording, and make its move pending again, in one transaction. `StepConflict` unless
         the session has answered exactly ``expected_step`` steps; `NothingToUndo` at step 0."""
         with self.writing() as db:
-            row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
+            row = db.execute("SELECT step FROM sessions WHERE id = ?" + self.backend.for_update,
+                             (session_id,)).fetchone()
             if row is None:
                 raise SessionNotFound(session_id)
             if int(row[0]) != int(expected_step):
@@ -267,12 +245,14 @@ class SessionStore:
             )
         return self.get(session_id)
 
-    def steps(self, session_id: str) -> list[StepRecord]:
-        """Every answered step, in order (without the recordings' bytes)."""
-        with self._lock:
+    def steps(self, session_id: str, since: int = 0) -> list[StepRecord]:
+        """Every answered step from number ``since`` on, in order (without the recordings'
+        bytes)."""
+        with self.reading() as db:
             self.get(session_id)
-            found = self._db.execute(
-                f"SELECT {STEP_COLUMNS} FROM steps WHERE session_id = ? ORDER BY n", (session_id,)
+            found = db.execute(
+                f"SELECT {STEP_COLUMNS} FROM steps WHERE session_id = ? AND n >= ? ORDER BY n",
+                (session_id, int(since)),
             ).fetchall()
         try:
             return [rows.step(r) for r in found]
@@ -289,8 +269,8 @@ class SessionStore:
 
     def history(self, session_id: str) -> list[tuple[int, float, float | None]]:
         """``(n, confidence, secret_p)`` after every answered step, in order."""
-        with self._lock:
-            found = self._db.execute(
+        with self.reading() as db:
+            found = db.execute(
                 "SELECT n, confidence, secret_p FROM steps WHERE session_id = ? ORDER BY n",
                 (session_id,),
             ).fetchall()
@@ -299,8 +279,8 @@ class SessionStore:
     def last_confidences(self, owner: int | None = None) -> dict[str, float]:
         """Each session's confidence after its last answered step (sessions with steps only)."""
         where, args = _owned(owner, "sessions.owner")
-        with self._lock:
-            found = self._db.execute(
+        with self.reading() as db:
+            found = db.execute(
                 "SELECT s.session_id, s.confidence FROM steps s JOIN sessions ON sessions.id = "
                 "s.session_id WHERE s.n = sessions.step - 1" + where, args
             ).fetchall()
@@ -308,9 +288,9 @@ class SessionStore:
 
     def audio(self, session_id: str, n: int) -> tuple[bytes, str]:
         """The recording of step ``n`` exactly as uploaded, and its content type."""
-        with self._lock:
+        with self.reading() as db:
             self.get(session_id)
-            row = self._db.execute(
+            row = db.execute(
                 "SELECT audio, audio_type FROM steps WHERE session_id = ? AND n = ?",
                 (session_id, int(n)),
             ).fetchone()
@@ -322,9 +302,9 @@ class SessionStore:
 
     def recordings(self, session_id: str) -> dict[int, bytes]:
         """Every recording of a session by step number (for export)."""
-        with self._lock:
+        with self.reading() as db:
             self.get(session_id)
-            found = self._db.execute(
+            found = db.execute(
                 "SELECT n, audio FROM steps WHERE session_id = ? AND audio IS NOT NULL ORDER BY n",
                 (session_id,),
             ).fetchall()
@@ -340,8 +320,8 @@ class SessionStore:
 
     def model(self, model_id: int) -> dict:
         """A saved model: ``{"id", "frame", "goal", "source_session", "model"}``."""
-        with self._lock:
-            row = self._db.execute(
+        with self.reading() as db:
+            row = db.execute(
                 "SELECT id, frame, goal, source_session, model FROM instruction_models WHERE id = ?",
                 (int(model_id),),
             ).fetchone()
@@ -375,22 +355,22 @@ class SessionStore:
         return self.get(record.id)
 
     def exists(self, session_id: str) -> bool:
-        with self._lock:
-            return self._db.execute(
+        with self.reading() as db:
+            return db.execute(
                 "SELECT 1 FROM sessions WHERE id = ?", (session_id,)
             ).fetchone() is not None
 
     # --- helpers --------------------------------------------------------------------------
 
     @staticmethod
-    def _raise_conflict(db: sqlite3.Connection, session_id: str, given: int):
+    def _raise_conflict(db, session_id: str, given: int):
         row = db.execute("SELECT step FROM sessions WHERE id = ?", (session_id,)).fetchone()
         if row is None:
             raise SessionNotFound(session_id)
         raise StepConflict(session_id, expected=int(row[0]), given=int(given))
 
 
-def _insert_model(db: sqlite3.Connection, frame: str, model: dict, source_session: str | None,
+def _insert_model(db, frame: str, model: dict, source_session: str | None,
                   goal, owner: int | None) -> int:
     return int(db.execute(
         "INSERT INTO instruction_models (source_session, goal, frame, model, created, owner) "

@@ -10,7 +10,6 @@ import tomllib
 import zipfile
 
 import pytest
-from setuptools import find_namespace_packages
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
@@ -59,8 +58,12 @@ def test_the_code_imports_only_the_installed_name():
     import re
 
     offenders = []
-    for top in (*TOPS, "tests", "scripts"):
+    # docs/results/variants and null/mixture run on clones of older commits (their READMEs say which)
+    pinned = ("docs/results/variants/", "docs/results/null/mixture/")
+    for top in (*TOPS, "tests", "scripts", "docs"):
         for path in (ROOT / top).rglob("*.py"):
+            if path.relative_to(ROOT).as_posix().startswith(pinned):
+                continue
             for n, line in enumerate(path.read_text().splitlines(), 1):
                 if re.match(rf"\s*(from|import) ({'|'.join(TOPS)})(\.|\s|$)", line):
                     offenders.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")

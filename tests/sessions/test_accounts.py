@@ -3,7 +3,6 @@ with an owner (sessions/store.py)."""
 
 from __future__ import annotations
 
-import sqlite3
 import time
 
 import pytest
@@ -14,16 +13,11 @@ from tests.sessions.test_store import make, step
 from parlance.sessions import Pending
 
 
-@pytest.fixture
-def store(tmp_path):
-    with SessionStore(tmp_path / "data") as s:
-        yield s
-
-
 def test_a_password_is_stored_only_as_an_argon2_hash_and_checks_out(store):
     ada = store.accounts.add("ada", password="correct horse")
     assert ada.role == "teacher" and ada.has_password
-    (stored,) = sqlite3.connect(store.path).execute("SELECT password_hash FROM users").fetchone()
+    with store.reading() as db:
+        (stored,) = db.execute("SELECT password_hash FROM users").fetchone()
     assert stored.startswith("$argon2id$") and "correct horse" not in stored
     assert store.accounts.check_password("ada", "correct horse") == ada
     assert store.accounts.check_password("ada", "wrong horse") is None
@@ -46,7 +40,8 @@ def test_names_are_unique_roles_known_and_passwords_long_enough(store):
 def test_a_token_is_kept_only_as_its_hash_and_signs_in_until_revoked_or_expired(store):
     ada = store.accounts.add("ada")
     token = store.accounts.issue(ada.id, "api")
-    rows = sqlite3.connect(store.path).execute("SELECT hash FROM tokens").fetchall()
+    with store.reading() as db:
+        rows = db.execute("SELECT hash FROM tokens").fetchall()
     assert rows == [(token_hash(token),)] and token not in rows[0][0]
     assert store.accounts.identify(token) == ada
     assert store.accounts.identify(token + "x") is None
@@ -101,13 +96,15 @@ def test_delete_owned_removes_every_session_and_model_of_that_owner_only(store):
     b = make(store, owner=bob.id)
     assert len(store.delete_owned(ada.id)) == 2
     assert [r.id for r in store.list()] == [b.id]
-    with sqlite3.connect(store.path) as db:
+    with store.reading() as db:
         assert db.execute("SELECT COUNT(*) FROM instruction_models").fetchone() == (0,)
         assert db.execute("SELECT COUNT(*) FROM steps").fetchone() == (0,)
 
 
-def test_a_deleted_recording_is_nowhere_in_the_data_dir(store):
-    """secure_delete zeroes the freed pages and the checkpoint truncates the -wal file."""
+def test_a_deleted_recording_is_nowhere_in_the_data_dir(tmp_path):
+    """secure_delete zeroes the freed pages and the checkpoint truncates the -wal file
+    (SQLite's file; PostgreSQL's files are the database server's business)."""
+    store = SessionStore(tmp_path / "data").open()
     ada = store.accounts.add("ada")
     marker = b"PARLANCE-SECRET-VOICE-" * 2000  # 44 kB: overflow pages, like a real recording
     keep = make(store, owner=ada.id)
@@ -120,3 +117,4 @@ def test_a_deleted_recording_is_nowhere_in_the_data_dir(store):
     files = [p for p in store.data_dir.iterdir() if p.is_file()]
     assert files and all(b"PARLANCE-SECRET-VOICE" not in p.read_bytes() for p in files)
     assert store.audio(keep.id, 0)[0] == b"RIFF-kept"
+    store.close()
