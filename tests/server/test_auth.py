@@ -22,6 +22,11 @@ PUBLIC = {"/api/config", "/api/auth/sign-in", "/api/auth/link", "/api/auth/sign-
           "/api/auth/token"}
 
 
+def browser_of(app, base_url: str) -> TestClient:
+    """A client as a browser on the page is: its requests name the page's origin."""
+    return TestClient(app, base_url=base_url, headers={"Origin": base_url})
+
+
 def routes(app) -> list[tuple[str, str]]:
     """(method, path) of every route in the OpenAPI schema."""
     return [(method.upper(), path) for path, item in app.openapi()["paths"].items()
@@ -36,7 +41,7 @@ def test_every_route_but_the_public_ones_tells_an_outsider_to_sign_in(client, wo
     s = new_session(client)
     answer(client, s, button="correct", audio=word)
     before = snapshot(client, s["id"])
-    outsider = TestClient(client.app, base_url=BASE_URL)
+    outsider = browser_of(client.app, BASE_URL)
     checked = 0
     for method, path in routes(client.app):
         if path in PUBLIC:
@@ -99,7 +104,7 @@ def test_an_imported_session_belongs_to_the_importer(client, word):
 
 def test_signing_in_sets_an_httponly_lax_cookie_and_a_wrong_password_signs_in_no_one(client):
     client.app.state.service.store.accounts.add("ada", password="correct horse")
-    browser = TestClient(client.app, base_url=BASE_URL)
+    browser = browser_of(client.app, BASE_URL)
     wrong = browser.post("/api/auth/sign-in", json={"name": "ada", "password": "wrong horse"})
     unknown = browser.post("/api/auth/sign-in", json={"name": "eve", "password": "wrong horse"})
     assert wrong.status_code == unknown.status_code == 401
@@ -115,14 +120,14 @@ def test_signing_in_sets_an_httponly_lax_cookie_and_a_wrong_password_signs_in_no
 
 def test_the_cookie_is_secure_under_tls(client):
     client.app.state.service.store.accounts.add("ada", password="correct horse")
-    browser = TestClient(client.app, base_url="https://127.0.0.1")
+    browser = browser_of(client.app, "https://127.0.0.1")
     r = browser.post("/api/auth/sign-in", json={"name": "ada", "password": "correct horse"})
     assert "secure" in r.headers["set-cookie"].lower()
 
 
 def test_a_script_gets_an_api_token_and_sends_it_as_bearer(client):
     client.app.state.service.store.accounts.add("ada", password="correct horse")
-    anon = TestClient(client.app, base_url=BASE_URL)
+    anon = browser_of(client.app, BASE_URL)
     r = anon.post("/api/auth/token", data={"username": "ada", "password": "correct horse"})
     assert r.status_code == 200 and r.json()["token_type"] == "bearer"
     bearer = {"Authorization": f"Bearer {r.json()['access_token']}"}
@@ -138,7 +143,7 @@ def test_only_a_url_token_can_be_traded_for_a_cookie(client):
     """A script's token or a cookie's value is not a link: it cannot be traded at /link."""
     ada = client.app.state.service.store.accounts.add("ada", password="correct horse")
     api = client.app.state.service.store.accounts.issue(ada.id, "api")
-    anon = TestClient(client.app, base_url=BASE_URL)
+    anon = browser_of(client.app, BASE_URL)
     assert anon.post("/api/auth/link", json={"token": api}).status_code == 401
     url = client.app.state.identity.url_token
     assert anon.post("/api/auth/link", json={"token": url}).json()["name"] == "owner"
@@ -148,7 +153,7 @@ def test_sign_up_only_when_the_owner_allows_it(tmp_path):
     for allowed in (False, True):
         app = create_app(Settings(data_dir=tmp_path / str(allowed), warm_up=False,
                                   allow_sign_up=allowed))
-        with TestClient(app, base_url=BASE_URL) as c:
+        with browser_of(app, BASE_URL) as c:
             r = c.post("/api/auth/sign-up", json={"name": "zoe", "password": "a long password"})
             assert r.status_code == (201 if allowed else 403), r.text
             assert c.get("/api/config").json()["auth"]["sign_up"] is allowed
@@ -157,7 +162,7 @@ def test_sign_up_only_when_the_owner_allows_it(tmp_path):
 
 def test_a_server_on_the_network_prints_no_token_and_needs_a_password(tmp_path):
     app = create_app(Settings(data_dir=tmp_path / "data", warm_up=False, host="0.0.0.0"))
-    with TestClient(app, base_url=BASE_URL) as c:
+    with browser_of(app, BASE_URL) as c:
         assert app.state.identity.url_token is None
         assert app.state.service.store.accounts.list() == []  # no owner account made
         assert c.get("/api/sessions").status_code == 401
@@ -194,7 +199,7 @@ def test_a_participant_link_signs_in_to_own_sessions_only_until_revoked(client):
     link = ra.post("/api/study/links", json={"label": "P01"}).json()
     token = link["url"].partition("?token=")[2]
     assert link["url"].startswith(BASE_URL) and token
-    tablet = TestClient(client.app, base_url=BASE_URL)
+    tablet = browser_of(client.app, BASE_URL)
     me = tablet.post("/api/auth/link", json={"token": token}).json()
     assert me["role"] == "participant" and me["name"] == link["participant"]
     assert tablet.get("/api/sessions").json() == []
@@ -208,7 +213,7 @@ def test_a_participant_link_signs_in_to_own_sessions_only_until_revoked(client):
     assert rb.delete(f"/api/study/links/{link['id']}").status_code == 404  # not theirs
     assert ra.delete(f"/api/study/links/{link['id']}").json()["revoked"] is not None
     assert tablet.get("/api/sessions").status_code == 401  # signed out
-    assert TestClient(client.app, base_url=BASE_URL).post(
+    assert browser_of(client.app, BASE_URL).post(
         "/api/auth/link", json={"token": token}).status_code == 401
     assert ra.get(f"/api/sessions/{mine['id']}").status_code == 200  # the data stays
     assert ra.delete(f"/api/sessions/{mine['id']}").status_code == 204  # deleted on request
@@ -274,6 +279,6 @@ def test_an_account_may_keep_no_audio_of_its_own(client, word):
 
 @pytest.mark.parametrize("path", ["/api/me", "/api/me/data", "/api/auth/sign-out"])
 def test_the_account_routes_refuse_an_outsider(client, path):
-    outsider = TestClient(client.app, base_url=BASE_URL)
+    outsider = browser_of(client.app, BASE_URL)
     method = {"/api/me": "GET", "/api/me/data": "DELETE", "/api/auth/sign-out": "POST"}[path]
     assert outsider.request(method, path).status_code == 401
