@@ -1,7 +1,8 @@
 """`parlance bench learner`: one learner update (a new step in, updated q out), vectorised
 engine against the plain reference loop, for histories of m steps (median, mean and max over a
 whole cycle of focused EM's refreshes, see :func:`learner.posterior.refresh_point`); and the choice of the next
-action by active teaching (``selection-uncertainty``) on the full-EM belief after each update."""
+action by active teaching (``selection-uncertainty``, ``selection-separate``, and ``selection-guard``
+the stall guard's most separating move) on the full-EM belief after each update."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ import time
 
 import numpy as np
 
-from parlance.learner import active
+from parlance.learner import active, separation
 from parlance.learner.agent import Learner, LearnerConfig
-from parlance.learner.frames import FEEDBACK
+from parlance.learner.frame_posterior import FramePosterior
+from parlance.learner.frames import FEEDBACK, FRAMES
 from parlance.learner.posterior import TaskPosterior, refresh_point
 from parlance.learner.reference import ReferencePosterior
 from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
@@ -83,7 +85,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 ref = ReferencePosterior(optimal, FEEDBACK, **options)
                 ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
                 if ref._warm:
-                    ref.weights = [fast._weights.view[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
+                    ref.weights = [fast.em_weights()[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
                                    for k in range(len(optimal))]
                 if options["score"] == "prequential":
                     ref._scored = done - 1
@@ -104,30 +106,79 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                           f"{row['max_ms']:7.2f} over {len(times)} steps)  reference {ref_ms:9.1f} ms  "
                           f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
                 if name == "gaussian-em":
-                    rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out))
+                    for selection in SELECTIONS:
+                        rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
+        rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
+                                                          if r["variant"] == "gaussian-em"}, out)
     return rows
 
 
-def _selection_row(belief: TaskPosterior, state: int, m: int, update_ms: float, repeats: int, out) -> dict:
-    """The uncertainty strategy's work for one choice (the value of every move, then the best
-    one), timed on its own and beside the update it follows. It is timed whatever the belief's
-    confidence (a confident robot only follows its most likely goal, which costs nothing)."""
+def _auto_rows(steps, sizes, timed, optimal, known_ms: dict[int, float], out) -> list[dict]:
+    """Full EM with the frame inferred (:class:`learner.frame_posterior.FramePosterior`: one
+    posterior per frame) on the same history and the same steps as ``gaussian-em``, whose
+    known-frame time, measured in the same run, is the reference (issue 24: at most 2.5x)."""
+    belief = FramePosterior(optimal, FRAMES, em="full", score="batch")
+    rows, done = [], 0
+    for m in sizes:
+        while done < m:
+            belief.add_step(*steps[done])
+            done += 1
+        belief.posterior()
+        times = []
+        for _ in range(timed[m]):
+            times.append(_timed(lambda: (belief.add_step(*steps[done]), belief.posterior())))
+            done += 1
+        fast_ms = float(np.median(times))
+        row = {"variant": "gaussian-em-auto", "m": m, "fast_ms": round(fast_ms, 3),
+               "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
+               "steps_timed": len(times), "known_frame_ms": known_ms[m],
+               "ratio_to_known": round(fast_ms / known_ms[m], 2), "classes": int(belief.n_classes)}
+        rows.append(row)
+        if out is not None:
+            print(f"{'gaussian-em-auto':22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
+                  f"{row['max_ms']:7.2f} over {len(times)} steps)  x{row['ratio_to_known']:.2f} the known "
+                  f"frame (gaussian-em)  ({row['classes']} classes, both frames)", file=out, flush=True)
+    return rows
+
+
+def _uncertainty(q, belief, state, next_state):
+    return int(np.argmax(active.move_values(q, belief, next_state)[state]))
+
+
+def _separate(q, belief, state, next_state):
+    from parlance.learner.selection import separating_values
+
+    return int(np.argmax(separating_values(q, belief)[state]))
+
+
+def _guard(q, belief, state, next_state):
+    """The stall guard's move (when it fires): the most separating move."""
+    return separation.most_separating(q, belief, state, np.random.default_rng(0))
+
+
+SELECTIONS = {"uncertainty": _uncertainty, "separate": _separate, "guard": _guard}
+
+
+def _selection_row(belief: TaskPosterior, state: int, m: int, update_ms: float, repeats: int, out,
+                   selection: str = "uncertainty") -> dict:
+    """One strategy's work for one choice (the value of every move, then the best one), timed
+    on its own and beside the update it follows. It is timed whatever the belief's confidence
+    (a confident robot only follows its most likely goal, which costs nothing)."""
     next_state = Learner().world.next_state
     posterior = belief.posterior()
     diffuse = np.full(len(posterior), posterior.sum() / len(posterior))  # the worst case: no task ruled out
 
     def choose(q):
-        values = active.move_values(q, belief, next_state)[state]
-        return int(np.argmax(values))
+        return SELECTIONS[selection](q, belief, state, next_state)
 
     choose(diffuse)  # the question tables are built once per process
     select_ms = float(np.median([_timed(lambda: choose(posterior)) for _ in range(repeats)]))
     diffuse_ms = float(np.median([_timed(lambda: choose(diffuse)) for _ in range(repeats)]))
-    row = {"variant": "selection-uncertainty", "m": m, "fast_ms": round(select_ms, 3),
+    row = {"variant": f"selection-{selection}", "m": m, "fast_ms": round(select_ms, 3),
            "diffuse_ms": round(diffuse_ms, 3), "step_ms": round(update_ms + select_ms, 3),
            "classes": int(belief.n_classes), "top_mass": round(float(posterior.max()), 3)}
     if out is not None:
-        print(f"{'selection-uncertainty':22s} m={m:4d}  choice {select_ms:6.2f} ms  (diffuse belief "
+        print(f"{'selection-' + selection:22s} m={m:4d}  choice {select_ms:6.2f} ms  (diffuse belief "
               f"{diffuse_ms:6.2f} ms)  update + choice {row['step_ms']:7.2f} ms", file=out, flush=True)
     return row
 

@@ -10,7 +10,6 @@ import tomllib
 import zipfile
 
 import pytest
-from setuptools import find_namespace_packages
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIG = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]

@@ -20,6 +20,7 @@ class Curve:
     phase: int = 0          # fig9: 0 the first task, 1 the new task taught with the frozen model
     panel: int = 0          # fig7: 0 one-step EM (top), 1 full EM (bottom)
     paper: str = ""         # what the paper reports for this curve, if anything
+    measure: str = "goal"   # "goal": q(xi*); "frame": q(the teacher's frame) (runner.MEASURES)
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,7 @@ class Experiment:
     half_line: bool = True              # the paper draws q = 0.5 on this figure
     reuse: bool = False                 # fig9: the curves are the phases of one run
     table: dict = field(default_factory=dict)   # table1: (classifier, words) -> (mean, std)
+    by_distance: bool = False           # goal-distance: plot answers to q > 0.9 against the goal's distance
 
     @property
     def iterations(self) -> int:
@@ -43,9 +45,10 @@ class Experiment:
                                           for c in self.curves))
 
 
-def _cfg(iterations: int, words: int = 1, mistakes: float = 0.0, buttons: float = 0.0, **learner) -> RunConfig:
+def _cfg(iterations: int, words: int = 1, mistakes: float = 0.0, buttons: float = 0.0,
+         teacher_frame: str = "", **learner) -> RunConfig:
     return RunConfig(LearnerConfig(**learner), iterations=iterations, words_per_meaning=words,
-                     mistakes=mistakes, buttons=buttons)
+                     mistakes=mistakes, buttons=buttons, teacher_frame=teacher_frame)
 
 
 CLASSIFIER_LABELS = {"gaussian": "Gaussian", "svm": "SVM", "logreg": "Logistic regression"}
@@ -144,12 +147,55 @@ def _active_reuse() -> Experiment:
         "(not in the paper) With words already known, informative moves should pay most.", reuse=True)
 
 
+def _frame() -> Experiment:
+    """Issue 24: the frame inferred with the task, against the same runs (start, goal, words)
+    with the frame known; per teacher's frame a panel: q(xi*) known and inferred, q(the
+    teacher's frame) of the inferred runs, and the q of the most likely task when it is a wrong
+    one (each a measure of the same runs as its q(xi*) curve)."""
+    curves = ()
+    for p, frame in enumerate(("feedback", "guidance")):
+        known, inferred = _cfg(100, frame=frame), _cfg(100, frame="auto", teacher_frame=frame)
+        for how, config in (("known", known), ("inferred", inferred)):
+            curves += (Curve(f"{frame}, frame {how}: q(ξ*)", config, panel=p),
+                       Curve(f"{frame}, frame {how}: q(wrong top task)", config, panel=p, measure="wrong"))
+        curves += (Curve(f"{frame}, frame inferred: q({frame})", inferred, panel=p, measure="frame"),)
+    return Experiment(
+        "frame", "The frame inferred with the task (issue 24): q(ξ*) and q(true frame)", curves,
+        "(not in the paper, which leaves the frame known: II-A) A robot that is not told how the "
+        "teacher teaches finds out, and learns the task in not many more answers.",
+        panels=("feedback teacher", "guidance teacher"))
+
+
+DISTANCES = (0, 1, 2, 3, 4, None)   # None: a goal drawn at random, as everywhere else
+DISTANCE_SELECTIONS = (("ε-greedy, no stall guard", dict(action_selection="egreedy", stall_guard=False)),
+                       ("ε-greedy", dict(action_selection="egreedy")),
+                       ("uncertainty", dict(action_selection="uncertainty")),
+                       ("separate", dict(action_selection="separate")))
+
+
+def distance_label(selection: str, distance: int | None) -> str:
+    return f"{selection}, {'random goal' if distance is None else f'goal {distance} moves away'}"
+
+
+def _goal_distance() -> Experiment:
+    """Goals near the start (issue 21): a goal at the start (0) or a few moves away is where
+    the robot stalled; each selection against the goal's distance, feedback, one word each."""
+    curves = tuple(Curve(distance_label(label, d), replace(_cfg(150, **options), goal_distance=d), panel=p)
+                   for p, (label, options) in enumerate(DISTANCE_SELECTIONS) for d in DISTANCES)
+    return Experiment(
+        "goal-distance", "Goals near the start: answers to q(ξ*) > 0.9 against the goal's distance "
+        "(feedback, one word per meaning)", curves,
+        "(not in the paper) A goal at or next to the start should be learnt in about as many "
+        "answers as a goal drawn at random (issue 21: ≤ 1.2 × its median).",
+        panels=tuple(label for label, _ in DISTANCE_SELECTIONS), by_distance=True)
+
+
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (
     _table1(), _fig4(),
     _selection("fig5", "feedback", 200, "ε-greedy learns faster, with less variance, than random."),
     _selection("fig6", "guidance", 300, "Guidance is learnt too, in more iterations than feedback; "
                "ε-greedy learns faster than random."),
-    _fig7(), _fig8(), _fig9(), _active(), _active_reuse())}
+    _fig7(), _fig8(), _fig9(), _active(), _active_reuse(), _frame(), _goal_distance())}
 
 NAMES = tuple(EXPERIMENTS)
 

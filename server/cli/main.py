@@ -17,6 +17,7 @@ def build_parser() -> argparse.ArgumentParser:
     from parlance.speech import cli as speech_cli
     from parlance.server.cli import multibench
     from parlance.server.cli import serve as server_commands
+    from parlance.server.cli import users as user_commands
 
     parser = argparse.ArgumentParser(
         prog="parlance",
@@ -27,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="bench", required=True, metavar="WHAT"
     )
     server_commands.register(sub, bench)
+    user_commands.register(sub)
     multibench.register(bench)
     learner_cli.register(sub, bench)
     speech_cli.register(sub, bench)

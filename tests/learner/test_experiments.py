@@ -6,6 +6,7 @@ The smoke run checks that the outputs exist and are well formed, not the paper's
 
 import argparse
 import csv
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -24,7 +25,8 @@ def _parse(argv):
 
 
 def test_every_result_of_section_III_B_is_an_experiment():
-    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse")
+    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse",
+                     "frame", "goal-distance")
     assert len(EXPERIMENTS["table1"].curves) == 9 and len(EXPERIMENTS["fig7"].curves) == 10
     assert EXPERIMENTS["fig4"].iterations >= 200 and EXPERIMENTS["fig8"].iterations == 250
     with pytest.raises(ValueError, match="unknown experiment"):
@@ -64,6 +66,26 @@ def test_a_run_is_deterministic_given_its_seed():
     assert not all(np.array_equal(a.q[k], c.q[k]) for k in a.q)
 
 
+def test_the_goal_distance_curves_share_each_run_s_start_and_goal_at_each_distance():
+    from parlance.learner.experiments.runner import curve_run
+    from parlance.learner.planning import distances_from
+    from parlance.learner.world import default_world
+
+    exp = get_experiment("goal-distance")
+    assert {c.config.goal_distance for c in exp.curves} == {0, 1, 2, 3, 4, None}
+    assert len(exp.curves) == 6 * len(exp.panels) and exp.by_distance
+    source = SyntheticSource()
+    by_label = {c.label: c.config for c in exp.curves}
+    for r in range(3):
+        runs = {label: curve_run(replace(config, iterations=1), source, 0, r) for label, config in by_label.items()
+                if config.goal_distance in (0, 2)}
+        for d in (0, 2):
+            pairs = {(x.start, x.goal) for label, x in runs.items() if by_label[label].goal_distance == d}
+            assert len(pairs) == 1   # every selection teaches the same start and goal
+            start, goal = pairs.pop()
+            assert distances_from(default_world(), start)[goal] == d
+
+
 def test_iterations_to_a_level_are_counted_from_one_and_never_is_infinite():
     q = np.array([[0.1, 0.6, 0.95], [0.1, 0.2, 0.3], [0.7, 0.8, 0.91]])
     assert list(first_above(q, 0.5)) == [2, np.inf, 1]
@@ -75,8 +97,10 @@ def test_iterations_to_a_level_are_counted_from_one_and_never_is_infinite():
 
 @pytest.mark.slow
 def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
-    args = _parse(["experiment", "all", "--runs", "2", "--iterations", "8", "--jobs", "2",
-                   "--out", str(tmp_path), "--no-progress"])
+    # The shipped 12 takes a word: 6 answers a task (12 for fig9's two) never run out of them,
+    # and the simulation set is never built by a test.
+    args = _parse(["experiment", "all", "--runs", "2", "--iterations", "6", "--jobs", "2",
+                   "--speech-dir", "shipped", "--out", str(tmp_path), "--no-progress"])
     assert args.func(args) == 0
     assert (tmp_path / "timing.md").exists()
     for name in NAMES:
@@ -86,16 +110,24 @@ def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
         assert tuple(rows[0]) == CURVE_COLUMNS
         labels = {c.label for c in EXPERIMENTS[name].curves}
         assert {r["curve"] for r in rows} == labels
-        assert len(rows) == 8 * len(labels)
+        assert len(rows) == 6 * len(labels)
         assert all(r["n_runs"] == "2" and 0 <= float(r["mean"]) <= 1 and float(r["sem"]) >= 0 for r in rows)
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         summary = (out / "summary.md").read_text()
-        assert f"parlance experiment all --runs 2 --seed 0 --out {tmp_path} --iterations 8" in summary
+        assert f"parlance experiment all --runs 2 --seed 0 --speech-dir shipped --out {tmp_path} --iterations 6" in summary
         assert "to q > 0.5" in summary and "to q > 0.9" in summary and "Commit: " in summary
         with open(out / "runs.csv") as f:
             runs = list(csv.reader(f))
         assert runs[0][:3] == ["curve", "run", "q1"] and len(runs) == 1 + 2 * len(labels)
         assert all(0 <= float(v) <= 1 for row in runs[1:] for v in row[2:] if v)
+        with open(out / "top.csv") as f:
+            tops = list(csv.reader(f))
+        assert tops[0][:4] == ["curve", "run", "series", "t1"] and len(tops) == 1 + 2 * 2 * len(labels)
+        assert {row[2] for row in tops[1:]} == {"q_top", "right"}
+        assert "precision at 0.9" in summary and f"](../calibration/{name}.png)" in summary
+        assert (tmp_path / "calibration" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    calibration = (tmp_path / "calibration" / "summary.md").read_text()
+    assert all(f"[{name}](../{name}/summary.md)" in calibration for name in NAMES)
     with open(tmp_path / "table1" / "table.csv") as f:
         table = list(csv.DictReader(f))
     assert tuple(table[0]) == TABLE_COLUMNS and len(table) == 9

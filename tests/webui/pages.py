@@ -56,7 +56,7 @@ def wait_step(page, n: int) -> None:
     """Until the page shows ``n`` answered steps and has finished the answer (it takes the next
     one: undo is enabled again once it is no longer busy)."""
     page.wait_for_function(
-        f"(document.querySelector('[data-testid=step-count]').textContent === '{n}'"
+        f"() => (document.querySelector('[data-testid=step-count]').textContent === '{n}'"
         " && (!document.getElementById('undo').disabled || " + str(n) + " === 0))"
         " || !document.getElementById('error').hidden"
     )
@@ -82,7 +82,7 @@ def feedback_word(session: dict) -> str:
 
 
 def session_of(live_server, session_id: str) -> dict:
-    return httpx.get(f"{live_server.url}/api/sessions/{session_id}").json()
+    return httpx.get(f"{live_server.url}/api/sessions/{session_id}", headers=live_server.headers).json()
 
 
 def wav_seconds(path) -> float:

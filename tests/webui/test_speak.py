@@ -53,7 +53,8 @@ document.addEventListener("DOMContentLoaded", () => {
 
 
 def recorded(live_server, session_id: str, n: int):
-    got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio")
+    got = httpx.get(f"{live_server.url}/api/sessions/{session_id}/steps/{n}/audio",
+                        headers=live_server.headers)
     assert got.status_code == 200
     return read_wav(got.content)[0]
 
@@ -75,7 +76,7 @@ def test_hands_free_posts_each_word_once_as_the_word_with_no_key_or_mouse_input(
     page.get_by_label("Hands-free").check()  # the only input: from here on the page listens
     wait_step(page, 3)
     # Listening on to the quiet room posts nothing.
-    page.wait_for_function("window.__opened.length >= 4")
+    page.wait_for_function("() => window.__opened.length >= 4")
     time.sleep(3.0)
     assert step_count(page) == 3
     page.get_by_label("Hands-free").uncheck()
