@@ -10,6 +10,9 @@ steps in this process. A last run SIGKILLs one server ``--kills`` times while th
 on (each time it is started again on its port): the teachers' answers through the other server
 must all succeed, and nothing acknowledged by either may be lost.
 
+Every request carries the token of the URL the last server printed (`process.auth_headers`):
+sign-in state is in the shared database, so the other servers accept it too.
+
 Without ``--database`` a throwaway cluster is started in a temporary directory
 (`server.cli.pgcluster`, fsync on). Everything runs on loopback and every loop is bounded.
 """
@@ -26,9 +29,13 @@ import tempfile
 import threading
 import time
 from collections import Counter
+from typing import TYPE_CHECKING
 
-from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.process import auth_headers, free_port, start_server, stop_server
+
 # httpx, numpy and the teachers are imported where used: `parlance --help` stays instant
+if TYPE_CHECKING:
+    from parlance.server.cli.loadbench import Sample
 
 KILL_RUN_LIMIT_S = 900.0
 """The kill run stops after this long even if its kills are not all done."""
@@ -92,6 +99,11 @@ class Fleet:
         self.procs[i] = self._start(i)
         self.up[i] = True
 
+    @property
+    def headers(self) -> dict[str, str]:
+        """Signed in as the owner, through the last server (never the one killed)."""
+        return auth_headers(self.procs[-1])
+
     def cpu(self) -> float:
         from parlance.server.cli.loadbench import cpu_seconds
 
@@ -112,7 +124,7 @@ class Run:
         self.acknowledged: list[tuple[str, int, float]] = []
         self.sessions: list[str] = []
 
-    def add(self, server: int, sample, what: str | None = None) -> None:
+    def add(self, server: int, sample: Sample, what: str | None = None) -> None:
         with self.lock:
             self.samples.append((server, sample))
             if what is not None:
@@ -131,7 +143,7 @@ def teacher(fleet: Fleet, speech, run: Run, *, think: float, seed: int, ready: t
 
     rng = np.random.default_rng([seed, 1])
     goal = int(rng.integers(624))
-    clients = [httpx.Client(base_url=b, timeout=30.0) for b in fleet.bases]
+    clients = [httpx.Client(base_url=b, timeout=30.0, headers=fleet.headers) for b in fleet.bases]
     session = None
     try:
         for k in rng.permutation(len(clients)):
@@ -194,26 +206,29 @@ def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: flo
     run, stop = Run(), threading.Event()
     ready = threading.Barrier(teachers + 1)
     threads = [threading.Thread(target=teacher, args=(fleet, speech, run), kwargs=dict(
-        think=think, seed=seed * 10_000 + i, ready=ready, stop=stop)) for i in range(teachers)]
+        think=think, seed=seed * 10_000 + i, ready=ready, stop=stop), daemon=True)
+        for i in range(teachers)]
     for t in threads:
         t.start()
     ready.wait()
     start, cpu = time.perf_counter(), fleet.cpu()
-    restarts = []
-    if kills:
-        rng = np.random.default_rng([seed, 2])
-        for _ in range(kills):
-            if time.perf_counter() - start > KILL_RUN_LIMIT_S:
-                break
-            stop.wait(float(rng.uniform(1.0, 3.0)))
-            fleet.kill(victim)
-            t0 = time.perf_counter()
-            fleet.restart(victim)
-            restarts.append(round(time.perf_counter() - t0, 2))
-        stop.wait(3.0)
-    else:
-        stop.wait(seconds)
-    stop.set()
+    restarts: list[float] = []
+    try:
+        if kills:
+            rng = np.random.default_rng([seed, 2])
+            for _ in range(kills):
+                if time.perf_counter() - start > KILL_RUN_LIMIT_S:
+                    break
+                stop.wait(float(rng.uniform(1.0, 3.0)))
+                fleet.kill(victim)
+                t0 = time.perf_counter()
+                fleet.restart(victim)
+                restarts.append(round(time.perf_counter() - t0, 2))
+            stop.wait(3.0)
+        else:
+            stop.wait(seconds)
+    finally:
+        stop.set()  # the teachers stop even if the run is interrupted
     for t in threads:
         t.join()
     wall = time.perf_counter() - start
@@ -235,7 +250,7 @@ def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: flo
     return figures, run
 
 
-def check(url: str, run: Run, bases: list[str]) -> dict:
+def check(url: str, run: Run, bases: list[str], headers: dict[str, str]) -> dict:
     """Nothing acknowledged lost; every session's belief, as the servers serve it, equal to a
     replay of its stored steps by a fresh learner here."""
     import httpx
@@ -251,7 +266,8 @@ def check(url: str, run: Run, bases: list[str]) -> dict:
         differ, worst = 0, 0.0
         for i, sid in enumerate(run.sessions):
             replay = service.get(sid).belief
-            served = httpx.get(f"{bases[i % len(bases)]}/api/sessions/{sid}", timeout=30.0)
+            served = httpx.get(f"{bases[i % len(bases)]}/api/sessions/{sid}", headers=headers,
+                               timeout=30.0)
             served = served.raise_for_status().json()["belief"]
             same_goals = [g.goal.index for g in replay.top] == [g["goal"]["index"] for g in served["top"]]
             gap = max(abs(g.p - h["p"]) / max(g.p, 1e-300) for g, h in zip(replay.top, served["top"]))
@@ -295,18 +311,19 @@ def servers_command(args: argparse.Namespace) -> int:
                 references.append(run_load(f"http://127.0.0.1:{sqlite_port}", speech,
                                            teachers=args.teachers, think=args.think,
                                            seconds=args.seconds, seed=500 + r,
-                                           server_pid=sqlite.pid))
+                                           server_pid=sqlite.pid, headers=auth_headers(sqlite)))
                 result, run = run_fleet(fleet, speech, teachers=args.teachers, think=args.think,
                                         seconds=args.seconds, seed=r)
                 runs.append(result)
-                checks.append(check(url, run, fleet.bases))
+                checks.append(check(url, run, fleet.bases, fleet.headers))
             figures["postgresql"] = _median_runs(runs)
             figures["postgresql_checks"] = checks
             figures["sqlite_one_server"] = _median_runs(references)
             if args.kills:
                 result, run = run_fleet(fleet, speech, teachers=args.teachers, think=args.think,
                                         seconds=args.seconds, seed=900, kills=args.kills)
-                figures["kill_run"] = {**result, "check": check(url, run, fleet.bases)}
+                figures["kill_run"] = {**result, "check": check(url, run, fleet.bases,
+                                                                fleet.headers)}
         finally:
             if sqlite is not None:
                 stop_server(sqlite)

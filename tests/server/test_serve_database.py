@@ -11,7 +11,7 @@ import sys
 import httpx
 import pytest
 
-from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.process import auth_headers, free_port, start_server, stop_server
 from parlance.sessions import SessionStore
 
 
@@ -46,7 +46,7 @@ def test_the_sessions_of_a_server_started_with_the_environment_variable_are_in_t
     proc, _ = start_server(tmp_path / "data", port, env={"PARLANCE_DATABASE_URL": postgres_url},
                            extra=("--no-scene", "--workers", "0"), timeout=180.0)
     try:
-        r = httpx.post(f"http://127.0.0.1:{port}/api/sessions", timeout=30,
+        r = httpx.post(f"http://127.0.0.1:{port}/api/sessions", timeout=30, headers=auth_headers(proc),
                        json={"frame": "feedback", "modality": "buttons", "seed": 1})
         assert r.status_code == 201, r.text
     finally:

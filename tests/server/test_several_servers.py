@@ -4,7 +4,8 @@ both give one 409, and the database going away gives 503s, then recovery, losing
 acknowledged (sessions/backends/postgres.py, server/teaching/learners.py's staleness check).
 
 Server A runs its learners in the HTTP process (--workers 0), server B in a worker process
-(--workers 1), so both paths to the store are covered.
+(--workers 1), so both paths to the store are covered. Every request to either carries the
+token of the URL that A printed: sign-in state is in the database, so B knows it too.
 """
 
 from __future__ import annotations
@@ -15,12 +16,14 @@ import time
 import httpx
 import pytest
 
-from parlance.server.cli.process import free_port, start_server, stop_server
+from parlance.server.cli.process import auth_headers, free_port, start_server, stop_server
 from parlance.server.teaching.service import TeachingService
 from parlance.sessions import SessionStore
 from tests.server.conftest import assert_same_belief
 
 pytestmark = pytest.mark.slow
+HEADERS: dict[str, str] = {}
+"""Server A's owner token, for both servers (set by the `servers` fixture)."""
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +36,7 @@ def servers(postgres_cluster, tmp_path_factory):
             proc, _ = start_server(tmp_path_factory.mktemp("unused"), port, timeout=180.0,
                                    extra=("--no-scene", "--workers", workers, "--database", url))
             started.append((proc, f"http://127.0.0.1:{port}"))
+            HEADERS.update(auth_headers(started[0][0]))
         yield url, started
     finally:
         for proc, _ in started:
@@ -42,11 +46,11 @@ def servers(postgres_cluster, tmp_path_factory):
 def post(base: str, session: dict, button: str, step: int | None = None) -> httpx.Response:
     step = session["step"] if step is None else step
     return httpx.post(f"{base}/api/sessions/{session['id']}/instructions",
-                      data={"step": str(step), "button": button}, timeout=30)
+                      data={"step": str(step), "button": button}, headers=HEADERS, timeout=30)
 
 
 def view(base: str, session_id: str) -> dict:
-    r = httpx.get(f"{base}/api/sessions/{session_id}", timeout=30)
+    r = httpx.get(f"{base}/api/sessions/{session_id}", headers=HEADERS, timeout=30)
     assert r.status_code == 200, r.text
     return r.json()
 
@@ -65,7 +69,7 @@ def replayed(url: str, session_id: str):
 
 def new_session(base: str, seed: int) -> dict:
     r = httpx.post(f"{base}/api/sessions", json={"frame": "feedback", "modality": "buttons",
-                                                 "seed": seed}, timeout=30)
+                                                 "seed": seed}, headers=HEADERS, timeout=30)
     assert r.status_code == 201, r.text
     return r.json()
 
@@ -90,7 +94,8 @@ def test_an_answer_undone_and_given_again_through_the_other_server_is_noticed(se
     session = new_session(a, seed=12)
     for _ in range(4):
         session = post(a, session, "correct").json()  # A's learner has seen these 4
-    r = httpx.post(f"{b}/api/sessions/{session['id']}/undo", json={"step": 4}, timeout=30)
+    r = httpx.post(f"{b}/api/sessions/{session['id']}/undo", json={"step": 4}, headers=HEADERS,
+                   timeout=30)
     assert r.status_code == 200, r.text
     again = post(b, r.json(), "wrong").json()  # step 3 again, another answer: 4 steps again
     assert again["step"] == 4
@@ -139,7 +144,7 @@ def test_a_database_restart_gives_503s_in_seconds_then_recovery_and_the_server_s
             assert r.status_code == 503, r.text
             assert took < 5.0, took
             assert "cannot be reached" in r.json()["detail"]
-        r = httpx.get(f"{b}/api/sessions/{session['id']}", timeout=30)
+        r = httpx.get(f"{b}/api/sessions/{session['id']}", headers=HEADERS, timeout=30)
         assert r.status_code == 503 and "try again" in r.json()["detail"]
     finally:
         postgres_cluster.start()
@@ -153,7 +158,8 @@ def test_a_database_restart_gives_503s_in_seconds_then_recovery_and_the_server_s
     session = r.json()
     assert session["step"] == acknowledged[-1] + 1  # nothing acknowledged lost, nothing doubled
     assert_same_session(view(b, session["id"]), session)
-    assert len(httpx.get(f"{b}/api/sessions/{session['id']}/steps", timeout=30).json()) == 4
+    steps = httpx.get(f"{b}/api/sessions/{session['id']}/steps", headers=HEADERS, timeout=30)
+    assert len(steps.json()) == 4
     stop_server(proc_a)  # the last test of the module: read what A said meanwhile
     said = proc_a.stderr.read().decode()
     assert "cannot be reached" in said and "answers are refused (503)" in said
