@@ -243,7 +243,7 @@ def no_null(runs: str = "20", path: str | None = None) -> int:
     from learner.experiments.specs import EXPERIMENTS
     from speech.source import DatabaseSource
 
-    source = DatabaseSource.from_dir(None)
+    source = DatabaseSource.from_dir(None, replay=True)
     curves = {c.label: c.config for c in EXPERIMENTS["active"].curves}
     out: dict[str, dict] = {}
     todo = [(label, False) for label in NO_NULL_CURVES] + [(label, True) for label in SAME_WORD]

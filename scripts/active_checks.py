@@ -82,7 +82,7 @@ def wrong(path: str | None) -> int:
     from learner.experiments.specs import EXPERIMENTS
     from speech.source import DatabaseSource
 
-    source = DatabaseSource.from_dir(None)
+    source = DatabaseSource.from_dir(None, replay=True)
     todo = [t for t in tasks_of(EXPERIMENTS["active"], 20, 0) if "random" not in t.curves[0]]
     todo += tasks_of(EXPERIMENTS["active-reuse"], 20, 0)
     summary: dict[str, dict] = {}
@@ -243,7 +243,7 @@ def compare(case: str, runs: str, path: str | None = None, *names: str) -> int:
 
     variants = _variants()
     selection.STRATEGIES.update({f"check-{k}": v for k, v in variants.items()})
-    source = DatabaseSource.from_dir(None) if case != "buttons" else None
+    source = DatabaseSource.from_dir(None, replay=True) if case != "buttons" else None
     iterations = 100 if case == "six" else 60
     out = {}
     for name in names or variants:

@@ -62,7 +62,7 @@ def history(case: str, r: int, options: dict | None = None):
         beliefs.append(learner.posterior())
 
     goal = curve_run(replace(config, learner=replace(config.learner, **(options or {}))),
-                     DatabaseSource.from_dir(None), 0, r, key=config, each_step=record).goal
+                     DatabaseSource.from_dir(None, replay=True), 0, r, key=config, each_step=record).goal
     q = [float(b[goal]) for b in beliefs]
     top = [float(np.delete(b, goal).max()) for b in beliefs]
     return goal, steps, q, top

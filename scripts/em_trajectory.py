@@ -47,7 +47,7 @@ def main() -> None:
     r, steps = int(sys.argv[1]), int(sys.argv[2])
     config = next(c for c in EXPERIMENTS["fig6"].curves if c.label == "ε-greedy").config
     learners = []  # the session's learner (the same one each step), read after its T steps
-    goal = curve_run(replace(config, iterations=steps), DatabaseSource.from_dir(None), 0, r, key=config,
+    goal = curve_run(replace(config, iterations=steps), DatabaseSource.from_dir(None, replay=True), 0, r, key=config,
                      each_step=lambda learner, _: learners.append(learner)).goal
     learner = learners[-1]
     q = learner.posterior()

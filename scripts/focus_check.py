@@ -25,7 +25,7 @@ def main() -> None:
 
     words, runs = int(sys.argv[1]), int(sys.argv[2])
     frame = sys.argv[3] if len(sys.argv) > 3 else "feedback"
-    source = DatabaseSource.from_dir(None)
+    source = DatabaseSource.from_dir(None, replay=True)
     config = RunConfig(LearnerConfig(frame=frame), iterations=150, words_per_meaning=words)
     worst = 0.0
     with threadpool_limits(1):

@@ -42,7 +42,7 @@ def _source(kind: str, r: int = 0, speech_dir: str | None = None):
     if kind in ("speech", "one-word"):
         from speech.source import DatabaseSource
 
-        source = DatabaseSource.from_dir(speech_dir)
+        source = DatabaseSource.from_dir(speech_dir, replay=True)
         return source if kind == "speech" else OneWord(source, source.words[r % len(source.words)])
     from learner.teacher import SyntheticSource
 

@@ -90,7 +90,7 @@ def run_case(case: str, runs: int, first: int, seed: int, floor: float | None = 
     experiment, label, _ = CASES[case]
     curve = next(c for c in get_experiment(experiment).curves if c.label == label)
     committed = _committed_runs(experiment, label) if seed == 0 and floor is None else {}
-    source, commit = DatabaseSource.from_dir(None), _commit()
+    source, commit = DatabaseSource.from_dir(None, replay=True), _commit()
     if floor is not None:
         import learner.models.gaussian
 

@@ -58,7 +58,7 @@ def main() -> int:
         row = {}
         for setting in settings:
             extractor = SignalExtractor.default(SETTINGS[setting])
-            source = DatabaseSource(SpeechDatabase(path, extractor))
+            source = DatabaseSource(SpeechDatabase(path, extractor), replay=True)
             summary = summarise(simulate_runs(config, source, runs=args.runs, seed=0, jobs=1))
             row[setting] = summary["first_above"]["0.9"]
         results["speakers"][name] = row

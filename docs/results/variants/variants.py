@@ -56,7 +56,7 @@ def closed(case: str, first: int, n: int, tag: str, out: str) -> None:
     from learner.experiments.runner import curve_run
     from speech.source import DatabaseSource
 
-    config, source = _curve(case), DatabaseSource.from_dir(os.environ.get("DB") or None)
+    config, source = _curve(case), DatabaseSource.from_dir(os.environ.get("DB") or None, replay=True)
     with open(out, "a") as f:
         for r in range(first, first + n):
             res = curve_run(config, source, 0, r)
@@ -92,7 +92,7 @@ def replay(case: str, first: int, n: int, out: str) -> None:
     from learner.agent import Learner
     from speech.source import DatabaseSource
 
-    config, source = _curve(case), DatabaseSource.from_dir(None)
+    config, source = _curve(case), DatabaseSource.from_dir(None, replay=True)
     with open(out, "a") as f:
         for r in range(first, first + n):
             goal, steps, beliefs = _history(config, source, r)
@@ -158,7 +158,7 @@ def _table1_at_100(first: int, n: int):
     from learner.agent import Learner
     from speech.source import DatabaseSource
 
-    config, source = _curve("table1-gaussian-6"), DatabaseSource.from_dir(None)
+    config, source = _curve("table1-gaussian-6"), DatabaseSource.from_dir(None, replay=True)
     for r in range(first, first + n):
         goal, steps, beliefs = _history(config, source, r)
         learner = Learner(config.learner)
@@ -242,7 +242,7 @@ def trajectory(case: str, r: int, at: int) -> None:
     sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "scripts"))
     from em_trajectory import score_trajectory
 
-    config, source = _curve(case), DatabaseSource.from_dir(None)
+    config, source = _curve(case), DatabaseSource.from_dir(None, replay=True)
     learners = []
     goal = _history(replace(config, iterations=at), source, r, learners.append)[0]
     tp = learners[-1].posterior_

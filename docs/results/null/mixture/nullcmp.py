@@ -15,7 +15,7 @@ post.NULL_MODEL = model
 curves = {c.label: c.config for c in EXPERIMENTS[exp].curves}
 shipped = curves[label]
 config = replace(shipped, iterations=iters)
-source = DatabaseSource.from_dir(os.environ.get("DB"))
+source = DatabaseSource.from_dir(os.environ.get("DB"), replay=True)
 if mode == "noise":
     from learner.teacher import SyntheticSource
     source = SyntheticSource(separation=0.0)
