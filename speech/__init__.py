@@ -11,7 +11,10 @@ Pipeline (all parameters, with their reasons, in `speech.params`):
     frontend.py   the front-end's settings as one value (FrontEnd; named alternatives)
     database.py   DIR/<word>/<name>.{wav,flac,ogg}, one speaker, via the feature cache (cache.py);
                   unusable takes are skipped and reported
-    source.py     DatabaseSource: the learner's "draw a recording of word w"
+    source.py     DatabaseSource: the learner's "the takes of word w"; simulation_source()
+    synthesis.py  a simulated speaker: perturbed espeak-ng + sox takes (building databases only)
+    simulation_set.py  24 words x 300 distinct takes as signals, built once into the user cache:
+                  what simulations speak by default, so no take comes back within a run
     check.py      cross-validated separability of a database's words, per speaker
     cli.py        `parlance speech features|check`, `parlance bench speech` (bench.py)
 

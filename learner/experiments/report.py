@@ -119,12 +119,10 @@ def plot_reliability(result: ExperimentResult, path: Path) -> None:
     x = np.arange(len(names))
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.2, 6.4), sharex=True,
                                       gridspec_kw={"height_ratios": (2.2, 1)})
-    ideal = np.full(len(names), np.nan)
     curves = result.experiment.curves
     offsets = np.linspace(-0.3, 0.3, len(curves)) if len(curves) > 1 else [0.0]
     for curve, dx in zip(curves, offsets):
         table = calibration.reliability(result.q_top[curve.label], result.right[curve.label])
-        ideal = np.where(np.isnan(ideal), table["mean_q"], ideal)
         shown = table["steps"] > 0
         line, = top.plot(x[shown] + dx, table["right"][shown], "o-", ms=4, lw=1.2, label=curve.label)
         bottom.bar(x + dx, table["steps"], width=0.6 / len(curves), color=line.get_color())
@@ -136,7 +134,8 @@ def plot_reliability(result: ExperimentResult, path: Path) -> None:
     top.set_title(f"Reliability: {result.experiment.title}", fontsize=9)
     top.legend(fontsize=7, loc="upper left", ncol=2 if len(curves) > 5 else 1)
     top.grid(alpha=0.3)
-    bottom.set_yscale("log")
+    if pooled["steps"].any():  # runs no longer than 10 answers have no steps to draw
+        bottom.set_yscale("log")
     bottom.set_ylabel("steps")
     bottom.set_xticks(x, names, rotation=30, fontsize=8)
     bottom.set_xlabel(f"q of the most likely task (after answer {calibration.AFTER})")

@@ -1,6 +1,6 @@
 """Which figures moved: every curve's runs.csv now against the same file at an older commit.
 
-    python docs/results/calibration/compare_runs.py 0e60e30 > docs/results/calibration/moved.md
+    python docs/results/calibration/compare_runs.py 0e60e30 [NAME ...] > docs/results/calibration/moved.md
 
 Run r of a curve has the same start, goal and words at both commits (the runner's seeds), so
 the comparison is paired by run: per curve, the median answers to q(ξ*) > 0.9, the mean q(ξ*)
@@ -57,9 +57,10 @@ def cell(values, digits: str, never: float = np.inf) -> tuple[str, bool]:
 
 def main() -> int:
     commit = sys.argv[1] if len(sys.argv) > 1 else "0e60e30"
+    names = tuple(sys.argv[2:]) or NAMES
     rng = np.random.default_rng(0)
     lines = [f"# Fresh takes against replayed ones: every curve's runs, paired by run", "",
-             f"`python docs/results/calibration/compare_runs.py {commit}`: docs/results/NAME/runs.csv "
+             f"`python docs/results/calibration/compare_runs.py {' '.join((commit,) + tuple(sys.argv[2:]))}`: docs/results/NAME/runs.csv "
              f"at {commit} (replayed takes, the shipped 12 a word) against the working tree (the simulation "
              "set, no take spoken twice in a run). Old → new, and the bootstrap 5-95 % interval of new − old "
              f"over the runs resampled in pairs ({RESAMPLES} resamples); **moved** when it leaves out 0. "
@@ -67,7 +68,7 @@ def main() -> int:
              "| experiment | curve | runs | median to q(ξ*) > 0.9 | mean q(ξ*) at 100 | mean q(ξ*) at the end |",
              "|---|---|---|---|---|---|"]
     moved = []
-    for name in NAMES:
+    for name in names:
         old_text = subprocess.run(["git", "show", f"{commit}:docs/results/{name}/runs.csv"], cwd=ROOT,
                                   capture_output=True, text=True, check=True).stdout
         old, new = read_runs(old_text), read_runs((RESULTS / name / "runs.csv").read_text())
