@@ -44,8 +44,8 @@ def likelihoods() -> dict[str, np.ndarray]:
     word: a perfectly recognised feedback word (Eq. 2 alone; the best case of a reused or learnt
     word model, which in truth is less certain); guidance: a perfectly recognised guidance word
     naming an action, one optimal action per code (Eq. 5); guidance-pairs: two optimal actions."""
-    from learner.agent import LearnerConfig
-    from learner.frames import FEEDBACK, GUIDANCE, known_signal_likelihood
+    from parlance.learner.agent import LearnerConfig
+    from parlance.learner.frames import FEEDBACK, GUIDANCE, known_signal_likelihood
 
     config = LearnerConfig()
     z = FEEDBACK.code_table(config.alpha)                  # rows: code 0 (not optimal), 1 (optimal)
@@ -240,8 +240,8 @@ def no_null(runs: str = "20", path: str | None = None) -> int:
     runner's runs: the same start, goal, words and random stream (keyed by the shipped
     configuration), so the two differ only by the null. Then SAME_WORD's curves with the
     teacher saying the word of "correct" for both meanings (issue 11: never above 0.9)."""
-    from learner.experiments.specs import EXPERIMENTS
-    from speech.source import DatabaseSource
+    from parlance.learner.experiments.specs import EXPERIMENTS
+    from parlance.speech.source import DatabaseSource
 
     source = DatabaseSource.from_dir(None, replay=True)
     curves = {c.label: c.config for c in EXPERIMENTS["active"].curves}
@@ -267,8 +267,8 @@ def _traced_run(shipped, null: bool, same_word: bool, r: int, source) -> dict:
     q(xi*) > 0.9 and the answers after the 10th at which another task was above 0.9."""
     from threadpoolctl import threadpool_limits
 
-    from learner.experiments.runner import curve_run, run_words
-    from learner.simulation import first_above
+    from parlance.learner.experiments.runner import curve_run, run_words
+    from parlance.learner.simulation import first_above
 
     config = replace(shipped, learner=replace(shipped.learner, null=null))
     words = run_words(shipped, source, 0, r)

@@ -22,8 +22,8 @@ import numpy as np
 
 def experiment(name: str, out: str) -> int:
     """The experiment command, also writing every run's q(xi*) per iteration (runs.csv)."""
-    from learner.experiments import report
-    from server.cli import main
+    from parlance.learner.experiments import report
+    from parlance.server.cli.main import main
 
     original = report.write_all
 
@@ -44,8 +44,8 @@ def experiment(name: str, out: str) -> int:
 
 def distances() -> np.ndarray:
     """Shortest number of moves D[target, start] between any two states."""
-    from learner.planning import GAMMA, value_iteration
-    from learner.world import default_world
+    from parlance.learner.planning import GAMMA, value_iteration
+    from parlance.learner.world import default_world
 
     value = value_iteration(default_world())  # gamma^(d - 1) / (1 - gamma) at distance d
     d = np.rint(1 + np.log(np.maximum(value * (1 - GAMMA), 1e-300)) / np.log(GAMMA))
@@ -57,8 +57,8 @@ def bounds() -> int:
     """Per run of the experiments (seed 0): before q(xi*) can pass 0.9 every rival task must have
     been contradicted at least once, at a state where its optimal actions differ from xi*'s. The
     robot must first get there: the farthest rival's nearest such state bounds the answers."""
-    from learner.experiments.runner import shared_rng
-    from learner.planning import optimal_actions
+    from parlance.learner.experiments.runner import shared_rng
+    from parlance.learner.planning import optimal_actions
 
     d, optimal = distances(), optimal_actions()
     starts_goals = [tuple(int(v) for v in shared_rng(0, r).integers(624, size=2)) for r in range(20)]
@@ -78,9 +78,9 @@ def bounds() -> int:
 def wrong(path: str | None) -> int:
     from joblib import Parallel, delayed
 
-    from learner.experiments.runner import tasks_of
-    from learner.experiments.specs import EXPERIMENTS
-    from speech.source import DatabaseSource
+    from parlance.learner.experiments.runner import tasks_of
+    from parlance.learner.experiments.specs import EXPERIMENTS
+    from parlance.speech.source import DatabaseSource
 
     source = DatabaseSource.from_dir(None, replay=True)
     todo = [t for t in tasks_of(EXPERIMENTS["active"], 20, 0) if "random" not in t.curves[0]]
@@ -105,9 +105,9 @@ def wrong(path: str | None) -> int:
 
 def _traced(task, source) -> list[tuple[str, int, list[int]]]:
     """One runner task, with every learner recording (most likely task, its mass) per step."""
-    import learner.simulation as simulation
-    from learner.agent import Learner
-    from learner.experiments.runner import shared_rng, simulate
+    import parlance.learner.simulation as simulation
+    from parlance.learner.agent import Learner
+    from parlance.learner.experiments.runner import shared_rng, simulate
 
     learners = []
 
@@ -145,8 +145,8 @@ CASES = {"buttons": dict(buttons=1.0, use_words=False), "feedback": {}, "guidanc
 def _variants() -> dict:
     """Action-selection variants, each a strategy as in learner.selection (the oracle reads the
     taught goal from ``_TAUGHT``, set per run)."""
-    from learner import active, selection
-    from learner.world import default_world
+    from parlance.learner import active, selection
+    from parlance.learner.world import default_world
 
     nxt = default_world().next_state
 
@@ -235,11 +235,11 @@ _TAUGHT = [0]
 def compare(case: str, runs: str, path: str | None = None, *names: str) -> int:
     """Each variant on runs 0..RUNS-1 of the runner (start, goal and words as in `parlance
     experiment active`), 60 iterations (100 for six words): answers until q(xi*) > 0.9."""
-    from learner import selection
-    from learner.experiments.runner import Task, shared_rng, simulate
-    from learner.experiments.specs import _cfg
-    from learner.simulation import first_above
-    from speech.source import DatabaseSource
+    from parlance.learner import selection
+    from parlance.learner.experiments.runner import Task, shared_rng, simulate
+    from parlance.learner.experiments.specs import _cfg
+    from parlance.learner.simulation import first_above
+    from parlance.speech.source import DatabaseSource
 
     variants = _variants()
     selection.STRATEGIES.update({f"check-{k}": v for k, v in variants.items()})

@@ -39,7 +39,7 @@ CASES = {"table1": "Gaussian, 6 words", "fig7": "full EM, 20% mistakes", "fig6":
 
 
 def _curve(case: str):
-    from learner.experiments.specs import EXPERIMENTS
+    from parlance.learner.experiments.specs import EXPERIMENTS
 
     return next(c for c in EXPERIMENTS[case].curves if c.label == CASES[case]).config
 
@@ -51,8 +51,8 @@ def history(case: str, r: int, options: dict | None = None):
 
     import numpy as np
 
-    from learner.experiments.runner import curve_run
-    from speech.source import DatabaseSource
+    from parlance.learner.experiments.runner import curve_run
+    from parlance.speech.source import DatabaseSource
 
     config = _curve(case)
     steps, beliefs = [], []
@@ -74,7 +74,7 @@ def replay(case: str, goal: int, steps: list, options: dict):
 
     import numpy as np
 
-    from learner.agent import Learner
+    from parlance.learner.agent import Learner
 
     learner = Learner(replace(_curve(case).learner, **options))
     q, top = [], []
@@ -126,7 +126,7 @@ def main() -> None:
     results = Parallel(n_jobs=args.jobs)(delayed(one)(args.mode, c, v, r, histories.get((c, r)))
                                          for c, v, r in jobs)
     print(f"{args.mode}, {args.runs} runs per case")
-    from learner.simulation import first_above
+    from parlance.learner.simulation import first_above
 
     print("| case | variant | q(ξ*) at end | runs < 0.5 at end | dips after 100 | max wrong q after 10 | "
           "median answers to q(ξ*) > 0.9 | CPU s/run |")

@@ -19,9 +19,9 @@ def score_trajectory(X, Z, iterations: int, start: str = "z") -> list[float]:
     iterations, uncapped: learner.em's single-model EM, one score per step."""
     import numpy as np
 
-    from learner.em import e_step, log_evidence, normalise
-    from learner.engines.common import unambiguous
-    from learner.models import GaussianModel
+    from parlance.learner.em import e_step, log_evidence, normalise
+    from parlance.learner.engines.common import unambiguous
+    from parlance.learner.models import GaussianModel
 
     log_z, w, model, scores = np.log(Z), normalise(Z), GaussianModel(), []
     if start == "unambiguous":
@@ -40,9 +40,9 @@ def main() -> None:
 
     import numpy as np
 
-    from learner.experiments.runner import curve_run
-    from learner.experiments.specs import EXPERIMENTS
-    from speech.source import DatabaseSource
+    from parlance.learner.experiments.runner import curve_run
+    from parlance.learner.experiments.specs import EXPERIMENTS
+    from parlance.speech.source import DatabaseSource
 
     r, steps = int(sys.argv[1]), int(sys.argv[2])
     config = next(c for c in EXPERIMENTS["fig6"].curves if c.label == "ε-greedy").config

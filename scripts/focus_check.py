@@ -18,10 +18,10 @@ def main() -> None:
     import numpy as np
     from threadpoolctl import threadpool_limits
 
-    from learner.agent import LearnerConfig
-    from learner.posterior import TaskPosterior
-    from learner.simulation import RunConfig, run
-    from speech.source import DatabaseSource
+    from parlance.learner.agent import LearnerConfig
+    from parlance.learner.posterior import TaskPosterior
+    from parlance.learner.simulation import RunConfig, run
+    from parlance.speech.source import DatabaseSource
 
     words, runs = int(sys.argv[1]), int(sys.argv[2])
     frame = sys.argv[3] if len(sys.argv) > 3 else "feedback"

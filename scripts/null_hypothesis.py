@@ -40,11 +40,11 @@ class OneWord:
 
 def _source(kind: str, r: int = 0, speech_dir: str | None = None):
     if kind in ("speech", "one-word"):
-        from speech.source import DatabaseSource
+        from parlance.speech.source import DatabaseSource
 
         source = DatabaseSource.from_dir(speech_dir, replay=True)
         return source if kind == "speech" else OneWord(source, source.words[r % len(source.words)])
-    from learner.teacher import SyntheticSource
+    from parlance.learner.teacher import SyntheticSource
 
     return SyntheticSource(separation=0.0)
 
@@ -56,8 +56,8 @@ def _teach(kind: str, frame: str, seed: tuple, iterations: int, options: dict, e
     import numpy as np
     from threadpoolctl import threadpool_limits
 
-    from learner.agent import LearnerConfig
-    from learner.simulation import RunConfig, run
+    from parlance.learner.agent import LearnerConfig
+    from parlance.learner.simulation import RunConfig, run
 
     with threadpool_limits(1):
         rng = np.random.default_rng(seed)
@@ -79,7 +79,7 @@ def _run_row(learner, goal):
 def _gain_row(learner, goal):
     import numpy as np
 
-    from learner.posterior import null_penalty
+    from parlance.learner.posterior import null_penalty
 
     tp = learner.posterior_
     penalty = null_penalty("gaussian", tp.n_meanings, tp.signals.shape[1], tp.n_learnt)
@@ -107,7 +107,7 @@ def main() -> None:
     import numpy as np
     from joblib import Parallel, delayed
 
-    from learner.simulation import first_above
+    from parlance.learner.simulation import first_above
 
     dump = {}
     if args.what == "gains":

@@ -70,7 +70,7 @@ def _committed_runs(experiment: str, label: str) -> dict[int, np.ndarray]:
 
 def _commit() -> str:
     try:
-        from learner.experiments.report import source_commit
+        from parlance.learner.experiments.report import source_commit
     except ImportError:  # an older learner (scripts/sample_spread.py run on a checkout of it)
         import subprocess
 
@@ -81,10 +81,10 @@ def _commit() -> str:
 
 def run_case(case: str, runs: int, first: int, seed: int, floor: float | None = None) -> int:
     """Run ``runs`` runs of ``case`` (one process, one BLAS thread) and append them to its csv."""
-    from learner.experiments.runner import Task, limit_threads, simulate
-    from learner.experiments.specs import get_experiment
-    from learner.simulation import first_above
-    from speech.source import DatabaseSource
+    from parlance.learner.experiments.runner import Task, limit_threads, simulate
+    from parlance.learner.experiments.specs import get_experiment
+    from parlance.learner.simulation import first_above
+    from parlance.speech.source import DatabaseSource
 
     limit_threads()
     experiment, label, _ = CASES[case]
@@ -92,7 +92,7 @@ def run_case(case: str, runs: int, first: int, seed: int, floor: float | None = 
     committed = _committed_runs(experiment, label) if seed == 0 and floor is None else {}
     source, commit = DatabaseSource.from_dir(None, replay=True), _commit()
     if floor is not None:
-        import learner.models.gaussian
+        from parlance.learner.models import gaussian
 
         learner.models.gaussian.FLOOR, commit = floor, f"{commit} floor={floor:g}"
     path = OUT / f"{case}.csv"

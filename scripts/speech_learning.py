@@ -27,11 +27,11 @@ from make_dev_set import default_out  # noqa: E402
 
 
 def main() -> int:
-    from learner.simulation import RunConfig, simulate_runs, summarise
-    from speech.database import SpeechDatabase, shipped_database_dir
-    from speech.features import SignalExtractor
-    from speech.frontend import SETTINGS
-    from speech.source import DatabaseSource
+    from parlance.learner.simulation import RunConfig, simulate_runs, summarise
+    from parlance.speech.database import SpeechDatabase, shipped_database_dir
+    from parlance.speech.features import SignalExtractor
+    from parlance.speech.frontend import SETTINGS
+    from parlance.speech.source import DatabaseSource
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frame", choices=("feedback", "guidance"), default="guidance")
@@ -46,7 +46,7 @@ def main() -> int:
     speakers["espeak"] = shipped_database_dir()
     if args.speakers:
         speakers = {name: speakers[name] for name in args.speakers.split(",")}
-    from learner.agent import LearnerConfig
+    from parlance.learner.agent import LearnerConfig
 
     config = RunConfig(LearnerConfig(frame=args.frame), iterations=args.iterations,
                        words_per_meaning=args.words_per_meaning)

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from learner import calibration
-from learner.agent import LearnerConfig
-from learner.experiments.runner import ExperimentResult
-from learner.experiments.specs import CLASSIFIER_LABELS
-from learner.simulation import first_above
+from parlance.learner import calibration
+from parlance.learner.agent import LearnerConfig
+from parlance.learner.experiments.runner import ExperimentResult
+from parlance.learner.experiments.specs import CLASSIFIER_LABELS
+from parlance.learner.simulation import first_above
 
 CURVE_COLUMNS = ("curve", "iteration", "mean", "sem", "n_runs")
 TABLE_COLUMNS = ("classifier", "words_per_meaning", "mean", "std")
