@@ -24,9 +24,9 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT))
 
-from learner import calibration  # noqa: E402
-from learner.experiments.specs import Curve, Experiment, _cfg  # noqa: E402
-from learner.simulation import first_above  # noqa: E402
+from parlance.learner import calibration  # noqa: E402
+from parlance.learner.experiments.specs import Curve, Experiment, _cfg  # noqa: E402
+from parlance.learner.simulation import first_above  # noqa: E402
 
 HERE = pathlib.Path(__file__).resolve().parent
 RESAMPLES = 2000
@@ -80,9 +80,9 @@ def main() -> int:
     parser.add_argument("--out", type=pathlib.Path, default=HERE / "baseline")
     args = parser.parse_args()
 
-    from learner.experiments.report import source_commit, write_all
-    from learner.experiments.runner import limit_threads, run_experiment
-    from speech.source import simulation_source
+    from parlance.learner.experiments.report import source_commit, write_all
+    from parlance.learner.experiments.runner import limit_threads, run_experiment
+    from parlance.speech.source import simulation_source
 
     limit_threads()
     source = simulation_source()
