@@ -175,3 +175,21 @@ def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal)
     assert focused.by_frame["guidance"].focus < 1.0  # the guidance frame is far below: focused down
     np.testing.assert_allclose(focused.posterior(), plain.posterior(), atol=1e-7)
     assert focused.frame_probabilities()["feedback"] == pytest.approx(plain.frame_probabilities()["feedback"], abs=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 24: a teacher who changes frame is no hypothesis (each is one "
+                   "frame throughout), so after the switch the frame that explains the later words must "
+                   "mislabel the earlier ones, and some wrong task does that best: on the shipped database "
+                   "every one of 20 runs held a wrong task >= 0.9 at some step after the switch and 3 ended "
+                   "so (docs/results/frame/switch.csv)")
+def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong():
+    """Run 1 of `parlance simulate --frame auto --teacher-frame feedback:40,guidance --runs 20
+    --iterations 150 --seed 0` (goal 422): it ends on task 138 with q = 1.0. (With separated
+    synthetic words, seed 0, the robot stays right: the speech database's words are closer.)"""
+    from parlance.speech.source import DatabaseSource
+
+    config = RunConfig(LearnerConfig(frame="auto"), iterations=150, teacher_frame="feedback:40,guidance")
+    result = run(config, DatabaseSource.from_dir(None), np.random.default_rng(np.random.SeedSequence(0).spawn(2)[1]))
+    assert result.goal == 422  # the run of docs/results/frame/switch.csv
+    assert not result.confidently_wrong
