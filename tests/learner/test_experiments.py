@@ -24,7 +24,7 @@ def _parse(argv):
 
 
 def test_every_result_of_section_III_B_is_an_experiment():
-    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse")
+    assert NAMES == ("table1", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "active", "active-reuse", "frame")
     assert len(EXPERIMENTS["table1"].curves) == 9 and len(EXPERIMENTS["fig7"].curves) == 10
     assert EXPERIMENTS["fig4"].iterations >= 200 and EXPERIMENTS["fig8"].iterations == 250
     with pytest.raises(ValueError, match="unknown experiment"):
