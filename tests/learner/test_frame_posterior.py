@@ -193,3 +193,22 @@ def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong():
     result = run(config, DatabaseSource.from_dir(None), np.random.default_rng(np.random.SeedSequence(0).spawn(2)[1]))
     assert result.goal == 422  # the run of docs/results/frame/switch.csv
     assert not result.confidently_wrong
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 24: with the shipped database (12 takes a word, replayed) a "
+                   "feedback teacher's frame is found by answer 27.5 (median) and then lost: q(feedback) "
+                   "falls below 0.5 after answer 30 in 39 of 40 runs and ends so in 21 (docs/results/frame/). "
+                   "Suspected: guidance's four means split a word's takes where two actions are optimal, "
+                   "at no cost in z, and the tighter covariance gains with n while BIC grows with log n")
+def test_a_feedback_teacher_s_frame_once_found_is_kept():
+    """Run 0 of `parlance experiment frame` (feedback, frame inferred): q(feedback) is 1.0 at
+    answer 60 and 1.6e-40 at 100, and q(ξ*) falls from 1.0 at 40 to 1.6e-40."""
+    from parlance.learner.experiments.runner import curve_run
+    from parlance.learner.experiments.specs import EXPERIMENTS
+    from parlance.speech.source import DatabaseSource
+
+    curve = next(c for c in EXPERIMENTS["frame"].curves if c.label == "feedback, frame inferred: q(ξ*)")
+    result = curve_run(curve.config, DatabaseSource.from_dir(None), 0, 0)
+    assert result.q_frame[59] > 0.99  # found
+    assert result.q_frame[-1] > 0.5   # and kept
