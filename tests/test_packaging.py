@@ -58,8 +58,8 @@ def test_the_code_imports_only_the_installed_name():
     import re
 
     offenders = []
-    # docs/results/variants and null/mixture run on clones of older commits (their READMEs say which)
-    pinned = ("docs/results/variants/", "docs/results/null/mixture/")
+    # docs/results/variants, null/mixture and reliability run on clones of older commits (their READMEs say which)
+    pinned = ("docs/results/variants/", "docs/results/null/mixture/", "docs/results/reliability/")
     for top in (*TOPS, "tests", "scripts", "docs"):
         for path in (ROOT / top).rglob("*.py"):
             if path.relative_to(ROOT).as_posix().startswith(pinned):

@@ -39,10 +39,10 @@ def register(sub) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    import time
 
     from parlance.learner.experiments.report import (
-        calibration_markdown, calibration_rows, curve_rows, format_iterations, table_rows, write_all)
+        curve_rows, format_iterations, table_rows, write_all)
+    from parlance.learner.experiments.calibration_report import calibration_markdown, calibration_rows
     from parlance.learner.experiments.runner import limit_threads, run_experiment
     from parlance.learner.experiments.specs import EXPERIMENTS, NAMES
 

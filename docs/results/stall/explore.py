@@ -5,13 +5,13 @@
 """
 import sys, time
 import numpy as np
-from learner.agent import LearnerConfig
-from learner.simulation import RunConfig, run
-from learner.teacher import SyntheticSource
+from parlance.learner.agent import LearnerConfig
+from parlance.learner.simulation import RunConfig, run
+from parlance.learner.teacher import SyntheticSource
 sel = sys.argv[1]; n0, n = int(sys.argv[2]), int(sys.argv[3]); dist = sys.argv[4]; src_name = sys.argv[5]
 guard = sel.endswith("+g"); sel = sel.removesuffix("+g")
 if src_name == "db":
-    from speech.source import DatabaseSource
+    from parlance.speech.source import DatabaseSource
     src = DatabaseSource.from_dir(None)
 else:
     src = SyntheticSource(seed=0)
