@@ -168,7 +168,8 @@ def bootstrap_median(hits: np.ndarray, rng: np.random.Generator, draws: int = 20
     """The 5-95 % bootstrap interval of the median of ``hits`` (inf: never got there)."""
     samples = rng.choice(hits, size=(draws, len(hits)))
     medians = np.median(samples, axis=1)
-    return float(np.quantile(medians, 0.05)), float(np.quantile(medians, 0.95))
+    # no interpolation: between two medians that never got there (inf) it would give nan
+    return float(np.quantile(medians, 0.05, method="lower")), float(np.quantile(medians, 0.95, method="higher"))
 
 
 def _plot_distance(plt, result: ExperimentResult):
@@ -285,13 +286,15 @@ def measure_lines(result: ExperimentResult, by: int = 60, after: int = 10) -> li
         q = result.q[curve.label]
         if curve.measure == "frame":
             hits = first_above(q, 0.99)
+            reached = np.sort(hits)[len(hits) // 2:len(hits) // 2 + 1]  # inf when most never got there
+            median = float(np.median(hits)) if np.isfinite(reached).all() else math.inf
             lines.append(f"- {curve.label}: answers until > 0.99, median "
-                         f"{format_iterations(float(np.median(hits)), q.shape[1])}; > 0.99 by answer "
+                         f"{format_iterations(median, q.shape[1])}; > 0.99 by answer "
                          f"{by} in {int((hits <= by).sum())}/{len(q)} runs")
         elif curve.measure == "wrong":
             tail = q[:, after:] >= 0.9
             lines.append(f"- {curve.label}: after answer {after}, a wrong task held q >= 0.9 at "
-                         f"{int(tail.sum())} of {tail.size} steps ({tail.mean():.2%}), in "
+                         f"{int(tail.sum())} of {tail.size} steps ({tail.mean() if tail.size else 0.0:.2%}), in "
                          f"{int(tail.any(axis=1).sum())}/{len(q)} runs")
     return ["", "Other measures of the same runs:", "", *lines] if lines else []
 
