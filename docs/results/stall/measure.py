@@ -41,7 +41,19 @@ def tiers() -> dict[str, list[tuple[str, object]]]:
            "far": [(distance_label(s, d), distance[distance_label(s, d)]) for d in (3, 4) for s, _ in (OLD, NEW)]}
     for name, options in DISTANCE_SELECTIONS[2:]:
         out[name] = [(distance_label(name, d), distance[distance_label(name, d)]) for d in (0, 1, 2, None)]
+    # The issue's targets at scale (300 runs): the new default only, every case and near goal.
+    out["scale"] = (pick([(NEW[0], None), (NEW[0], 0), (NEW[0], 1), (NEW[0], 2)])
+                    + [(f"{case}, {NEW[0]}", _cfg(150, **{**o, **NEW[1]})) for case, o in cases.items()])
     return out
+
+
+REUSE_FIRST = "reuse, first task, ε-greedy"
+
+
+def reuse_curves() -> list[tuple[str, object]]:
+    """Tier ``reuse``: one first task (ε-greedy with the guard, 100 answers), then the same
+    teacher's new task taught with the reused word model, by each selection (150 answers)."""
+    return [(f"reuse, second task, {s}", _cfg(150, **options)) for s, options in (OLD, NEW)]
 
 
 def longest_stall(q_top: np.ndarray) -> int:
@@ -68,6 +80,25 @@ def one(label, config, source, r):
             longest_stall(result.q_top), " ".join(f"{v:.3g}" for v in result.q_true))
 
 
+def one_reuse(source, r):
+    """Run r of tier ``reuse``, as ``parlance experiment active-reuse`` runs its curves."""
+    from threadpoolctl import threadpool_limits
+
+    from parlance.learner.experiments.runner import Task, simulate_traces
+
+    curves = reuse_curves()
+    task = Task((REUSE_FIRST,) + tuple(label for label, _ in curves),
+                (_cfg(100, **NEW[1]),) + tuple(config for _, config in curves), r, SEED)
+    with threadpool_limits(1):
+        _, traces, _ = simulate_traces(task, source)
+    rows = []
+    for label, trace in traces.items():
+        above = np.flatnonzero(trace.q_true > 0.9)
+        rows.append((label, r, "", "", int(above[0]) + 1 if above.size else "",
+                     longest_stall(trace.q_top), " ".join(f"{v:.3g}" for v in trace.q_true)))
+    return rows
+
+
 def main(path: str, runs: int, names: list[str]) -> None:
     from joblib import Parallel, delayed
 
@@ -75,7 +106,7 @@ def main(path: str, runs: int, names: list[str]) -> None:
 
     limit_threads()
     source = simulation_source(SPEECH, progress=False)
-    curves = [c for name in names for c in tiers()[name]]
+    curves = [c for name in names if name != "reuse" for c in tiers()[name]]
     done = set()
     try:
         with open(path) as f:
@@ -83,12 +114,16 @@ def main(path: str, runs: int, names: list[str]) -> None:
     except FileNotFoundError:
         with open(path, "w", newline="") as f:
             csv.writer(f).writerow(["curve", "run", "start", "goal", "first_0.9", "longest_stall", "q_goal"])
-    todo = [(label, config, r) for r in range(runs) for label, config in curves if (label, r) not in done]
+    todo = []
+    for r in range(runs):  # run by run over every curve: a stopped measure stays paired
+        todo += [delayed(one)(label, config, source, r) for label, config in curves if (label, r) not in done]
+        if "reuse" in names and (REUSE_FIRST, r) not in done:  # both second tasks reuse one first task's model
+            todo.append(delayed(one_reuse)(source, r))
     with open(path, "a", newline="") as f:
         out = csv.writer(f)
-        for row in Parallel(n_jobs=2, return_as="generator")(
-                delayed(one)(label, config, source, r) for label, config, r in todo):
-            out.writerow(row)
+        for rows in Parallel(n_jobs=2, return_as="generator")(todo):
+            for row in rows if isinstance(rows, list) else [rows]:
+                out.writerow(row)
             f.flush()
 
 
