@@ -35,19 +35,23 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
                             env={**os.environ, **(env or {}), "PARLANCE_TOKEN": token})
     proc.token = token
     url = f"http://127.0.0.1:{port}/api/config"
-    while True:
-        if proc.poll() is not None:
-            raise RuntimeError(f"the server exited with code {proc.returncode}: "
-                               f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
-        try:
-            if httpx.get(url, timeout=1.0).status_code == 200:
-                return proc, time.perf_counter() - t0
-        except httpx.TransportError:
-            pass
-        if time.perf_counter() - t0 > timeout:
-            proc.kill()
-            raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
-        time.sleep(0.05)
+    try:
+        while True:
+            if proc.poll() is not None:
+                raise RuntimeError(f"the server exited with code {proc.returncode}: "
+                                   f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
+            try:
+                if httpx.get(url, timeout=1.0).status_code == 200:
+                    return proc, time.perf_counter() - t0
+            except httpx.TransportError:
+                pass
+            if time.perf_counter() - t0 > timeout:
+                raise RuntimeError(f"the server did not answer {url} within {timeout:.0f} s")
+            time.sleep(0.05)
+    except BaseException:  # timed out, or the caller was interrupted: no server left behind
+        proc.kill()
+        proc.wait()
+        raise
 
 
 def auth_headers(proc: subprocess.Popen) -> dict[str, str]:

@@ -186,3 +186,58 @@ def test_bench_load_auth_compare_loads_a_server_with_and_one_without_sign_in(tmp
     assert figures["p95_on_over_off"]["per_pair"][0] > 0
     assert figures["sign_in"]["count"] == 10 and figures["sign_in"]["p50_ms"] > 0
     assert "p95 on / off" in capsys.readouterr().out
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (Linux /proc: no third-party process library)."""
+    import pathlib
+
+    found, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        for task in pathlib.Path(f"/proc/{p}/task").glob("*"):
+            try:
+                kids = {int(k) for k in (task / "children").read_text().split()}
+            except OSError:
+                continue
+            todo += kids - found
+            found |= kids
+    return found
+
+
+def _alive(pid: int) -> bool:
+    import pathlib
+
+    try:  # a zombie has exited; it only waits to be reaped
+        return "\nState:\tZ" not in pathlib.Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.slow
+def test_a_terminated_bench_stops_the_servers_it_started(tmp_path):
+    """SIGTERM (a CI timeout, `kill`) used to leave a bench's child servers running: the
+    default action skipped the `finally` that stops them."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    bench = subprocess.Popen([sys.executable, "-m", "parlance.server.cli", "bench", "load",
+                              "--teachers", "2", "--seconds", "120", "--repeat", "1"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 120
+        while not (below := _descendants(bench.pid)) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert below, "the bench started no server"
+        time.sleep(3)  # into the server's start-up (or its load run)
+        below = _descendants(bench.pid)
+        bench.send_signal(signal.SIGTERM)
+        assert bench.wait(timeout=60) == 128 + signal.SIGTERM
+        deadline = time.monotonic() + 20
+        while (left := {p for p in below if _alive(p)}) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not left, f"processes the bench started are still running: {sorted(left)}"
+    finally:
+        bench.kill()
