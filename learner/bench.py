@@ -57,7 +57,8 @@ def _timed(f) -> float:
     return (time.perf_counter() - t) * 1e3
 
 
-def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
+def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[str] | None = None,
+                  reference: bool = True) -> list[dict]:
     from threadpoolctl import threadpool_limits
 
     sizes = sorted(sizes)
@@ -67,6 +68,8 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
     rows = []
     with threadpool_limits(1):
         for name, options in VARIANTS.items():
+            if variants is not None and name not in variants:
+                continue
             fast = TaskPosterior(optimal, FEEDBACK, **options)
             done = 0
             for m in sizes:
@@ -78,39 +81,47 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                 for _ in range(timed[m]):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
                     done += 1
-                # The reference gets the same history and the state a step needs (the prequential
-                # running sums; with a warm start, EM's weights), then does the same update by refitting
-                # every hypothesis from scratch. Only its time is used here: the tests check
-                # that both give the same q.
-                ref = ReferencePosterior(optimal, FEEDBACK, **options)
-                ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
-                if ref._warm:
-                    ref.weights = [fast.em_weights()[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
-                                   for k in range(len(optimal))]
-                if options["score"] == "prequential":
-                    ref._scored = done - 1
-                def update():  # warm-started EM already runs inside add_step
-                    ref.add_step(*steps[done - 1])
-                    if not ref._warm:
-                        ref.log_likelihood()
-
-                ref_ms = _timed(update)
+                ref_ms = _reference_ms(optimal, options, steps, done, fast) if reference else None
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                        "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
-                       "steps_timed": len(times), "reference_ms": round(ref_ms, 1),
-                       "ratio": round(ref_ms / fast_ms, 1), "classes": int(fast.n_classes)}
+                       "steps_timed": len(times), "classes": int(fast.n_classes)}
+                if ref_ms is not None:
+                    row.update(reference_ms=round(ref_ms, 1), ratio=round(ref_ms / fast_ms, 1))
                 rows.append(row)
                 if out is not None:
+                    against = ("" if ref_ms is None else
+                               f"  reference {ref_ms:9.1f} ms  x{row['ratio']:7.1f}")
                     print(f"{name:22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
-                          f"{row['max_ms']:7.2f} over {len(times)} steps)  reference {ref_ms:9.1f} ms  "
-                          f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
+                          f"{row['max_ms']:7.2f} over {len(times)} steps){against}  "
+                          f"({row['classes']} classes)", file=out, flush=True)
                 if name == "gaussian-em":
                     for selection in SELECTIONS:
                         rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
-        rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
-                                                          if r["variant"] == "gaussian-em"}, out)
+        if variants is None or "gaussian-em" in variants:
+            rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
+                                                              if r["variant"] == "gaussian-em"}, out)
     return rows
+
+
+def _reference_ms(optimal, options: dict, steps, done: int, fast: TaskPosterior) -> float:
+    """The plain reference's time for the same update: it gets the same history and the state a
+    step needs (the prequential running sums; with a warm start, EM's weights), then refits every
+    hypothesis from scratch. Only its time is used here: the tests check that both give the same q."""
+    ref = ReferencePosterior(optimal, FEEDBACK, **options)
+    ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
+    if ref._warm:
+        ref.weights = [fast.em_weights()[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
+                       for k in range(len(optimal))]
+    if options["score"] == "prequential":
+        ref._scored = done - 1
+
+    def update():  # warm-started EM already runs inside add_step
+        ref.add_step(*steps[done - 1])
+        if not ref._warm:
+            ref.log_likelihood()
+
+    return _timed(update)
 
 
 def _auto_rows(steps, sizes, timed, optimal, known_ms: dict[int, float], out) -> list[dict]:

@@ -48,6 +48,11 @@ def register(sub, bench) -> None:
     b.add_argument("--json", default=None, metavar="FILE")
     b.add_argument("--sizes", default="50,100,200,400,1000", help="history lengths m")
     b.add_argument("--repeats", type=int, default=5)
+    b.add_argument("--variants", default=None, metavar="NAMES",
+                   help="only these updates, comma-separated (default: all; the selection rows follow "
+                        "gaussian-em, the frame-inferred row needs it)")
+    b.add_argument("--no-reference", action="store_true",
+                   help="skip the plain reference's refit (minutes a row at large m): no ratio column")
     b.set_defaults(func=_bench)
 
     try:
@@ -142,8 +147,17 @@ def _simulate(args) -> int:
 def _bench(args) -> int:
     from parlance.learner.bench import bench_learner
 
+    from parlance.learner.bench import VARIANTS
+
     sizes = [int(s) for s in args.sizes.split(",")]
-    rows = bench_learner(sizes, repeats=args.repeats, out=sys.stdout)
+    variants = None if args.variants is None else args.variants.split(",")
+    unknown = sorted(set(variants or ()) - set(VARIANTS))
+    if unknown:
+        print(f"parlance bench learner: no variant {', '.join(unknown)}; the variants are "
+              f"{', '.join(VARIANTS)}", file=sys.stderr)
+        return 2
+    rows = bench_learner(sizes, repeats=args.repeats, out=sys.stdout, variants=variants,
+                         reference=not args.no_reference)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"rows": rows}, f, indent=1)

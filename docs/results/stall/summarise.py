@@ -57,40 +57,57 @@ def interval(hits, rng, draws=2000):
     return np.quantile(medians, 0.05), np.quantile(medians, 0.95)
 
 
+def rate_interval(k: int, n: int, rng, draws=2000) -> tuple[float, float]:
+    """5-95 % bootstrap of a share k/n; with k = 0 the upper end is the rule of three's 3/n."""
+    if k == 0:
+        return 0.0, 3.0 / n
+    shares = rng.binomial(n, k / n, size=draws) / n
+    return float(np.quantile(shares, 0.05)), float(np.quantile(shares, 0.95))
+
+
+NO_GUARD = ", no stall guard"
+
+
 def main(path):
     rows = load(path)
-    most = max(len(v) for v in rows.values())
-    rows = {k: v for k, v in rows.items() if len(v) >= most // 2}   # curves measured to the end
-    common = set.intersection(*(set(v) for v in rows.values()))
     rng = np.random.default_rng(0)
-    print(f"{len(common)} paired runs (run indices every curve has)")
-    print(f"| curve | runs | never > 0.9 in 150 | stalls (>= {STALL}) | median to 0.9 (5-95 %) |")
+    print(f"Every curve, all its runs ({path})")
+    print(f"| curve | runs | never > 0.9 in 150 (5-95 %) | stalls (>= {STALL}) | median to 0.9 (5-95 %) |")
     print("|---|---|---|---|---|")
     for curve, runs in rows.items():
-        hits = np.array([runs[r][0] for r in sorted(common)])
-        stalls = sum(runs[r][1] >= STALL for r in common)
+        hits = np.array([runs[r][0] for r in sorted(runs)])
+        never = int(np.isinf(hits).sum())
+        stalls = sum(runs[r][1] >= STALL for r in runs)
         lo, hi = interval(hits, rng)
-        print(f"| {curve} | {len(hits)} | {int(np.isinf(hits).sum())} | {stalls} | "
+        nlo, nhi = rate_interval(never, len(hits), rng)
+        print(f"| {curve} | {len(hits)} | {never} ({100 * nlo:.2g}-{100 * nhi:.2g} %) | {stalls} | "
               f"{np.median(hits):g} ({lo:g}-{hi:g}) |")
-    runs = sorted(common)
-    hits = {curve: np.array([rows[curve][r][0] for r in runs]) for curve in rows}
-    draws = rng.integers(len(runs), size=(2000, len(runs)))   # the same runs for every curve: paired
-    boot = lambda f: np.quantile([f(d) for d in draws], [0.05, 0.95])
-    print()
-    print("Paired comparisons (the same resampled runs for both sides; 5-95 % bootstrap):")
-    old, new = "ε-greedy, no stall guard, random goal", "ε-greedy, random goal"
-    if old in hits and new in hits:
-        diff = lambda d: np.median(hits[new][d]) - np.median(hits[old][d])
-        lo, hi = boot(diff)
-        print(f"- random goal, median answers with the guard less without: {diff(np.arange(len(runs))):g} "
-              f"({lo:g} to {hi:g})")
+    guarded = [c for c in rows if NO_GUARD not in c and not c.startswith("reuse, first")]
+    print(f"\nWith the guard (every curve but the no-guard ones and reuse's first task): "
+          f"{sum(len(rows[c]) for c in guarded)} runs, "
+          f"{sum(rows[c][r][1] >= STALL for c in guarded for r in rows[c])} stalls, "
+          f"{sum(np.isinf(rows[c][r][0]) for c in guarded for r in rows[c])} never past 0.9 within 150.")
+
+    print("\nPaired comparisons (the runs both sides have; the same resampled runs for both; 5-95 % bootstrap):")
+
+    def paired(a, b, what, f, fmt):
+        common = sorted(set(rows[a]) & set(rows[b]))
+        ha, hb = (np.array([rows[c][r][0] for r in common]) for c in (a, b))
+        draws = rng.integers(len(common), size=(2000, len(common)))
+        lo, hi = np.quantile([f(ha[d], hb[d]) for d in draws], [0.05, 0.95])
+        print(f"- {what} ({len(common)} runs): {fmt(f(ha, hb))} ({fmt(lo)} to {fmt(hi)})")
+
+    for old in [c for c in rows if NO_GUARD in c]:
+        new = old.replace(NO_GUARD, "")
+        if new in rows:
+            paired(new, old, f"{new}: median answers with the guard less without",
+                   lambda a, b: np.median(a) - np.median(b), lambda v: f"{v:g}")
+    base = "ε-greedy, random goal"
     for d in (0, 1, 2):
         near = f"ε-greedy, goal {d} moves away"
-        if near in hits and new in hits:
-            ratio = lambda i: np.median(hits[near][i]) / np.median(hits[new][i])
-            lo, hi = boot(ratio)
-            print(f"- goal {d} moves away against a random goal, with the guard, ratio of medians: "
-                  f"{ratio(np.arange(len(runs))):.3f} ({lo:.3f} to {hi:.3f})")
+        if near in rows and base in rows:
+            paired(near, base, f"goal {d} moves away against a random goal, with the guard, ratio of medians",
+                   lambda a, b: np.median(a) / np.median(b), lambda v: f"{v:.3f}")
 
 
 if __name__ == "__main__":
