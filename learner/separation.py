@@ -42,6 +42,7 @@ UNKNOWN = 0.5        # while "I can't tell yet" holds this much, a flat belief i
 NULL_FLOOR = 1e-3   # below this mass "they mean nothing" is left out of the separation
 NULL_PATIENCE = 40  # answers after which a flat belief under the null is a stall too
 TORN = 0.1           # torn between the goals holding at least this share of the top goal's mass
+TORN_SHOWN = 3       # the torn goals named (the page says "and n more" for the rest)
 
 
 def separation(posterior: np.ndarray, task_posterior, weights: np.ndarray | None = None) -> np.ndarray:
@@ -113,7 +114,7 @@ def stalled(trace, unknown: float = 0.0, window: int = STALL_WINDOW, move: float
     return bool(last.max() <= CONFIDENT and last.max() - last.min() < move)
 
 
-def torn_between(learner, most: int = 3) -> np.ndarray | None:
+def torn_between(learner, most: int = TORN_SHOWN) -> np.ndarray | None:
     """The goals (most likely first, at most ``most``) the robot cannot tell apart, once its
     answers stop moving the belief (:func:`stalled`); None while they move or once it is
     confident. The goals are those holding at least TORN of the top goal's mass; more of them
@@ -127,6 +128,13 @@ def torn_count(learner) -> int:
     """How many goals the robot is torn between (0 when it is not torn, :func:`torn_between`)."""
     goals = _torn(learner)
     return 0 if goals is None else len(goals)
+
+
+def torn(learner, most: int = TORN_SHOWN) -> tuple[list[int], int]:
+    """(:func:`torn_between` as a list, empty when not torn; :func:`torn_count`) in one pass,
+    for a caller that needs both after every answer (the server's view of a session)."""
+    goals = _torn(learner)
+    return ([], 0) if goals is None else ([int(g) for g in goals[:most]], len(goals))
 
 
 def _torn(learner) -> np.ndarray | None:

@@ -21,6 +21,16 @@ from parlance.server.teaching.views import action_selection_of
 from parlance.sessions import SessionRecord, SessionStore
 
 
+def reading(learner) -> dict:
+    """What the robot says of its belief beyond q: the goals it cannot tell apart once its
+    answers stop moving it (issue 21: the first few named, how many in all), and how it thinks
+    the teacher teaches (issue 24). Computed where the learner is, with the answer or belief
+    it goes with, so a view costs no call of its own."""
+    torn, count = separation.torn(learner)
+    return {"torn": torn, "torn_count": count,
+            "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
+
+
 class LocalHost:
     """Learners and speech in this process. ``factory(frame, modality, reused, action_selection)``
     builds a session's empty learner; ``reused_model(dict)`` a frozen instruction model."""
@@ -45,36 +55,30 @@ class LocalHost:
                                selection)
         return int(learner.choose_action(start, rng))
 
-    def belief(self, record: SessionRecord) -> tuple[np.ndarray, float]:
-        """(the (624,) mass of each task, the mass on no task) after the stored steps."""
+    def belief(self, record: SessionRecord) -> tuple[np.ndarray, float, dict]:
+        """(the (624,) mass of each task, the mass on no task, its `reading`) after the stored
+        steps: all a view of the session needs, in one call (one round trip to a worker)."""
         learner = self.learners.get(record)
-        return np.asarray(learner.posterior()), float(learner.unknown_probability())
-
-    def reading(self, record: SessionRecord) -> dict:
-        """What the robot says of its belief beyond q: the goals it cannot tell apart once its
-        answers stop moving it (issue 21), and how it thinks the teacher teaches (issue 24)."""
-        learner = self.learners.get(record)
-        torn = separation.torn_between(learner)
-        return {"torn": [] if torn is None else [int(g) for g in torn],
-                "torn_count": separation.torn_count(learner) if torn is not None else 0,
-                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
+        return np.asarray(learner.posterior()), float(learner.unknown_probability()), \
+            reading(learner)
 
     def answer(self, record: SessionRecord, signal, button, rng: np.random.Generator,
-               answered_at: float) -> tuple[np.ndarray, float, int]:
+               answered_at: float) -> tuple[np.ndarray, float, int, dict]:
         """Observe the answer to the pending step and choose the next action from where it
-        led: (belief, unknown, next action). The caller stores the step with the time
-        ``answered_at``, or calls `forget`."""
+        led: (belief, unknown, next action, `reading`). The caller stores the step with the
+        time ``answered_at``, or calls `forget`."""
         learner = self.learners.get(record)
         p = record.pending
         try:
             learner.observe(p.previous_state, p.action, p.state, signal=signal, button=button)
             q = np.asarray(learner.posterior())
             action = int(learner.choose_action(p.state, rng))
+            said = reading(learner)
         except BaseException:
             self.learners.forget(record.id)  # the learner may be ahead of the store
             raise
         self.learners.touch(record.id, learner, answered_at)
-        return q, float(learner.unknown_probability()), action
+        return q, float(learner.unknown_probability()), action, said
 
     def show(self, record: SessionRecord, rng: np.random.Generator) -> tuple[int, int]:
         """(the most likely goal, the action chosen from it)."""

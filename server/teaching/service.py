@@ -29,7 +29,7 @@ from parlance.server.teaching import schemas
 from parlance.server.teaching.errors import BadRequest
 from parlance.server.teaching.factory import make_learner, reused_from_dict
 from parlance.server.teaching.imports import MODALITIES, check_archive, replay_archive
-from parlance.server.teaching.host import LocalHost
+from parlance.server.teaching.host import LocalHost, reading
 from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, SessionLocks
 from parlance.server.settings import DEFAULT_ACTION_SELECTION
 from parlance.server.teaching.views import Views, action_selection_of, inputs
@@ -194,7 +194,7 @@ class TeachingService:
             p = record.pending
             rng = np.random.default_rng([record.seed, step + 1])
             answered_at = time.time()
-            q, unknown, action = self.host.answer(record, signal, button, rng, answered_at)
+            q, unknown, action, said = self.host.answer(record, signal, button, rng, answered_at)
             try:
                 pending = Pending(p.state, action, int(self.world.next_state[p.state, action]))
                 new = NewStep(
@@ -214,7 +214,7 @@ class TeachingService:
                 self.host.forget(session_id)  # the learner is ahead of the store
                 raise
             clock = time.perf_counter()
-            view = self._view(record, q, unknown)
+            view = self._view(record, (q, unknown, said))
         self._show(record, pending, int(np.argmax(q)))
         parts["view"] = time.perf_counter() - clock
         if timings is not None:
@@ -228,8 +228,8 @@ class TeachingService:
         with self.locks(session_id):
             record = self.store.undo(session_id, step)
             self.host.forget(session_id)
-            q, unknown = self.host.belief(record)
-            view = self._view(record, q, unknown)
+            q, unknown, said = self.host.belief(record)
+            view = self._view(record, (q, unknown, said))
         self._show(record, record.pending, int(np.argmax(q)) if record.step else None)
         return view
 
@@ -297,7 +297,8 @@ class TeachingService:
         steps = replay_archive(archive, record, learner)
         stored = self.store.insert_imported(record=record, steps=steps, model=archive.model)
         self._show(stored, stored.pending, learner.best_goal() if stored.step else None)
-        return self._view(stored, learner.posterior(), learner.unknown_probability())
+        return self._view(stored, (learner.posterior(), learner.unknown_probability(),
+                                   reading(learner)))
 
     # --- learners -------------------------------------------------------------------------
 
@@ -325,12 +326,13 @@ class TeachingService:
                                          goal=goal, owner=owner)
         return model_id, model_dict
 
-    def _view(self, record: SessionRecord, q: np.ndarray | None = None,
-              unknown: float | None = None) -> schemas.Session:
-        if q is None:
-            q, unknown = self.host.belief(record)
+    def _view(self, record: SessionRecord,
+              belief: tuple[np.ndarray, float, dict] | None = None) -> schemas.Session:
+        """``belief``: (q, unknown, reading) as the host's `belief` or `answer` gave them
+        (asked of the host when not given)."""
+        q, unknown, said = self.host.belief(record) if belief is None else belief
         return self.views.session(record, np.asarray(q), unknown, self.store.history(record.id),
-                                  self.host.reading(record))
+                                  said)
 
     def _show(self, record: SessionRecord, pending: Pending, ghost: int | None = None) -> None:
         """Animate the robot's move; the ghost is the robot's most likely goal (none before the

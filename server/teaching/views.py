@@ -51,7 +51,7 @@ class Views:
                 history: list[tuple[int, float, float | None]],
                 reading: dict | None = None) -> schemas.Session:
         """``q``: the (624,) mass of each task; ``unknown``: the mass on no task; ``reading``:
-        the host's :meth:`reading` (torn goals, q(frame))."""
+        `server.teaching.host.reading` (torn goals, q(frame))."""
         q = np.asarray(q)
         top = np.argsort(-q, kind="stable")[:TOP_GOALS]
         uses_words, uses_buttons = inputs(record.modality)

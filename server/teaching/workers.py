@@ -140,9 +140,6 @@ class WorkerPool:
     def belief(self, record):
         return self._of(record.id).call("belief", record)
 
-    def reading(self, record):
-        return self._of(record.id).call("reading", record)
-
     def answer(self, record, signal, button, rng, answered_at):
         return self._of(record.id).call("answer", record, signal, button, rng, answered_at)
 
