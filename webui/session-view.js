@@ -76,17 +76,31 @@ function renderFirstAnswers() {
 }
 
 /** When the answers stop moving the belief: say which goals the robot cannot tell apart yet,
- * rather than asking the same question again (`belief.torn`, issue 21). */
+ * rather than asking the same question again (`belief.torn`, issue 21). The message goes into
+ * a live region that is always there (a region that appears with its text is not announced by
+ * every screen reader), and only when it says something new: once, not after every answer. */
 function renderTorn() {
   const torn = app.session.belief.torn || [];
-  $("torn").hidden = torn.length < 2;
-  if (torn.length < 2) return;
-  const names = torn.map(({ goal }) => `“${describeState(goal)}”`);
-  const more = (app.session.belief.torn_count || torn.length) - torn.length;
-  const list = names.slice(0, -1).join(", ") + " or " + names[names.length - 1]
-    + (more > 0 ? ` (and ${more} more)` : "");
-  $("torn-text").textContent = `I cannot tell these goals apart yet: ${list}. My next moves try `
-    + "to separate them — keep answering as before.";
+  let text = "";
+  if (torn.length >= 2) {
+    const names = torn.map(({ goal }) => `“${describeState(goal)}”`);
+    const more = (app.session.belief.torn_count || torn.length) - torn.length;
+    const list = names.slice(0, -1).join(", ") + " or " + names[names.length - 1]
+      + (more > 0 ? ` (and ${more} more)` : "");
+    text = `I cannot tell these goals apart yet: ${list}. My next moves try `
+      + "to separate them — keep answering as before.";
+  }
+  const region = $("torn");
+  if (region.textContent === text) return;
+  if (!text) {
+    region.replaceChildren();
+    return;
+  }
+  const notice = document.createElement("p");
+  notice.className = "notice";
+  notice.id = "torn-text";
+  notice.textContent = text;
+  region.replaceChildren(notice);
 }
 
 function renderBelief() {
