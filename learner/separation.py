@@ -35,6 +35,7 @@ from parlance.learner import active
 
 HORIZON = 3          # moves planned ahead: the separating move may be two moves from here
 GAMMA = 0.95         # discount per move on the way to a separating answer
+SEPARATES = 1e-4     # a planned separation below this is float32's rounding: nothing separates
 STALL_WINDOW = 10    # answers over which an unmoved belief is a stall (the issue's stalls last 40)
 STALL_MOVE = 0.01    # the top task's mass moving less than this over the window: unmoved
 CONFIDENT = 0.9      # a task above this is shown, not questioned (learner.selection.CONFIDENT)
@@ -94,11 +95,32 @@ def plan_separation(values: np.ndarray, next_state: np.ndarray, horizon: int = H
     return planned
 
 
+def plan_to_separation(values: np.ndarray, next_state: np.ndarray, state: int,
+                       gamma: float = GAMMA) -> np.ndarray:
+    """(actions,) :func:`plan_separation` at ``state`` over HORIZON moves, or, when nothing
+    within them separates, over as many moves as the nearest separating answer needs: the tasks
+    left may differ only where the cubes already stand as the goals want them, which can be 20
+    moves away (with HORIZON alone every move was worth 0 there and the guard walked at random;
+    issue 21: 3 of 822 guarded runs stalled so, e.g. three goals that differ only in where the
+    arm ends, tied at 1/3 for 125 answers). Nothing separates anywhere: all zeros."""
+    moves = next_state != np.arange(len(next_state))[:, None]
+    planned = values
+    for done in range(len(next_state)):  # ``done`` moves planned ahead so far, past the first
+        if done >= HORIZON - 1 and planned[state].max() > SEPARATES:
+            break
+        ahead = gamma * planned.max(axis=1)[next_state]
+        longer = np.where(moves, np.maximum(values, ahead), values)
+        if done >= HORIZON - 1 and np.array_equal(longer, planned):
+            break  # every state's nearest separating answer is counted: none is reachable from here
+        planned = longer
+    return planned[state]
+
+
 def most_separating(posterior: np.ndarray, task_posterior, state: int, rng: np.random.Generator,
                     tie: float = 1e-5) -> int:
     """The move from ``state`` that leads soonest to the most separating answer (ties, within
     float32's rounding, broken by ``rng``): the stall guard's move, whatever it costs the guess."""
-    planned = plan_separation(separation(posterior, task_posterior), _next_state())[state]
+    planned = plan_to_separation(separation(posterior, task_posterior), _next_state(), state)
     return int(rng.choice(np.flatnonzero(planned >= planned.max() * (1 - tie))))
 
 

@@ -183,3 +183,29 @@ def test_at_a_stalled_goal_separate_asks_a_separating_move_where_uncertainty_sta
         chosen = separate(q, learner.optimal, state, rng, 0.0, belief=tp)
         assert not stays[chosen] and own[chosen] >= 0.5 * own.max()
         assert stays[uncertainty(q, learner.optimal, state, np.random.default_rng(n), 0.0, belief=tp)]
+
+
+def test_when_nothing_near_separates_the_guard_heads_for_the_nearest_answer_that_does():
+    """Three goals that differ only where the arm ends can be told apart only where the cubes
+    already stand as they want, maybe 20 moves away: past the planning horizon every move was
+    worth 0 and the guard walked at random (3 of 822 guarded runs stalled so, issue 21)."""
+    world = default_world()
+    next_state = world.next_state
+    start = 100
+    far = max(range(world.n_states), key=lambda s: distances_from(world, start)[s])
+    d = int(distances_from(world, start)[far])
+    assert d > separation.HORIZON
+    values = np.zeros(next_state.shape)
+    values[far, int(np.flatnonzero(~world.succeeds[far])[0])] = 1.0   # one separating answer, far away
+    assert separation.plan_separation(values, next_state)[start].max() == 0.0
+    state, rng = start, np.random.default_rng(0)
+    for moved in range(d):   # each chosen move is one move nearer, so it gets there in d moves
+        planned = separation.plan_to_separation(values, next_state, state)
+        assert planned.max() == pytest.approx(separation.GAMMA ** (d - moved))
+        best = np.flatnonzero(planned >= planned.max() * (1 - 1e-5))
+        state = int(next_state[state, rng.choice(best)])
+        assert distances_from(world, state)[far] == d - moved - 1
+    assert state == far
+    near = separation.plan_separation(values, next_state)[far]
+    assert np.array_equal(separation.plan_to_separation(values, next_state, far), near)  # near: as before
+    assert not separation.plan_to_separation(np.zeros(next_state.shape), next_state, start).any()
