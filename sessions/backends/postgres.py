@@ -22,6 +22,8 @@ import functools
 import re
 import sys
 import threading
+import time
+import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -35,6 +37,10 @@ from parlance.sessions.schema import MIGRATIONS, SCHEMA, SCHEMA_VERSION
 TIMEOUT_S = 3.0
 """How long a request waits for a connection before it is refused: under the 5 s a page may
 wait, and above a restart's few hundred milliseconds of reconnecting."""
+CHECK_IDLE_S = 1.0
+"""A pooled connection idle longer than this is checked (a round trip) before it is used; one
+returned more recently was working a moment ago. Checking every checkout cost an answer 6-7 of
+its ~17 round trips (identity, ownership, the session read twice, the write, the history)."""
 STATEMENT_TIMEOUT_MS = 4000
 """No statement holds a request longer (a database that hangs rather than refuses)."""
 SCHEMA_LOCK = 0x7061726C  # "parl": servers starting at once create or migrate the schema once
@@ -120,7 +126,7 @@ class PostgresBackend:
                                 "port, database) is right.") from exc
         pool = ConnectionPool(
             self.url, min_size=self._sizes[0], max_size=self._sizes[1], timeout=self._timeout,
-            open=False, check=ConnectionPool.check_connection, configure=_configure,
+            open=False, check=_check_if_idle, reset=_returned, configure=_configure,
             kwargs={"autocommit": True, "connect_timeout": 2}, name="parlance",
             reconnect_timeout=0,  # never give up reconnecting: the database will come back
         )
@@ -230,6 +236,22 @@ def set_up(conn: psycopg.Connection, location: str) -> None:
                 conn.execute(ddl(statement))
             version += 1
         conn.execute("UPDATE parlance_schema SET version = %s", (SCHEMA_VERSION,))
+
+
+_RETURNED: "weakref.WeakKeyDictionary[psycopg.Connection, float]" = weakref.WeakKeyDictionary()
+
+
+def _returned(conn: psycopg.Connection) -> None:
+    _RETURNED[conn] = time.monotonic()
+
+
+def _check_if_idle(conn: psycopg.Connection) -> None:
+    """The pool's check, for a connection idle longer than CHECK_IDLE_S (or never used): one
+    that may have outlived a database restart. A connection broken while in use is discarded
+    by the pool when it comes back, so after a restart the first answers get a fresh one."""
+    returned = _RETURNED.get(conn)
+    if returned is None or time.monotonic() - returned > CHECK_IDLE_S:
+        ConnectionPool.check_connection(conn)
 
 
 def _configure(conn: psycopg.Connection) -> None:
