@@ -44,6 +44,8 @@ def tiers() -> dict[str, list[tuple[str, object]]]:
     # The targets at scale (300 runs): the new default only, every case and near goal.
     out["scale"] = (pick([(NEW[0], None), (NEW[0], 0), (NEW[0], 1), (NEW[0], 2)])
                     + [(f"{case}, {NEW[0]}", _cfg(150, **{**o, **NEW[1]})) for case, o in cases.items()])
+    # The 300-run cases are the random goal's (goals near the start: 100 runs each).
+    out["scale300"] = [c for c in out["scale"] if "moves away" not in c[0]]
     return out
 
 
