@@ -124,7 +124,8 @@ def answer(
     audio: Annotated[UploadFile | None, File(description="A recording (WAV, FLAC or OGG) "
                                              "of one word, at most 5 MB.")] = None,
     button: Annotated[str | None, Form(description="A button of the frame: correct/wrong "
-                                       "(feedback) or left/right/grasp/release (guidance).")] = None,
+                                       "(feedback) or left/right/grasp/release (guidance); "
+                                       "any of them with auto (a button tells its frame).")] = None,
 ) -> schemas.Session:
     """The teacher's answer to the robot's last action: a recording, a button, or both. The
     robot learns from it, performs its next action and answers with its new belief."""

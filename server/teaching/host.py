@@ -52,12 +52,14 @@ class LocalHost:
 
     def reading(self, record: SessionRecord) -> dict:
         """What the robot says of its belief beyond q: the goals it cannot tell apart once its
-        answers stop moving it (issue 21), and how it thinks the teacher teaches (issue 24)."""
+        answers stop moving it (issue 21), how it thinks the teacher teaches and whether that
+        is settled (issue 24)."""
         learner = self.learners.get(record)
         torn = separation.torn_between(learner)
         return {"torn": [] if torn is None else [int(g) for g in torn],
                 "torn_count": separation.torn_count(learner) if torn is not None else 0,
-                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
+                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()},
+                "settled": learner.settled_frame()}
 
     def answer(self, record: SessionRecord, signal, button, rng: np.random.Generator,
                answered_at: float) -> tuple[np.ndarray, float, int]:
@@ -82,14 +84,18 @@ class LocalHost:
         goal = int(learner.best_goal())
         return goal, int(learner.choose_action(goal, rng))
 
-    def meanings(self, record: SessionRecord) -> np.ndarray:
-        """p(meaning | step), (steps, meanings)."""
-        return np.asarray(self.learners.get(record).step_meanings())
-
-    def reusable(self, record: SessionRecord) -> tuple[int, dict]:
-        """(the most likely goal, its instruction model as a dict) for reuse."""
+    def meanings(self, record: SessionRecord) -> tuple[tuple[str, ...], np.ndarray]:
+        """(the meanings' names, p(meaning | step) as (steps, meanings)), in the frame the
+        robot reads the teacher in (with the frame inferred, the most likely one)."""
         learner = self.learners.get(record)
-        return int(learner.best_goal()), learner.reusable_model().to_dict()
+        return tuple(learner.frame.meanings), np.asarray(learner.step_meanings())
+
+    def reusable(self, record: SessionRecord) -> tuple[int, dict, str | None]:
+        """(the most likely goal, its instruction model as a dict, the settled frame or None)
+        for reuse; the model carries the frame it was read in."""
+        learner = self.learners.get(record)
+        return (int(learner.best_goal()), learner.reusable_model().to_dict(),
+                learner.settled_frame())
 
     def forget(self, session_id: str) -> None:
         self.learners.forget(session_id)

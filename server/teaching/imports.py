@@ -5,10 +5,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from parlance.learner.agent import AUTO
 from parlance.learner.frames import FRAMES
 from parlance.learner.selection import STRATEGIES
 from parlance.learner.world import ACTIONS, World
 from parlance.server.teaching.errors import BadRequest
+from parlance.server.teaching.views import buttons_of
 from parlance.sessions import NewStep, SessionRecord
 from parlance.sessions.archive import Archive
 from parlance.speech.params import N_BASE
@@ -21,14 +23,14 @@ def check_archive(archive: Archive, world: World, new_id: str,
     """(the record to store under ``new_id``, the reused instruction model or None);
     `BadRequest` naming the first thing the world or the frame does not allow."""
     r = archive.record
-    if r.frame not in FRAMES:
-        raise BadRequest(f"The archive's frame '{r.frame}' is not feedback or guidance.")
+    if r.frame not in FRAMES and r.frame != AUTO:
+        raise BadRequest(f"The archive's frame '{r.frame}' is not auto, feedback or guidance.")
     if r.modality not in MODALITIES:
         raise BadRequest(f"The archive's modality '{r.modality}' is not words, buttons or both.")
     if r.action_selection is not None and r.action_selection not in STRATEGIES:
         raise BadRequest(f"The archive's action selection '{r.action_selection}' is not one of "
                          f"{', '.join(STRATEGIES)}.")
-    frame = FRAMES[r.frame]
+    buttons = buttons_of(r.frame)
     n = world.n_states
     moves = [(s.previous_state, s.action, s.state) for s in archive.steps]
     moves.append((r.pending.previous_state, r.pending.action, r.pending.state))
@@ -44,9 +46,10 @@ def check_archive(archive: Archive, world: World, new_id: str,
                              f"values; a signal has {N_BASE}.")
         if s.signal is None and s.button is None:
             raise BadRequest(f"Step {s.n} of the archive has neither a signal nor a button.")
-        if s.button is not None and s.button not in frame.meanings:
-            raise BadRequest(f"Step {s.n} of the archive has a button '{s.button}' that the "
-                             f"{frame.name} frame does not know.")
+        if s.button is not None and s.button not in buttons:
+            unknown = "no frame knows" if r.frame == AUTO else f"the {r.frame} frame does not know"
+            raise BadRequest(f"Step {s.n} of the archive has a button '{s.button}' that "
+                             f"{unknown}.")
     reused = None
     if archive.model is not None:
         if archive.model.get("frame") != r.frame:

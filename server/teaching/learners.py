@@ -202,19 +202,22 @@ class SessionLocks:
 
 def warm_up_learners() -> None:
     """Pay the learner's one-off costs (imports, first calls, planning tables) at start-up, so
-    that the first teacher's first answer is as fast as the rest: two steps in each frame."""
+    that the first teacher's first answer is as fast as the rest: two steps in each frame, and
+    with the frame inferred."""
+    from parlance.learner.agent import AUTO
     from parlance.learner.frames import FRAMES
     from parlance.server.teaching.factory import make_learner
+    from parlance.server.teaching.views import buttons_of
 
     rng = np.random.default_rng(0)
-    for frame in FRAMES:
+    for frame in (*FRAMES, AUTO):
         learner = make_learner(frame, "both", None)
         state = 0
         for _ in range(2):
             action = learner.choose_action(state, rng)
             nxt = int(learner.world.next_state[state, action])
             learner.observe(state, action, nxt, signal=rng.normal(size=N_BASE),
-                            button=FRAMES[frame].meanings[0])
+                            button=buttons_of(frame)[0])
             learner.posterior()
             learner.step_meanings()
             state = nxt

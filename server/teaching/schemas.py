@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-FrameName = Literal["feedback", "guidance"]
+FrameName = Literal["auto", "feedback", "guidance"]
 Modality = Literal["words", "buttons", "both"]
 ActionName = Literal["left", "right", "grasp", "release"]
 ColourName = Literal["red", "green", "blue"]
@@ -35,12 +35,15 @@ class StateOut(BaseModel):
 class SessionCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
     frame: FrameName = Field(description="What the teacher's words mean: feedback "
-                             "(correct/wrong) or guidance (which action to do next).")
+                             "(correct/wrong), guidance (which action to do next), or auto: "
+                             "the robot works it out with the task (see `belief.frames`).")
     modality: Modality = Field(description="How the teacher answers: spoken words, the "
-                               "frame's known buttons, or both.")
+                               "frame's known buttons (every frame's with auto), or both.")
     name: str | None = Field(None, max_length=MAX_NAME_LENGTH)
     reuse_from: str | None = Field(
-        None, description="A session (same frame) whose learnt words this session reuses."
+        None, description="A session whose learnt words this session reuses. The words carry "
+        "their frame: the new session is taught in it (with auto, or the same frame named), "
+        "and an auto session's words can be reused once its frame is settled."
     )
     seed: int | None = Field(None, ge=0, lt=2**63, description="Seeds the start state and the "
                              "robot's choices; random when omitted.")
@@ -95,6 +98,10 @@ class Belief(BaseModel):
     frames: dict[str, float] = Field(
         default_factory=dict, description="q(frame): how the robot thinks the teacher teaches "
         "(1 for the session's known frame).")
+    settled_frame: str | None = Field(
+        None, description="The frame the robot reads the teacher in: the session's known "
+        "frame, or with auto the one it believes at 0.99 or more; null while it is still "
+        "working it out (then either way of teaching is welcome).")
 
 
 class BeliefPoint(BaseModel):

@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from parlance.learner.frames import FRAMES
+from parlance.learner.agent import AUTO
 from parlance.learner.planning import plan
 from parlance.learner.selection import STRATEGIES
 from parlance.learner.world import ACTIONS, default_world
@@ -32,7 +32,7 @@ from parlance.server.teaching.imports import MODALITIES, check_archive, replay_a
 from parlance.server.teaching.host import LocalHost
 from parlance.server.teaching.learners import DEFAULT_MEMORY_BYTES, SessionLocks
 from parlance.server.settings import DEFAULT_ACTION_SELECTION
-from parlance.server.teaching.views import Views, action_selection_of, inputs
+from parlance.server.teaching.views import Views, action_selection_of, buttons_of, inputs
 from parlance.sessions import (
     NewStep, Pending, SessionNotFound, SessionRecord, SessionStore, StepConflict,
 )
@@ -87,7 +87,7 @@ class TeachingService:
 
     def create(self, req: schemas.SessionCreate, owner: int | None = None) -> schemas.Session:
         """A new session of ``owner``; it may reuse the words of ``owner``'s sessions only."""
-        frame = FRAMES[req.frame]
+        frame = req.frame
         selection = req.action_selection or DEFAULT_ACTION_SELECTION
         if selection not in STRATEGIES:
             raise BadRequest(f"'{selection}' is not a way of choosing actions; use "
@@ -100,15 +100,16 @@ class TeachingService:
             if req.modality == "buttons":
                 raise BadRequest("A buttons-only session has no words to reuse; choose the "
                                  "modality 'words' or 'both' to reuse a session's words.")
-            reused_model_id, reused = self._reuse(req.reuse_from, frame.name, owner)
+            reused_model_id, reused = self._reuse(req.reuse_from, frame, owner)
+            frame = reused["frame"]  # a saved word model carries its frame: the session's
         rng = np.random.default_rng([seed, 0])
         start = int(rng.integers(self.world.n_states))
         while secret is not None and start == secret:
             start = int(rng.integers(self.world.n_states))
-        action = self.host.first_action(frame.name, req.modality, reused, selection, start, rng)
+        action = self.host.first_action(frame, req.modality, reused, selection, start, rng)
         pending = Pending(start, action, int(self.world.next_state[start, action]))
         record = self.store.create(
-            frame=frame.name, modality=req.modality, seed=seed, start_state=start,
+            frame=frame, modality=req.modality, seed=seed, start_state=start,
             pending=pending, name=req.name, secret_goal=secret, reused_from=req.reuse_from,
             reused_model_id=reused_model_id, action_selection=selection, owner=owner,
         )
@@ -167,7 +168,7 @@ class TeachingService:
         ``keep_audio=False`` stores the recording's signal only, not its bytes."""
         clock = time.perf_counter()
         record = self.store.get(session_id)
-        frame = FRAMES[record.frame]
+        buttons = buttons_of(record.frame)
         uses_words, uses_buttons = inputs(record.modality)
         if recording is None and button is None:
             raise BadRequest("Answer with a recording ('audio'), a button ('button'), or both.")
@@ -175,12 +176,13 @@ class TeachingService:
             if not uses_buttons:
                 raise BadRequest("This session is taught with words only; record a word "
                                  "instead of pressing a button.")
-            if button not in frame.meanings:
-                raise BadRequest(f"'{button}' is not a button of the {frame.name} frame; use "
-                                 f"{_or(frame.meanings)}.")
+            if button not in buttons:
+                what = "a known button" if record.frame == AUTO else \
+                    f"a button of the {record.frame} frame"
+                raise BadRequest(f"'{button}' is not {what}; use {_or(buttons)}.")
         if recording is not None and not uses_words:
             raise BadRequest("This session is taught with buttons only; press "
-                             f"{_or(frame.meanings)} instead of sending a recording.")
+                             f"{_or(buttons)} instead of sending a recording.")
         if step != record.step:  # cheap early answer; checked again under the lock
             raise StepConflict(session_id, expected=record.step, given=step)
         signal = None if recording is None else self.host.signal(recording.data)
@@ -263,9 +265,8 @@ class TeachingService:
         with self.locks(session_id):
             record = self.store.get(session_id)
             steps = self.store.steps(session_id)
-            meanings = FRAMES[record.frame].meanings
-            z = self.host.meanings(record) if steps else np.zeros((0, len(meanings)))
-        return self.views.steps(record, steps, z)
+            names, z = self.host.meanings(record) if steps else ((), np.zeros((0, 0)))
+        return self.views.steps(record, steps, z, names)
 
     def audio(self, session_id: str, n: int) -> Recording:
         data, content_type = self.store.audio(session_id, n)
@@ -303,26 +304,33 @@ class TeachingService:
 
     def _reuse(self, source_id: str, frame: str, owner: int | None) -> tuple[int, dict]:
         """Save the instruction model of the source session's most likely hypothesis and
-        return (its id, the model as a dict). Only ``owner``'s sessions can be reused (another
-        teacher's words come only through export and import)."""
+        return (its id, the model as a dict, which names its frame). Only ``owner``'s sessions
+        can be reused (another teacher's words come only through export and import). Words
+        whose frame the robot is still working out are refused, with what to do: frozen in a
+        guessed frame they would misread every word of the new session, with no sign why."""
         try:
             self.store.get(source_id, owner=owner)
         except SessionNotFound:
             raise BadRequest(f"There is no session '{source_id}' to reuse the words of.") from None
         with self.locks(source_id):
             source = self.store.get(source_id)
-            if source.frame != frame:
-                raise BadRequest(f"Session '{source_id}' was taught in the {source.frame} frame; "
-                                 f"its words cannot be reused in a {frame} session.")
+            _same_frame(source_id, source.frame, frame)
             if source.modality == "buttons":
                 raise BadRequest(f"Session '{source_id}' was taught with buttons only; it has "
                                  "no words to reuse.")
             if not any(s.signal is not None for s in self.store.steps(source_id)):
                 raise BadRequest(f"Session '{source_id}' has no recorded words yet; teach it "
                                  "some steps with words before reusing it.")
-            goal, model_dict = self.host.reusable(source)
-        model_id = self.store.save_model(frame=frame, model=model_dict, source_session=source_id,
-                                         goal=goal, owner=owner)
+            goal, model_dict, settled = self.host.reusable(source)
+            if settled is None:
+                shares = ", ".join(f"{name} {p:.0%}" for name, p in
+                                   self.host.reading(source)["frames"].items())
+                raise BadRequest(f"The robot has not yet worked out how you teach in session "
+                                 f"'{source_id}' ({shares}), so its words cannot be reused yet; "
+                                 "keep teaching it until it says which way you teach.")
+            _same_frame(source_id, model_dict["frame"], frame)
+        model_id = self.store.save_model(frame=model_dict["frame"], model=model_dict,
+                                         source_session=source_id, goal=goal, owner=owner)
         return model_id, model_dict
 
     def _view(self, record: SessionRecord, q: np.ndarray | None = None,
@@ -338,6 +346,14 @@ class TeachingService:
         if self.scene is not None:
             self.scene.show(record.id, pending.previous_state, pending.action, pending.state,
                             ghost)
+
+
+def _same_frame(source_id: str, taught: str, wanted: str) -> None:
+    """Words are reused in the frame they were taught in; ``auto`` on either side is no
+    conflict (the new session takes the words' frame)."""
+    if AUTO not in (taught, wanted) and taught != wanted:
+        raise BadRequest(f"Session '{source_id}' was taught in the {taught} frame; "
+                         f"its words cannot be reused in a {wanted} session.")
 
 
 def _or(options) -> str:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from parlance.learner.agent import AUTO
 from parlance.learner.frames import FRAMES
 from parlance.learner.world import ACTIONS, State, World
 from parlance.server.teaching import schemas
@@ -16,6 +17,14 @@ TOP_GOALS = 5
 def inputs(modality: str) -> tuple[bool, bool]:
     """(accepts words, accepts buttons) for a modality."""
     return modality in ("words", "both"), modality in ("buttons", "both")
+
+
+def buttons_of(frame: str) -> tuple[str, ...]:
+    """The buttons a session in ``frame`` accepts: the frame's meanings, or with the frame
+    inferred (``auto``) every frame's, since a button tells its frame (Eq. 6)."""
+    if frame == AUTO:
+        return tuple(m for f in FRAMES.values() for m in f.meanings)
+    return FRAMES[frame].meanings
 
 
 def action_selection_of(record: SessionRecord) -> str:
@@ -51,8 +60,10 @@ class Views:
                 history: list[tuple[int, float, float | None]],
                 reading: dict | None = None) -> schemas.Session:
         """``q``: the (624,) mass of each task; ``unknown``: the mass on no task; ``reading``:
-        the host's :meth:`reading` (torn goals, q(frame))."""
+        the host's :meth:`reading` (torn goals, q(frame), the settled frame)."""
         q = np.asarray(q)
+        reading = reading or {}
+        known = record.frame != AUTO
         top = np.argsort(-q, kind="stable")[:TOP_GOALS]
         uses_words, uses_buttons = inputs(record.modality)
         secret = record.secret_goal
@@ -65,11 +76,12 @@ class Views:
                 top=[schemas.GoalProbability(goal=self.state(g), p=float(q[g])) for g in top],
                 confidence=float(q[top[0]]), unknown=float(unknown),
                 torn=[schemas.GoalProbability(goal=self.state(g), p=float(q[g]))
-                      for g in (reading or {}).get("torn", [])],
-                torn_count=int((reading or {}).get("torn_count", 0)),
-                frames=dict((reading or {}).get("frames", {record.frame: 1.0})),
+                      for g in reading.get("torn", [])],
+                torn_count=int(reading.get("torn_count", 0)),
+                frames=dict(reading.get("frames", {record.frame: 1.0} if known else {})),
+                settled_frame=reading.get("settled", record.frame if known else None),
             ),
-            buttons=list(FRAMES[record.frame].meanings) if uses_buttons else [],
+            buttons=list(buttons_of(record.frame)) if uses_buttons else [],
             words=uses_words, reused_from=record.reused_from,
             action_selection=action_selection_of(record),
             secret_goal=None if secret is None else self.state(secret),
@@ -79,10 +91,10 @@ class Views:
             created=record.created, updated=record.updated,
         )
 
-    def steps(self, record: SessionRecord, steps: list[StepRecord],
-              meanings_p: np.ndarray) -> list[schemas.Step]:
-        """``meanings_p``: (steps, meanings), the learner's p(meaning | step)."""
-        meanings = FRAMES[record.frame].meanings
+    def steps(self, record: SessionRecord, steps: list[StepRecord], meanings_p: np.ndarray,
+              meanings: tuple[str, ...]) -> list[schemas.Step]:
+        """``meanings_p``: (steps, meanings), the learner's p(meaning | step) over the meanings
+        of the frame it reads the teacher in (with the frame inferred, the most likely one)."""
         out = []
         for s, row in zip(steps, meanings_p):
             out.append(schemas.Step(
