@@ -18,6 +18,32 @@ const TRIED = {
 // Until the robot can read the words, a session taught with words looks still: say why.
 const EARLY_ANSWERS = 10;
 const pct = (p, digits = 0) => `${(p * 100).toFixed(digits)}%`;
+// The prompt follows the frame the robot reads you in; while it is working that out
+// (frame "auto", issue 24), it asks for either way of teaching.
+const PROMPTS = {
+  feedback: "Was that right for your task? Answer with your word for “correct” or for “wrong”.",
+  guidance: "What should it do next for your task? Answer with your word for left, right, grasp or release.",
+  open: "Say whether that was right, or what it should do next (left, right, grasp, release) — in your own words, one way throughout.",
+};
+const WAYS = {
+  feedback: "give feedback — you say whether each move was right",
+  guidance: "give guidance — you say what it should do next",
+};
+
+/** The frame the robot reads the teacher in: the known one, or the one it has settled on
+ * (`belief.settled_frame`); null while it is still working it out. */
+export function readingFrame(s) {
+  if (s.belief && s.belief.settled_frame !== undefined) return s.belief.settled_frame;
+  return s.frame === "auto" ? null : s.frame;
+}
+
+/** The session's frame as the page names it (a session list's summary has no belief). */
+export function frameLabel(s) {
+  if (s.frame !== "auto") return s.frame;
+  if (!s.belief) return "the robot works out how you teach";
+  const settled = readingFrame(s);
+  return settled ? `${settled} (worked out)` : "working out how you teach";
+}
 
 /** Redraws everything that comes from the Session JSON; `onAnswer({button})` for the buttons. */
 export function render(onAnswer) {
@@ -25,22 +51,29 @@ export function render(onAnswer) {
   $("session-title").hidden = false;
   $("session-name").textContent = s.name;
   const modality = { words: "words only", buttons: "buttons only", both: "words and buttons" }[s.modality];
-  $("session-mode").textContent = `${s.frame} · ${modality}${s.reused_from ? ` · words of ${nameOf(s.reused_from)}` : ""}`;
+  $("session-mode").textContent = `${frameLabel(s)} · ${modality}${s.reused_from ? ` · words of ${nameOf(s.reused_from)}` : ""}`;
   const failed = s.previous_state.index === s.state.index;
   $("did-action").textContent = failed ? TRIED[s.action] : DID[s.action];
-  $("prompt-text").textContent = s.frame === "feedback"
-    ? "Was that right for your task? Answer with your word for “correct” or for “wrong”."
-    : "What should it do next for your task? Answer with your word for left, right, grasp or release.";
+  $("prompt-text").textContent = PROMPTS[readingFrame(s) || "open"];
   $("step-count").textContent = String(s.step);
   $("undo").disabled = app.busy || s.step === 0;
   renderButtons(onAnswer);
   renderBelief();
 }
 
+/** The buttons to show: the session's; with the frame inferred, once settled, only that frame's
+ * (while it is open, every frame's: a press tells the robot the frame at once, Eq. 6). */
+function shownButtons(s) {
+  const settled = readingFrame(s);
+  const own = s.frame === "auto" && settled && app.config ? app.config.frames[settled] : null;
+  return own ? s.buttons.filter((b) => own.includes(b)) : s.buttons;
+}
+
 function renderButtons(onAnswer) {
   const box = $("buttons");
   box.replaceChildren();
-  for (const name of app.session.buttons) {
+  const names = shownButtons(app.session);
+  for (const name of names) {
     const b = document.createElement("button");
     b.type = "button";
     b.textContent = BUTTON_LABELS[name] || name;
@@ -50,7 +83,8 @@ function renderButtons(onAnswer) {
     b.addEventListener("click", () => onAnswer({ button: name }));
     box.appendChild(b);
   }
-  box.hidden = app.session.buttons.length === 0;
+  box.hidden = names.length === 0;
+  box.classList.toggle("many", names.length > 4);  // both frames': three a row on a phone
 }
 
 /** "I can't tell yet": the learner's mass on no task (`belief.unknown`), and, while the words
@@ -89,6 +123,34 @@ function renderTorn() {
     + "to separate them — keep answering as before.";
 }
 
+/** With the frame inferred: which way the robot thinks you teach and how sure it is
+ * (`belief.frames`, q(frame)); hidden for a session whose frame is known. */
+function renderFrame() {
+  const s = app.session;
+  const box = $("frame-belief");
+  box.hidden = s.frame !== "auto";
+  if (box.hidden) return;
+  const frames = Object.entries(s.belief.frames || {}).sort((a, b) => b[1] - a[1]);
+  const [top, p] = frames[0] || [null, 0];
+  const settled = readingFrame(s);
+  box.dataset.frame = top || "";
+  box.dataset.p = String(p);
+  box.dataset.settled = settled || "";
+  const sure = pct(p, p > 0.99 && p < 0.9995 ? 1 : 0);
+  let text;
+  if (settled) {
+    text = `The robot is sure you ${WAYS[settled]} (${sure}); it reads your answers that way.`;
+  } else if (!top || p < 0.6) {
+    const shares = frames.map(([name, q]) => `${name} ${pct(q)}`).join(", ");
+    text = "The robot cannot tell yet whether you say if a move was right or what it should do next"
+      + (shares ? ` (${shares}).` : ".");
+  } else {
+    text = `The robot thinks you ${WAYS[top]} (${sure} sure, not settled yet).`;
+  }
+  $("frame-belief-text").textContent = text;
+  $("frame-bar").style.width = `${Math.max(0, Math.min(100, p * 100))}%`;
+}
+
 function renderBelief() {
   const s = app.session;
   const list = $("belief");
@@ -124,6 +186,7 @@ function renderBelief() {
   $("confidence").textContent = `Confidence ${pct(c)}${secret}`;
   $("confidence").dataset.value = String(c);
   $("confident").hidden = !(c > CONFIDENT);
+  renderFrame();
   renderFirstAnswers();
   renderTorn();
   const width = Math.max(240, Math.round($("plot").clientWidth || 400));

@@ -4,6 +4,7 @@
 import { api, sessionPath } from "./api.js";
 import { $, guarded, say } from "./dom.js";
 import { pickerState } from "./goal-picker.js";
+import { frameLabel } from "./session-view.js";
 import { app } from "./state.js";
 import { closeSession, openSession } from "./teaching.js";
 
@@ -51,7 +52,7 @@ export async function refreshSessions() {
   reuse.replaceChildren(new Option("— none, learn new words —", ""));
   for (const s of app.sessions) {
     list.appendChild(sessionItem(s, reuse));
-    if (s.step > 0 && s.modality !== "buttons") reuse.appendChild(new Option(`${s.name} (${s.frame})`, s.id));
+    if (s.step > 0 && s.modality !== "buttons") reuse.appendChild(new Option(`${s.name} (${frameLabel(s)})`, s.id));
   }
   if (app.sessions.length === 0) {
     const li = document.createElement("li");
@@ -70,7 +71,7 @@ function sessionItem(s, reuse) {
   title.textContent = s.name;
   const meta = document.createElement("span");
   meta.className = "small muted";
-  meta.textContent = ` ${s.frame}, ${s.modality}, ${s.step} steps${s.confidence != null ? `, ${(s.confidence * 100).toFixed(0)}% sure` : ""}`;
+  meta.textContent = ` ${frameLabel(s)}, ${s.modality}, ${s.step} steps${s.confidence != null ? `, ${(s.confidence * 100).toFixed(0)}% sure` : ""}`;
   const actions = document.createElement("span");
   actions.className = "s-actions";
   const mk = (label, fn, aria) => {

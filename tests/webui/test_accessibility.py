@@ -38,3 +38,15 @@ def test_the_landing_page_the_dialog_and_a_teaching_page_have_no_serious_violati
     wait_step(page, 2)
     page.locator("[data-testid=history] tr[data-step='1']").wait_for()
     assert serious_violations(page) == []
+
+
+def test_a_work_it_out_session_with_its_frame_panel_and_both_frames_buttons_has_no_serious_violations(
+    live_server, browser_without_mic, open_page
+):
+    page, log = open_page(browser_without_mic, scene=False)
+    start_session(page, frame="auto", modality="both", scene=False)
+    page.get_by_test_id("frame-belief").wait_for()
+    assert serious_violations(page) == []
+    page.get_by_role("button", name="Left").click()
+    wait_step(page, 1)
+    assert serious_violations(page) == []

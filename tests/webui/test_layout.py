@@ -32,13 +32,17 @@ def test_nothing_overflows_horizontally_in_the_dialog_or_the_teaching_page(
     assert log.errors == []
 
 
+@pytest.mark.parametrize("frame, buttons", [
+    ("feedback", ("correct", "wrong")),
+    ("auto", ("correct", "wrong", "left", "right", "grasp", "release")),  # both frames' buttons
+])
 def test_on_a_phone_the_scene_the_move_speak_and_the_buttons_fit_the_first_screen(
-    live_server, browser_without_mic, open_page
+    live_server, browser_without_mic, open_page, frame, buttons
 ):
     page, log = open_page(browser_without_mic, viewport=(390, 844), touch=True, scene=False)
-    start_session(page, modality="both", scene=False)
-    first_screen = ["#scene", "#did-action", "[data-testid=speak]", "#buttons .known-correct",
-                    "#buttons .known-wrong"]
+    start_session(page, frame=frame, modality="both", scene=False)
+    first_screen = ["#scene", "#did-action", "[data-testid=speak]",
+                    *(f"#buttons .known-{b}" for b in buttons)]
     for sel in first_screen:
         left, top, right, bottom = page.evaluate(BOX, sel)
         assert 0 <= left and right <= 390 and 0 <= top and bottom <= 844, (sel, top, bottom)
