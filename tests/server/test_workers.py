@@ -101,3 +101,24 @@ def test_a_killed_worker_is_started_again_and_its_sessions_replay_to_the_same_be
         except WorkerDied:
             continue
     assert again.belief == v.belief and again.step == v.step
+
+
+def test_an_auto_session_in_a_worker_answers_and_replays_as_in_the_server_process(stores, word):
+    from parlance.server.teaching.service import Recording
+    from parlance.speech.features import SignalExtractor
+
+    local, pooled, _ = stores
+    local.host.extractor = local.host.extractor or SignalExtractor.default()
+    views = []
+    for service in (local, pooled):
+        v = service.create(schemas.SessionCreate(frame="auto", modality="both", seed=13))
+        for b in ("left", None, "grasp", None):
+            v = service.answer(v.id, v.step, Recording(word, "audio/flac"), b)
+        service.host.forget(v.id)  # rebuilt from the stored steps
+        views.append((v, service.get(v.id), service.steps(v.id)))
+    (a, a_again, a_steps), (b, b_again, b_steps) = views
+    assert a.belief.settled_frame == "guidance" and a.buttons == b.buttons
+    assert (a.belief, a.action, a.state) == (b.belief, b.action, b.state)
+    assert a_again.belief == a.belief and b_again.belief == b.belief
+    assert [s.meaning_p for s in a_steps] == [s.meaning_p for s in b_steps]
+    assert set(a_steps[0].meaning_p) == {"left", "right", "grasp", "release"}
