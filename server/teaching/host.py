@@ -90,12 +90,12 @@ class LocalHost:
         learner = self.learners.get(record)
         return tuple(learner.frame.meanings), np.asarray(learner.step_meanings())
 
-    def reusable(self, record: SessionRecord) -> tuple[int, dict, str | None]:
-        """(the most likely goal, its instruction model as a dict, the settled frame or None)
-        for reuse; the model carries the frame it was read in."""
+    def reusable(self, record: SessionRecord) -> tuple[int, dict, str | None, dict]:
+        """(the most likely goal, its instruction model as a dict, the settled frame or None,
+        q(frame)) for reuse; the model carries the frame it was read in."""
         learner = self.learners.get(record)
         return (int(learner.best_goal()), learner.reusable_model().to_dict(),
-                learner.settled_frame())
+                learner.settled_frame(), learner.frame_probabilities())
 
     def forget(self, session_id: str) -> None:
         self.learners.forget(session_id)

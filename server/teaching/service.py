@@ -321,10 +321,9 @@ class TeachingService:
             if not any(s.signal is not None for s in self.store.steps(source_id)):
                 raise BadRequest(f"Session '{source_id}' has no recorded words yet; teach it "
                                  "some steps with words before reusing it.")
-            goal, model_dict, settled = self.host.reusable(source)
+            goal, model_dict, settled, frames = self.host.reusable(source)
             if settled is None:
-                shares = ", ".join(f"{name} {p:.0%}" for name, p in
-                                   self.host.reading(source)["frames"].items())
+                shares = ", ".join(f"{name} {p:.0%}" for name, p in frames.items())
                 raise BadRequest(f"The robot has not yet worked out how you teach in session "
                                  f"'{source_id}' ({shares}), so its words cannot be reused yet; "
                                  "keep teaching it until it says which way you teach.")
