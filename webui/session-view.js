@@ -124,7 +124,9 @@ function renderTorn() {
 }
 
 /** With the frame inferred: which way the robot thinks you teach and how sure it is
- * (`belief.frames`, q(frame)); hidden for a session whose frame is known. */
+ * (`belief.frames`, q(frame)); hidden for a session whose frame is known. The sentence is a
+ * live region changed only when the robot's view changes (open, leaning, settled), so a screen
+ * reader says it then, not after every answer; the figures beside it are not announced. */
 function renderFrame() {
   const s = app.session;
   const box = $("frame-belief");
@@ -136,18 +138,19 @@ function renderFrame() {
   box.dataset.frame = top || "";
   box.dataset.p = String(p);
   box.dataset.settled = settled || "";
-  const sure = pct(p, p > 0.99 && p < 0.9995 ? 1 : 0);
+  const sure = `(${pct(p, p > 0.99 && p < 0.9995 ? 1 : 0)} sure)`;
   let text;
+  let figures = sure;
   if (settled) {
-    text = `The robot is sure you ${WAYS[settled]} (${sure}); it reads your answers that way.`;
+    text = `The robot is sure you ${WAYS[settled]}; it reads your answers that way.`;
   } else if (!top || p < 0.6) {
-    const shares = frames.map(([name, q]) => `${name} ${pct(q)}`).join(", ");
-    text = "The robot cannot tell yet whether you say if a move was right or what it should do next"
-      + (shares ? ` (${shares}).` : ".");
+    text = "The robot cannot tell yet whether you say if a move was right or what it should do next.";
+    figures = frames.length ? `(${frames.map(([name, q]) => `${name} ${pct(q)}`).join(", ")})` : "";
   } else {
-    text = `The robot thinks you ${WAYS[top]} (${sure} sure, not settled yet).`;
+    text = `The robot thinks you ${WAYS[top]}; not settled yet.`;
   }
-  $("frame-belief-text").textContent = text;
+  if ($("frame-belief-text").textContent !== text) $("frame-belief-text").textContent = text;
+  $("frame-belief-sure").textContent = figures;
   $("frame-bar").style.width = `${Math.max(0, Math.min(100, p * 100))}%`;
 }
 
