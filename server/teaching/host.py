@@ -24,11 +24,12 @@ from parlance.sessions import SessionRecord, SessionStore
 def reading(learner) -> dict:
     """What the robot says of its belief beyond q: the goals it cannot tell apart once its
     answers stop moving it (issue 21: the first few named, how many in all), and how it thinks
-    the teacher teaches (issue 24). Computed where the learner is, with the answer or belief
-    it goes with, so a view costs no call of its own."""
+    the teacher teaches and whether that is settled (issue 24). Computed where the learner is,
+    with the answer or belief it goes with, so a view costs no call of its own."""
     torn, count = separation.torn(learner)
     return {"torn": torn, "torn_count": count,
-            "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
+            "frames": {k: float(v) for k, v in learner.frame_probabilities().items()},
+            "settled": learner.settled_frame()}
 
 
 class LocalHost:
@@ -86,14 +87,18 @@ class LocalHost:
         goal = int(learner.best_goal())
         return goal, int(learner.choose_action(goal, rng))
 
-    def meanings(self, record: SessionRecord) -> np.ndarray:
-        """p(meaning | step), (steps, meanings)."""
-        return np.asarray(self.learners.get(record).step_meanings())
-
-    def reusable(self, record: SessionRecord) -> tuple[int, dict]:
-        """(the most likely goal, its instruction model as a dict) for reuse."""
+    def meanings(self, record: SessionRecord) -> tuple[tuple[str, ...], np.ndarray]:
+        """(the meanings' names, p(meaning | step) as (steps, meanings)), in the frame the
+        robot reads the teacher in (with the frame inferred, the most likely one)."""
         learner = self.learners.get(record)
-        return int(learner.best_goal()), learner.reusable_model().to_dict()
+        return tuple(learner.frame.meanings), np.asarray(learner.step_meanings())
+
+    def reusable(self, record: SessionRecord) -> tuple[int, dict, str | None, dict]:
+        """(the most likely goal, its instruction model as a dict, the settled frame or None,
+        q(frame)) for reuse; the model carries the frame it was read in."""
+        learner = self.learners.get(record)
+        return (int(learner.best_goal()), learner.reusable_model().to_dict(),
+                learner.settled_frame(), learner.frame_probabilities())
 
     def forget(self, session_id: str) -> None:
         self.learners.forget(session_id)
