@@ -101,6 +101,12 @@ def test_a_killed_worker_is_started_again_and_its_sessions_replay_to_the_same_be
         except WorkerDied:
             continue
     assert again.belief == v.belief and again.step == v.step
+    for _ in range(len(pool)):  # every worker started again, for the tests after this one
+        try:
+            pool.stats()
+            break
+        except WorkerDied:
+            continue
 
 
 def test_an_auto_session_in_a_worker_answers_and_replays_as_in_the_server_process(stores, word):
