@@ -1,7 +1,9 @@
 """Sessions whose frame the robot works out with the task (frame "auto", issue 24) through the
 API: created open, answered with words or any frame's buttons, undone, rebuilt from the stored
 steps, exported and imported, their words reused in the frame they settled on; and another
-teacher is refused all of it (server/teaching/service.py, views.py, host.py, imports.py)."""
+teacher is refused all of it (server/teaching/service.py, views.py, host.py, imports.py). One
+lesson that the frame known learns and the frame inferred gets confidently wrong is pinned
+(strict xfail)."""
 
 from __future__ import annotations
 
@@ -130,3 +132,25 @@ def test_another_teacher_can_neither_read_answer_undo_export_nor_reuse_an_auto_s
     assert r.status_code == 422 and "There is no session" in r.json()["detail"]
     assert [x["id"] for x in bob.get("/api/sessions").json()] == []
     assert snapshot(client, s["id"]) == before
+
+
+def wrong_and_sure(session: dict) -> list[int]:
+    """The answers after the 10th at which a goal other than the secret one held q >= 0.9."""
+    return [p["step"] for p in session["belief_history"]
+            if p["step"] > 10 and p["confidence"] >= 0.9 and p["secret_p"] < 0.5]
+
+
+def test_with_the_frame_known_the_pinned_lesson_is_learnt_and_never_confidently_wrong(
+        client, database):
+    s = new_session(client, frame="guidance", modality="words", seed=1, secret_goal=GOAL)
+    last = teach(client, s, database, 60, seed=1)
+    assert last["secret_p"] > 0.9 and wrong_and_sure(last) == []
+
+
+@pytest.mark.xfail(strict=True, reason="issue 24's trust target is missed with the frame inferred "
+                   "(docs/results/frame: a wrong task at q >= 0.9 at 1.17 % of a guidance "
+                   "teacher's steps): this lesson, learnt at answer 32 with the frame known, holds "
+                   "a wrong goal at q >= 0.9 from answer 28 on (18 of the 50 answers after the 10th)")
+def test_with_the_frame_inferred_the_same_lesson_is_never_confidently_wrong(client, database):
+    s = new_session(client, frame="auto", modality="words", seed=1, secret_goal=GOAL)
+    assert wrong_and_sure(teach(client, s, database, 60, seed=1)) == []
