@@ -1,8 +1,9 @@
 """Sessions whose frame the robot works out with the task (frame "auto", issue 24) through the
 API: created open, answered with words or any frame's buttons, undone, rebuilt from the stored
 steps, exported and imported, their words reused in the frame they settled on; and another
-teacher is refused all of it (server/teaching/service.py, views.py, host.py, imports.py). One lesson
-that the frame known learns and the frame inferred gets confidently wrong is pinned (strict xfail)."""
+teacher is refused all of it (server/teaching/service.py, views.py, host.py, imports.py). One
+lesson that the frame known learns and the frame inferred gets confidently wrong is pinned
+(strict xfail)."""
 
 from __future__ import annotations
 
