@@ -61,3 +61,40 @@ def test_a_cough_shorter_than_the_speech_minimum_is_dropped_and_a_word_after_it_
 def test_silence_and_a_dead_microphone_are_never_a_word(page):
     assert page.evaluate(RUN, [[2.0, 1e-9]]) == []
     assert page.evaluate(RUN, [[2.0, 0]]) == []
+
+
+# Each take (samples at `rate`), then a second of silence, through a fresh detector as the page
+# builds it (its minimum of speech from audio.js), in 2048-sample chunks: the first event that
+# is not a start ("word", "short", or null for nothing).
+HEAR = """async ([takes, rate]) => {
+  const { VoiceDetector } = await import('/listening.js');
+  const { MIN_SECONDS } = await import('/audio.js');
+  return takes.map((samples) => {
+    const pcm = new Float32Array(samples.length + rate);
+    pcm.set(samples);
+    const detector = new VoiceDetector(rate, MIN_SECONDS);
+    for (let at = 0; at < pcm.length; at += 2048) {
+      const e = detector.push(pcm.slice(at, at + 2048));
+      if (e && e.type !== 'start') return e.type;
+    }
+    return null;
+  });
+}"""
+
+
+@pytest.mark.xfail(strict=True, reason="hands-free drops most short words of the shipped speaker "
+                   "as too short: of the 24 takes of 'good' and 'bad' it hears 4 (the part above "
+                   "the noise floor + 15 dB lasts 0.09-0.3 s, under MIN_SECONDS = 0.3 s)")
+def test_short_words_of_the_shipped_speaker_are_heard_as_words(page):
+    """The scripted teacher's words ("good", "bad"), the shipped takes, at the 48 kHz a
+    microphone gives: a person's word should be heard nine times in ten at least."""
+    import soundfile
+    from scipy.signal import resample_poly
+
+    from parlance.speech.database import shipped_database_dir
+
+    takes = [resample_poly(soundfile.read(f)[0], 3, 1).astype("float32").tolist()
+             for word in ("good", "bad")
+             for f in sorted((shipped_database_dir() / word).glob("*.flac"))]
+    heard = page.evaluate(HEAR, [takes, 48000])
+    assert heard.count("word") >= 0.9 * len(takes), heard
