@@ -11,6 +11,7 @@ from parlance.learner.frame_posterior import FramePosterior, button_frame
 from parlance.learner.frames import FRAMES, Frame, get_frame
 from parlance.learner.planning import optimal_actions
 from parlance.learner.posterior import TaskPosterior
+from parlance.learner.posterior.reliability import Reliability
 from parlance.learner.reuse import ReusedModel
 from parlance.learner.selection import get_strategy, guarded
 from parlance.learner.world import default_world
@@ -40,6 +41,8 @@ class LearnerConfig:
     em_max_iter: int = 5               # EM's cap on iterations per step
     em_tol: float = 1e-3               # EM stops when no score moves by more (nats)
     em_warm_start: bool = False        # also try the previous step's EM weights (Gaussian)
+    learn_reliability: bool = False    # the score learns alpha and button_error per session (their priors' means)
+    reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -73,7 +76,8 @@ class Learner:
             classifier=config.classifier, em=config.em, score=config.score, alpha=config.alpha,
             button_error=config.button_error, null=config.null, null_prior=config.null_prior,
             start=config.em_start, max_iter=config.em_max_iter, tol=config.em_tol,
-            warm_start=config.em_warm_start)
+            warm_start=config.em_warm_start, learn_reliability=config.learn_reliability,
+            reliability_strength=config.reliability_strength)
         self.frames: FramePosterior | None = None  # with the frame inferred: every frame's belief
         if config.frame == AUTO:
             self.frames = FramePosterior(self.optimal, FRAMES, **options)
@@ -153,6 +157,17 @@ class Learner:
         """The belief's mass on "the signals carry no meaning" ("I can't tell yet"); the tasks'
         masses (:meth:`posterior`) sum to 1 whatever it is. 0 before the first learnt signal."""
         return (self.frames or self.posterior_).null_probability()
+
+    def reliability(self) -> Reliability:
+        """What the robot believes of this teacher (:mod:`learner.posterior.reliability`):
+        ``agreement``, the share of their answers that agree with the task. With the frame
+        inferred, as the most likely frame reads them."""
+        return self.posterior_.reliability()
+
+    def mistake_probabilities(self) -> np.ndarray:
+        """(steps,) per answer the probability that it contradicts the task (the robot believes
+        it was a mistake), mixed over the belief in the task."""
+        return self.posterior_.mistake_probabilities()
 
     def best_goal(self) -> int:
         return int(np.argmax(self.posterior()))

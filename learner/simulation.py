@@ -51,6 +51,7 @@ class RunResult:
     q_frames: dict[str, np.ndarray] = field(default_factory=dict)  # (iterations,) q(frame) per frame
     q_frame: np.ndarray | None = None  # (iterations,) q of the frame the teacher used for that answer
     taught_frames: tuple[str, ...] = ()  # (iterations,) that frame
+    mistakes: np.ndarray | None = None   # (iterations,) whether the answer contradicted the task
 
     @property
     def confidently_wrong(self) -> bool:
@@ -81,6 +82,7 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
     q_true, q_top, q_unknown, q_frame = (np.empty(config.iterations) for _ in range(4))
     q_frames = {name: np.empty(config.iterations) for name in learner.frame_probabilities()}
     taught: list[str] = []
+    mistakes = np.zeros(config.iterations, dtype=bool)
     actions, top_goal = (np.empty(config.iterations, dtype=np.int64) for _ in range(2))
     state = start
     for t in range(config.iterations):
@@ -99,13 +101,14 @@ def run(config: RunConfig, source, rng: np.random.Generator, *, start: int | Non
             q_frames[name][t] = by_frame[name]
         taught.append(teacher.frame_at(t).name)
         q_frame[t] = by_frame.get(taught[-1], 0.0)
+        mistakes[t] = answer.mistake
         actions[t] = action
         state = next_state
     posterior = learner.posterior()
     model = learner.reusable_model() if learner.posterior_.observed else None
     return RunResult(q_true, actions, q_top, top_goal, q_unknown, start, goal, words, model,
                      int(np.argmax(posterior)), float(posterior.max()), takes=teacher.takes,
-                     q_frames=q_frames, q_frame=q_frame, taught_frames=tuple(taught))
+                     q_frames=q_frames, q_frame=q_frame, taught_frames=tuple(taught), mistakes=mistakes)
 
 
 def _one_run(config: RunConfig, source, seed_seq: np.random.SeedSequence) -> RunResult:

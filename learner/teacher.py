@@ -99,6 +99,7 @@ class Answer:
     word: str | None        # the word spoken, or None when a button was pressed
     signal: np.ndarray | None
     button: str | None
+    mistake: bool = False   # the meaning contradicts the task (what the learner may flag)
 
 
 class SimulatedTeacher:
@@ -124,7 +125,11 @@ class SimulatedTeacher:
                 others = [j for j in others if not self.optimal_for_goal[next_state, j]] or others
             meaning = int(rng.choice(others))
         name = self.frame.meanings[meaning]
+        if self.frame.name == "feedback":   # 0: correct, for an optimal action
+            mistake = meaning != (0 if self.optimal_for_goal[state, action] else 1)
+        else:                               # a guidance word names an action in the next state
+            mistake = not self.optimal_for_goal[next_state, meaning]
         if rng.random() < self.buttons:
-            return Answer(meaning, None, None, name)
+            return Answer(meaning, None, None, name, mistake)
         word = self.words[name][int(rng.integers(len(self.words[name])))]
-        return Answer(meaning, word, self.takes.draw(word, rng), None)
+        return Answer(meaning, word, self.takes.draw(word, rng), None, mistake)

@@ -18,6 +18,9 @@ One concept a file:
 - :mod:`.prequential`: each signal scored by the model fitted on the signals before it.
 - :mod:`.statistics`: the running one-step statistics the prequential and one-step scores use.
 - :mod:`.null`: "the signals mean nothing" ("I can't tell yet"), its BIC penalty and the mix.
+- :mod:`.reliability`: the teacher's error rates under Beta priors: reported (how often the
+  answers agree, which were mistakes), and integrated out of the score with ``learn_reliability``.
+- :mod:`.options`: the options, checked once.
 
 :class:`learner.reference.ReferencePosterior` is the plain loop over hypotheses that this
 must agree with.
@@ -25,7 +28,8 @@ must agree with.
 
 from parlance.learner.posterior.null import extra_parameters, null_penalty
 from parlance.learner.posterior.refresh import FOCUS_FROM, FOCUS_NATS, refresh_point
-from parlance.learner.posterior.task_posterior import EM_OPTIONS, SCORES, TaskPosterior
+from parlance.learner.posterior.options import EM_OPTIONS, SCORES
+from parlance.learner.posterior.task_posterior import TaskPosterior
 
 __all__ = ["TaskPosterior", "SCORES", "EM_OPTIONS", "FOCUS_NATS", "FOCUS_FROM", "refresh_point",
            "null_penalty", "extra_parameters"]

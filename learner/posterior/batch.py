@@ -57,6 +57,25 @@ class PluginEM:
     def new_model(self):
         return make_model(self.classifier, **self.model_params)
 
+    def _data(self, X: np.ndarray, origin: np.ndarray, r: int) -> gaussian.GaussianData:
+        """The first ``r`` learnt signals (and the reused ones) with the prior they give."""
+        Xr = X[:r]
+        every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
+        prior_mean, prior_cov = gaussian_prior(every)
+        fixed = None if self.fixed is None else (self.fixed[0] - origin, self.fixed[1])
+        return gaussian.GaussianData(Xr - origin, fixed, prior_mean - origin, prior_cov,
+                                     self.kappa, self.nu, self.n_meanings)
+
+    def converged_meanings(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray,
+                           max_iter: int = 100, tol: float = 1e-6) -> np.ndarray:
+        """p(meaning | signal) (c, M, n) after full Gaussian EM run to convergence for the
+        classes of ``log_z``: what the robot reports of the teacher is read from it
+        (:mod:`.reliability`). Touches no cache: the score is unchanged."""
+        _, meanings, _, _ = gaussian.em_scores(self._data(X, origin, len(X)), log_z,
+                                               np.empty(log_z.shape), tied=self.tied,
+                                               start=self.start, tol=tol, max_iter=max_iter)
+        return meanings
+
     def scores(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, stats: RunningStatistics | None) -> EMScores:
         """``X`` the learnt signals (n, D), ``log_z`` (C, M, n), ``weights`` (C, M, n) a copy of
@@ -68,15 +87,7 @@ class PluginEM:
                 max_iter=self.max_iter)
             return EMScores(scores, 0.0, meanings, weights, [], fits)  # p(n | z) / p(n) = 1 without meaning
         n = len(X)
-
-        def data_at(r: int) -> gaussian.GaussianData:
-            """The first ``r`` learnt signals (and the reused ones) with the prior they give."""
-            Xr = X[:r]
-            every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
-            prior_mean, prior_cov = gaussian_prior(every)
-            fixed = None if self.fixed is None else (self.fixed[0] - origin, self.fixed[1])
-            return gaussian.GaussianData(Xr - origin, fixed, prior_mean - origin, prior_cov,
-                                         self.kappa, self.nu, self.n_meanings)
+        data_at = lambda r: self._data(X, origin, r)
 
         def em(data, log_z_, weights_):
             return gaussian.em_scores(data, log_z_, weights_, tied=self.tied, start=self.start,

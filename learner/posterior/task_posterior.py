@@ -11,18 +11,18 @@ from __future__ import annotations
 import numpy as np
 
 from parlance.learner.em import e_step, fit_em, normalise
-from parlance.learner.engines import gaussian
 from parlance.learner.frames import Frame, known_signal_likelihood
-from parlance.learner.models import GaussianModel, make_model
+from parlance.learner.models import GaussianModel
 from parlance.learner.posterior import null as null_hypothesis
 from parlance.learner.posterior.batch import EMScores, PluginEM
 from parlance.learner.posterior.classes import Classes, Columns
+from parlance.learner.posterior.options import check_options
 from parlance.learner.posterior.prequential import PrequentialScore
 from parlance.learner.posterior.refresh import FOCUS_NATS
+from parlance.learner.posterior.reliability import (AnswerCounts, Counts, Reliability, WordRates,
+                                                    report_classes)
 from parlance.learner.posterior.statistics import RunningStatistics
 
-SCORES = ("batch", "prequential")
-EM_OPTIONS = ("full", "none")
 
 
 class TaskPosterior:
@@ -32,6 +32,11 @@ class TaskPosterior:
     without adaptation, III-B.5): words are then interpreted, not learnt. ``fixed`` is
     labelled data ``(X, W)`` that every hypothesis's model is also fitted on (reuse with
     adaptation): the old session's signals with the meanings its best hypothesis gave them.
+
+    :meth:`reliability` and :meth:`mistake_probabilities` say what the robot believes of the
+    teacher (:mod:`.reliability`); with ``learn_reliability`` the score too integrates the
+    error rates (``alpha`` for words, ``button_error`` for buttons pressed alone) out under
+    Beta priors of those means and ``reliability_strength`` pseudo-answers, instead of fixing them.
     """
 
     def __init__(self, optimal: np.ndarray, frame: Frame, classifier: str = "gaussian",
@@ -39,26 +44,11 @@ class TaskPosterior:
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
-                 null_prior: float = 0.5, focus: float | None = FOCUS_NATS):
-        if em not in EM_OPTIONS:
-            raise ValueError(f"unknown EM option '{em}': use 'full' or 'none'")
-        if score not in SCORES:
-            raise ValueError(f"unknown score '{score}': use 'batch' or 'prequential'")
-        if start not in gaussian.STARTS:
-            raise ValueError(f"unknown EM start '{start}': use {' or '.join(gaussian.STARTS)}")
-        if not 0.0 <= alpha < 0.5:
-            raise ValueError(f"alpha must be in [0, 0.5), got {alpha}")
-        if not 0.0 <= button_error < 0.5:
-            raise ValueError(f"button_error must be in [0, 0.5), got {button_error}")
-        if score == "prequential" and (classifier != "gaussian" or em != "none"):
-            raise ValueError("the prequential score is defined for the Gaussian model with em='none'")
-        if known is not None and fixed is not None:
-            raise ValueError("a reused model is either frozen (known) or adapted (fixed), not both")
-        if max_iter < 0:
-            raise ValueError(f"max_iter must be at least 0, got {max_iter}")
-        if not 0.0 < null_prior < 1.0:
-            raise ValueError(f"null_prior must be in (0, 1), got {null_prior}")
-        make_model(classifier)  # fail early on an unknown name
+                 null_prior: float = 0.5, focus: float | None = FOCUS_NATS,
+                 learn_reliability: bool = False, reliability_strength: float = 10.0):
+        check_options(em=em, score=score, start=start, alpha=alpha, button_error=button_error,
+                      classifier=classifier, known=known, fixed=fixed, max_iter=max_iter,
+                      null_prior=null_prior, learn_reliability=learn_reliability)
         self.optimal, self.frame, self.classifier = optimal, frame, classifier
         self.em, self.score, self.alpha, self.button_error = em, score, alpha, button_error
         self.model_params = dict(model_params or {})
@@ -93,6 +83,10 @@ class TaskPosterior:
                                 start=start, warm=self._warm, null=null, focus=self.focus,
                                 tied=self._tied, kappa=kappa, nu=nu, n_meanings=self.n_meanings)
         self._classes.on_split(self._plugin.take)
+        self.learn_reliability = bool(learn_reliability)
+        self._counts = AnswerCounts(frame, alpha, button_error, reliability_strength)
+        self._answers: list[tuple[bool, int | None]] = []   # per step: a word?, the button
+        self._teacher: dict[str, tuple[int, object]] = {}    # what is read of the teacher, per step count
         self._result: tuple[int, np.ndarray, np.ndarray, EMScores | None] | None = None
 
     # -- the steps ------------------------------------------------------------------------------
@@ -149,6 +143,7 @@ class TaskPosterior:
         learn = signal is not None and self.known is None
 
         z = self._classes.add(table, known_row, codes)
+        self._answers.append((signal is not None, None if button is None else int(button)))
         if signal is not None:
             self.observed.append((self.n_steps - 1, signal))
         self._result = None
@@ -225,10 +220,8 @@ class TaskPosterior:
         step's meaning is only what the task and the known signals say of it."""
         if not self.n_steps:
             return np.zeros((0, self.n_meanings))
-        meaningful, meaningless = self._joint()
         classes = self._classes
-        by_class = lambda q: np.bincount(classes.class_of, weights=q, minlength=self.n_classes)
-        mass, mass_null = by_class(meaningful), by_class(meaningless)
+        mass, mass_null = self._class_masses()
         out = np.empty((self.n_steps, self.n_meanings))
         for t in range(self.n_steps):   # what the task and the known signals say of each step
             with np.errstate(invalid="ignore"):
@@ -291,6 +284,67 @@ class TaskPosterior:
             agreement = np.where(total > 1e-12, counts / total, 1.0 / M)
         return agreement[self.class_of]
 
+    # -- the teacher's reliability: queries, computed when first asked at a step count ----------
+
+    def reliability(self) -> Reliability:
+        """What the robot believes of this teacher (Beta posterior means), mixed over the belief
+        in the task given that the signals mean something: under "they mean nothing" (its mass
+        is :meth:`null_probability`) a word says nothing of the teacher."""
+        def compute():
+            mass, mass_null = self._class_masses()
+            if mass.sum() > 0 and mass_null.sum() > 0:
+                mass, mass_null = mass / mass.sum(), np.zeros_like(mass_null)
+            return self._counts.reliability(self._answer_counts(), mass, mass_null,
+                                            self._word_rates(report=True), self.n_steps)
+        return self._kept("reliability", compute)
+
+    def mistake_probabilities(self) -> np.ndarray:
+        """(steps,) the probability that each answer contradicts the task, as the robot believes
+        it: mixed over the belief in the task, a word read by its meaning's probability under
+        each hypothesis's model (or by z alone where the signals mean nothing)."""
+        return self._kept("mistakes", lambda: self._counts.mistake_probabilities(
+            self._classes, self._answer_counts(), *self._class_masses(), self._report_meanings())).copy()
+
+    def _kept(self, name: str, compute):
+        """``compute()``, once per step count: a query is a function of the steps."""
+        kept = self._teacher.get(name)
+        if kept is None or kept[0] != self.n_steps:
+            kept = self._teacher[name] = (self.n_steps, compute())
+        return kept[1]
+
+    def _answer_counts(self) -> Counts:
+        return self._kept("counts", lambda: self._counts.counts(self._classes, self._answers))
+
+    def _class_masses(self) -> tuple[np.ndarray, np.ndarray]:
+        meaningful, meaningless = self._joint()
+        by_class = lambda q: np.bincount(self.class_of, weights=q, minlength=self.n_classes)
+        return by_class(meaningful), by_class(meaningless)
+
+    def _report_meanings(self) -> np.ndarray | None:
+        """The score's EM meanings, those of the most likely classes (:func:`.report_classes`)
+        from Gaussian EM run to convergence: EM capped at a few iterations undercounts the
+        mistakes (150 synthetic answers, 20 % mistakes: 20.2 of 30 after 5, 30.0 converged)."""
+        def compute():
+            em = self._scores()[3]
+            meanings = None if em is None else em.meanings
+            if meanings is not None and self.classifier == "gaussian" and self.em == "full":
+                top = report_classes(self._class_masses()[0])
+                if len(top):
+                    meanings = meanings.copy()
+                    meanings[top] = self._plugin.converged_meanings(
+                        self.signals, self._origin, self._classes.log_z.view[top])
+            return meanings
+        return self._kept("meanings", compute)
+
+    def _word_rates(self, report: bool = False) -> WordRates:
+        """The words' counts under the fixed-rate score's EM meanings (what the learnt score
+        adds to), or under :meth:`_report_meanings` (what the robot reports)."""
+        def compute():
+            meaningful, meaningless, em = self._fixed_rate_scores()
+            meanings = self._report_meanings() if report else None if em is None else em.meanings
+            return self._counts.word_rates(self._answer_counts(), meanings, meaningful, meaningless)
+        return self._kept(f"rates-{report}", compute)
+
     # -- scores ---------------------------------------------------------------------------------
 
     @property
@@ -314,6 +368,17 @@ class TaskPosterior:
 
     def _compute(self) -> tuple[np.ndarray, np.ndarray, EMScores | None]:
         """Per class: the log evidence with meaningful signals (Eq. 2-6) and without."""
+        meaningful, meaningless, em = self._fixed_rate_scores()
+        if self.learn_reliability:
+            rates = self._word_rates()
+            meaningful, meaningless = meaningful + rates.correction, meaningless + rates.correction_null
+        return meaningful, meaningless, em
+
+    def _fixed_rate_scores(self) -> tuple[np.ndarray, np.ndarray, EMScores | None]:
+        """Per class, with the configured alpha and button_error."""
+        return self._kept("fixed-rates", self._fixed_rate_compute)
+
+    def _fixed_rate_compute(self) -> tuple[np.ndarray, np.ndarray, EMScores | None]:
         classes = self._classes
         if not self.n_learnt:
             return classes.log_other, classes.log_other, None

@@ -269,12 +269,13 @@ def test_focused_em_s_belief_is_a_function_of_the_steps_alone(optimal, long_hist
 def _ask_everything(tp):
     tp.log_likelihood(), tp.null_log_likelihood(), tp.posterior(), tp.null_probability()
     tp.meaning_probabilities(), tp.meaning_agreement(0), tp.em_weights(), tp.em_iterations_
-    tp.hypothesis_fit(5)
+    tp.hypothesis_fit(5), tp.reliability(), tp.mistake_probabilities()
 
 
 @pytest.mark.parametrize("options", [dict(), dict(warm_start=True), dict(em="none"),
-                                     dict(start="unambiguous", warm_start=True)],
-                         ids=["default", "warm", "one-step", "warm-unambiguous"])
+                                     dict(start="unambiguous", warm_start=True),
+                                     dict(learn_reliability=True)],
+                         ids=["default", "warm", "one-step", "warm-unambiguous", "learnt-reliability"])
 def test_asking_between_steps_changes_nothing_the_later_steps_give(optimal, options):
     """A query is a function of the steps: a session asked everything after every step (button
     steps included, where warm-started EM used to run again from its own output) ends with the

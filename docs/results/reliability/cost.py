@@ -1,7 +1,10 @@
-"""The cost of the learnt reliability: one learner update (a step in, log L out) with the fixed
-and the learnt rates on the bench's history, timed step by step in the same process (medians).
+"""The cost of the teacher's reliability on the bench's history (`parlance bench learner`'s):
+per step, one learner update (a step in, log L out) with the fixed rates (the default), the
+query the server makes after it (``reliability()`` and ``mistake_probabilities()``), and the
+update with the rates learnt in the score (``learn_reliability``), timed step by step in one
+process, interleaved (medians).
 
-    PYTHONPATH=$PWD python docs/results/reliability/cost.py 50,100,200 20
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python docs/results/reliability/cost.py 10,50,100,200,400 15
 """
 
 import sys
@@ -10,36 +13,42 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from learner.bench import teaching_history
-from learner.frames import FEEDBACK
-from learner.planning import optimal_actions
+from parlance.learner.bench import teaching_history
+from parlance.learner.frames import FEEDBACK
+from parlance.learner.planning import optimal_actions
+from parlance.learner.posterior import TaskPosterior
+
+
+def _ms(f) -> float:
+    t = time.perf_counter()
+    f()
+    return (time.perf_counter() - t) * 1e3
 
 
 def main(sizes, steps):
-    from learner.posterior import TaskPosterior
-
     history, _ = teaching_history(max(sizes) + steps + 1)
     optimal = optimal_actions()
     with threadpool_limits(1):
-        posteriors = {name: TaskPosterior(optimal, FEEDBACK, start="unambiguous", learn_reliability=learn)
-                      for name, learn in (("fixed", False), ("learnt", True))}
+        fixed = TaskPosterior(optimal, FEEDBACK, start="unambiguous")
+        learnt = TaskPosterior(optimal, FEEDBACK, start="unambiguous", learn_reliability=True)
         done = 0
         for m in sizes:
-            times = {name: [] for name in posteriors}
+            times = {"update": [], "query": [], "learnt": []}
             while done < m:
-                for tp in posteriors.values():
+                for tp in (fixed, learnt):
                     tp.add_step(*history[done])
                 done += 1
             for _ in range(steps):
-                for name, tp in posteriors.items():
-                    t = time.perf_counter()
-                    tp.add_step(*history[done])
-                    tp.log_likelihood()
-                    times[name].append((time.perf_counter() - t) * 1e3)
+                step = history[done]
+                times["update"].append(_ms(lambda: (fixed.add_step(*step), fixed.log_likelihood())))
+                times["query"].append(_ms(lambda: (fixed.reliability(), fixed.mistake_probabilities())))
+                times["learnt"].append(_ms(lambda: (learnt.add_step(*step), learnt.log_likelihood())))
                 done += 1
-            fixed, learnt = (float(np.median(times[n])) for n in ("fixed", "learnt"))
-            print(f"m={m:4d}  fixed {fixed:8.2f} ms  learnt {learnt:8.2f} ms  ratio {learnt / fixed:5.2f}"
-                  f"  (medians of {steps} steps each, interleaved)", flush=True)
+            med = {k: float(np.median(v)) for k, v in times.items()}
+            print(f"m={m:4d}  update {med['update']:8.2f} ms  query {med['query']:8.2f} ms "
+                  f"(x{med['query'] / med['update']:.2f})  learnt update {med['learnt']:8.2f} ms "
+                  f"(x{med['learnt'] / med['update']:.2f})  classes {fixed.n_classes}"
+                  f"  (medians of {steps} steps, interleaved)", flush=True)
 
 
 if __name__ == "__main__":

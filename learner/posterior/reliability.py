@@ -1,0 +1,225 @@
+"""The teacher's reliability: how often their answers contradict the task.
+
+The frames assume a teacher who means something else than the task implies with a fixed
+probability alpha (Eq. 2, 5), and Eq. 6 a button that shows another meaning with a fixed
+``button_error``. Here each rate r has a Beta prior of mean the configured rate and
+``strength`` pseudo-answers (a, b); per hypothesis xi_k its posterior is
+
+    Beta(a + D_k, b + A_k),   p(answers | xi_k) = B(a + D_k, b + A_k) / B(a, b)
+
+with D_k and A_k the answers that contradict and agree with xi_k. Two rates:
+
+* **buttons** (``button_error``): a button pressed alone shows its meaning, so D_k counts
+  exactly the presses that contradict xi_k and the integral is exact. (A button pressed with
+  a word keeps Eq. 6.)
+* **words** (alpha): a word's meaning is not seen, so D_k is the expected count, each word's
+  probability of contradicting xi_k under that hypothesis's instruction model. Integrated out
+  (``learn_reliability``), the score is the variational bound with q(meanings) q(alpha):
+  each word's probability is reweighted by exp E_q[log alpha] (and its complement), and
+  q(alpha) = Beta(a + D, b + A) (:func:`variational_words`), starting from the fixed-alpha
+  weights, so the bound only rises; far below the best a class keeps that start.
+
+By default the score keeps the fixed rates (learning them there was measured slower and no
+better: docs/results/reliability) and the same counts only say what the robot believes of the
+teacher: the share of answers that agree with the task (the Beta posterior mean), and per step
+the probability that the answer was a mistake. Everything here is computed from the steps
+when asked (:meth:`AnswerCounts.counts`), so a session that never asks pays nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import betaln, digamma, expit, rel_entr
+
+from parlance.learner.frames import Frame
+
+FOCUS_NATS = 30.0   # classes within this of the best run the variational iterations
+MAX_ITER = 50
+TOL = 1e-6          # on the expected count of contradicting words
+REPORT_MASS = 1e-3  # classes holding this much of the belief are read with converged EM,
+REPORT_CLASSES = 16 # at most this many (the most likely): a spread belief would make it all
+
+
+@dataclass(frozen=True)
+class Reliability:
+    """The robot's belief in this teacher, mixed over its belief in the task.
+
+    ``agreement``: the share of the answers that agree with the task (words and buttons);
+    ``word_error`` and ``button_error``: the believed rates at which a word's meaning and a
+    button pressed alone contradict the task; ``words`` and ``buttons``: the answers counted."""
+
+    agreement: float
+    word_error: float
+    button_error: float
+    words: int
+    buttons: int
+
+
+@dataclass
+class Counts:
+    """Per class (C,), what the steps say of the task: the learnt words' contradicting meanings
+    (C, M, n) and their p(contradicts) under z alone (C, n), the words a frozen model reads
+    (C, r), the words counted, and the buttons pressed alone (contradicting, counted, z's share
+    of the press and its Eq. 6 evidence)."""
+
+    disagree: np.ndarray
+    null_p: np.ndarray
+    read_p: np.ndarray
+    word_n: np.ndarray
+    button_d: np.ndarray
+    button_n: np.ndarray
+    button_offset: np.ndarray
+    button_log: np.ndarray
+    read_steps: list[int]
+    button_steps: list[tuple[int, int]]
+
+
+@dataclass
+class WordRates:
+    """Per class, with meaningful signals and without: the expected words that contradict the
+    task (after the variational iterations), the words counted, and what learning alpha and
+    button_error adds to the log evidence."""
+
+    d: np.ndarray
+    d_null: np.ndarray
+    n: np.ndarray
+    correction: np.ndarray
+    correction_null: np.ndarray
+
+
+def report_classes(mass: np.ndarray) -> np.ndarray:
+    """The classes whose words the robot reports from converged EM, by their mass (C,)."""
+    top = np.argsort(-mass, kind="stable")[:REPORT_CLASSES]
+    return np.sort(top[mass[top] >= REPORT_MASS])
+
+
+def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
+                      active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(D, what the bound adds to the fixed-alpha log evidence) per class, from ``p`` (C, N):
+    each word's probability of contradicting the task under the fixed alpha, and ``n`` (C,)
+    the words counted. Iterates the classes in ``active``; the others keep p."""
+    a, b = prior
+    log_alpha, log_keep = np.log(alpha), np.log1p(-alpha)
+    p = np.clip(p, 0.0, 1.0)   # sums of EM weights may pass 1 by a rounding error
+    q = p.copy()
+    if active.any():
+        pa = p[active]
+        with np.errstate(divide="ignore"):
+            logit = np.log(pa) - np.log1p(-pa)                     # +-inf where p is 0 or 1
+        d, na = pa.sum(axis=1), n[active]
+        for _ in range(MAX_ITER):
+            shift = (digamma(a + d) - log_alpha) - (digamma(b + na - d) - log_keep)
+            qa = expit(logit + shift[:, None])
+            new = qa.sum(axis=1)
+            done = np.abs(new - d).max() < TOL
+            d = new
+            if done:
+                break
+        q[active] = qa
+    d = q.sum(axis=1)
+    kl = (rel_entr(q, p) + rel_entr(1 - q, 1 - p)).sum(axis=1)
+    gain = -kl - d * log_alpha - (n - d) * log_keep + betaln(a + d, b + n - d) - betaln(a, b)
+    return d, gain
+
+
+class AnswerCounts:
+    """The frame's tables and the two Beta priors; the counts are read from the steps."""
+
+    def __init__(self, frame: Frame, alpha: float, button_error: float, strength: float):
+        if strength <= 0:
+            raise ValueError(f"the reliability prior's strength must be positive, got {strength}")
+        exact = frame.code_table(0.0)                                  # (codes, M)
+        counted = ~np.all(exact == exact[:, :1], axis=1)               # codes where alpha matters
+        self.disagree_table = ((exact == 0) & counted[:, None]).astype(float)
+        self.counted_table = counted.astype(float)
+        n_good = (exact > 0).sum(axis=1, keepdims=True)
+        M = exact.shape[1]
+        with np.errstate(divide="ignore"):   # log of z's share within the agreeing or the other meanings
+            self.offset_table = np.where(~counted[:, None], -np.log(M),
+                                         np.where(exact > 0, -np.log(n_good), -np.log(M - n_good)))
+        self.alpha, self.button_error = alpha, button_error
+        self.word_prior = (alpha * strength, (1 - alpha) * strength)
+        self.button_prior = (button_error * strength, (1 - button_error) * strength)
+
+    def counts(self, classes, answers: list[tuple[bool, int | None]]) -> Counts:
+        """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button)."""
+        C, M = classes.n_classes, classes.n_meanings
+        codes = classes.codes                                            # (steps, C)
+        learnt = classes.learnt_steps
+        learnt_set = set(learnt)
+        read = [t for t, (word, _) in enumerate(answers) if word and t not in learnt_set]
+        pressed = [(t, b) for t, (word, b) in enumerate(answers) if not word and b is not None]
+
+        def p_of(t):   # (C,) p(contradicts) of step t under z and the known likelihoods alone
+            z = classes.step_rows(t)
+            with np.errstate(invalid="ignore"):
+                return (np.nan_to_num(z / z.sum(axis=1, keepdims=True)) * self.disagree_table[codes[t]]).sum(axis=1)
+
+        column = lambda steps, f: np.stack([f(t) for t in steps], axis=-1) if steps else np.zeros((C, 0))
+        words = learnt + read
+        word_n = self.counted_table[codes[words]].sum(axis=0) if words else np.zeros(C)
+        button_d, button_n, button_offset, button_log = (np.zeros(C) for _ in range(4))
+        for t, b in pressed:
+            button_d = button_d + self.disagree_table[codes[t], b]
+            button_n = button_n + self.counted_table[codes[t]]
+            button_offset = button_offset + self.offset_table[codes[t], b]
+            with np.errstate(divide="ignore"):
+                button_log = button_log + np.log(classes.step_rows(t).sum(axis=1))
+        disagree = (self.disagree_table[codes[learnt]].transpose(1, 2, 0) if learnt
+                    else np.zeros((C, M, 0)))
+        return Counts(disagree, column(learnt, p_of), column(read, p_of), word_n, button_d,
+                      button_n, button_offset, button_log, read, pressed)
+
+    def _p(self, counts: Counts, meanings: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(C, words) p(contradicts) of every word, learnt ones first, with meaningful signals
+        and without."""
+        null = np.hstack([counts.null_p, counts.read_p])
+        if meanings is None or not counts.disagree.shape[2]:   # no weights kept: z alone
+            return null, null
+        learnt = np.einsum("cmn,cmn->cn", meanings, counts.disagree)
+        return np.hstack([learnt, counts.read_p]), null
+
+    def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
+                   total_null: np.ndarray) -> WordRates:
+        """The words' counts and the corrections, iterating the classes whose totals (the
+        fixed-rate log scores) are near the best of either version."""
+        p, p_null = self._p(counts, meanings)
+        a_b, b_b = self.button_prior
+        buttons = (betaln(a_b + counts.button_d, b_b + counts.button_n - counts.button_d)
+                   - betaln(a_b, b_b) + counts.button_offset - counts.button_log)
+        best = max(total[np.isfinite(total)].max(initial=-np.inf),
+                   total_null[np.isfinite(total_null)].max(initial=-np.inf))
+        out = []
+        for probs, tot in ((p, total), (p_null, total_null)):
+            d, gain = variational_words(probs, counts.word_n, self.word_prior, self.alpha,
+                                        tot + buttons >= best - FOCUS_NATS)
+            out.append((d, gain + buttons))
+        (d, gain), (d_null, gain_null) = out
+        return WordRates(d, d_null, counts.word_n, gain, gain_null)
+
+    def reliability(self, counts: Counts, mass: np.ndarray, mass_null: np.ndarray,
+                    words: WordRates, n_steps: int) -> Reliability:
+        """The rates' posterior means mixed over the classes' masses (meaningful, meaningless)."""
+        (a, b), (a_b, b_b) = self.word_prior, self.button_prior
+        mix = lambda f: float(mass @ f(words.d) + mass_null @ f(words.d_null))
+        word = mix(lambda d: (a + d) / (a + b + words.n))
+        button = mix(lambda d: (a_b + counts.button_d) / (a_b + b_b + counts.button_n))
+        # all answers: one Beta over words and buttons, its prior the words' (the frame's alpha)
+        answers = mix(lambda d: (a + d + counts.button_d) / (a + b + words.n + counts.button_n))
+        n_buttons = len(counts.button_steps)
+        return Reliability(1.0 - answers, word, button, n_steps - n_buttons, n_buttons)
+
+    def mistake_probabilities(self, classes, counts: Counts, mass: np.ndarray,
+                              mass_null: np.ndarray, meanings) -> np.ndarray:
+        """(steps,) each answer's probability of contradicting the task, mixed over the classes:
+        a button pressed alone is seen (0 or 1 per class), a word is as sure as its meaning."""
+        out = np.zeros(classes.n_steps)
+        order = list(classes.learnt_steps) + counts.read_steps
+        if order:
+            p, p_null = self._p(counts, meanings)
+            out[order] = mass @ p + mass_null @ p_null
+        for t, b in counts.button_steps:
+            out[t] = self.disagree_table[classes.codes[t], b] @ (mass + mass_null)
+        return out

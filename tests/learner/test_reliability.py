@@ -1,0 +1,118 @@
+"""The teacher's reliability (learner/posterior/reliability.py): learnt near the truth, exact
+for buttons, and asking for it changes nothing."""
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.frames import FEEDBACK
+from parlance.learner.posterior import TaskPosterior
+from parlance.learner.simulation import RunConfig, run
+from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
+
+
+def _teach(config, mistakes, steps, buttons=0.0, seed=0, choose=False):
+    """A session of random moves (or the learner's, ``choose``) answered by a simulated teacher;
+    the learner is asked nothing else."""
+    rng = np.random.default_rng(seed)
+    learner = Learner(config)
+    source = SyntheticSource(separation=6.0, seed=seed)
+    goal, state = int(rng.integers(624)), int(rng.integers(624))
+    teacher = SimulatedTeacher(learner.frame, learner.optimal[goal], assign_words(
+        learner.frame, source.words, 1, rng), source, mistakes=mistakes, buttons=buttons)
+    truth = []
+    for _ in range(steps):
+        action = learner.choose_action(state, rng) if choose else int(rng.integers(4))
+        nxt = int(learner.world.next_state[state, action])
+        answer = teacher.answer(state, action, nxt, rng)
+        learner.observe(state, action, nxt, answer.signal, answer.button)
+        truth.append(answer.mistake)
+        state = nxt
+    return learner, goal, np.array(truth)
+
+
+@pytest.mark.parametrize("mistakes", [0.0, 0.1, 0.2])
+def test_a_teacher_s_reliability_is_learnt_near_the_share_of_their_mistakes(mistakes):
+    """Random moves, so the task is known only up to its class of hypotheses that label every
+    step alike (or one that calls a few mistakes right): the mistakes are counted all the same."""
+    learner, goal, truth = _teach(LearnerConfig(), mistakes, 150)
+    believed = learner.reliability()
+    assert believed.words == 150 and believed.buttons == 0
+    assert abs((1 - believed.agreement) - truth.mean()) < 0.05
+    flagged = learner.mistake_probabilities() > 0.5
+    assert (flagged == truth).mean() >= 0.9
+
+
+def test_a_known_button_s_error_is_learnt_from_the_presses_that_contradict_the_task():
+    learner, goal, truth = _teach(LearnerConfig(), 0.2, 120, buttons=1.0, seed=3, choose=True)
+    believed = learner.reliability()
+    assert believed.buttons == 120 and learner.posterior()[goal] > 0.9
+    assert abs(believed.button_error - truth.mean()) < 0.05
+    assert abs(believed.agreement - (1 - truth.mean())) < 0.05
+    np.testing.assert_allclose(learner.mistake_probabilities(), truth, atol=0.1)
+
+
+def test_with_learnt_reliability_a_button_session_scores_the_exact_beta_integral():
+    """Buttons alone: log L_k = log of the integral over r of prod_i z(d_i | r) Beta(r; 1, 9)
+    (feedback: r where a press contradicts task k, 1 - r where it agrees)."""
+    tp = TaskPosterior(Learner().optimal, FEEDBACK, learn_reliability=True)
+    rng = np.random.default_rng(4)
+    presses = [(int(rng.integers(624)), int(rng.integers(4)), int(rng.integers(2))) for _ in range(9)]
+    world = Learner().world
+    for s, a, b in presses:
+        tp.add_step(s, a, int(world.next_state[s, a]), None, b)
+    ll = tp.log_likelihood()
+    for k in (0, 17, 300, 623):
+        wrong = sum(int(b != (0 if tp.optimal[k, s, a] else 1)) for s, a, b in presses)
+        value, _ = integrate.quad(lambda r: r ** wrong * (1 - r) ** (9 - wrong) * stats.beta.pdf(r, 1, 9), 0, 1)
+        assert ll[k] == pytest.approx(np.log(value), rel=1e-9)
+
+
+def test_learnt_reliability_is_refused_where_it_has_no_prior_or_no_batch_score():
+    optimal = Learner().optimal
+    with pytest.raises(ValueError, match="alpha > 0"):
+        TaskPosterior(optimal, FEEDBACK, alpha=0.0, learn_reliability=True)
+    with pytest.raises(ValueError, match="batch"):
+        TaskPosterior(optimal, FEEDBACK, em="none", score="prequential", learn_reliability=True)
+
+
+@pytest.mark.parametrize("learn", [False, True], ids=["fixed", "learnt"])
+def test_asking_for_the_reliability_changes_nothing(learn):
+    config = LearnerConfig(learn_reliability=learn)
+    asked, _, _ = _teach(config, 0.1, 40, buttons=0.3, seed=5)
+    silent, _, _ = _teach(config, 0.1, 40, buttons=0.3, seed=5)
+    for _ in range(2):
+        asked.reliability(), asked.mistake_probabilities(), asked.step_meanings()
+    assert np.array_equal(asked.posterior(), silent.posterior())
+    assert asked.reliability() == silent.reliability()
+    assert np.array_equal(asked.mistake_probabilities(), silent.mistake_probabilities())
+
+
+def _run_fields(result):
+    return (result.q_true, result.q_top, result.top_goal, result.q_unknown, result.actions,
+            result.mistakes)
+
+
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+def test_a_simulated_session_asked_for_the_reliability_at_every_step_is_the_one_never_asked(frame):
+    """Reporting the reliability is a query: asking it after every answer (through the hook a
+    measurement script uses) changes no belief, no action and no random draw of the run."""
+    config = RunConfig(LearnerConfig(frame=frame), iterations=40, mistakes=0.2, buttons=0.2)
+    source = SyntheticSource(separation=4.0, seed=2)
+    asked = []
+    hook = lambda learner, step: asked.append((learner.reliability(), learner.mistake_probabilities()))
+    with_queries = run(config, source, np.random.default_rng(8), each_step=hook)
+    without = run(config, source, np.random.default_rng(8))
+    assert len(asked) == 40 and 0 < asked[-1][0].agreement < 1
+    for a, b in zip(_run_fields(with_queries), _run_fields(without)):
+        assert np.array_equal(a, b)
+
+
+def test_the_simulated_teacher_marks_the_answers_that_contradict_the_task():
+    config = RunConfig(LearnerConfig(), iterations=200, mistakes=0.2)
+    result = run(config, SyntheticSource(separation=4.0, seed=2), np.random.default_rng(1))
+    assert 0.12 < result.mistakes.mean() < 0.28
+    truthful = run(RunConfig(LearnerConfig(), iterations=60), SyntheticSource(seed=2),
+                   np.random.default_rng(1))
+    assert not truthful.mistakes.any()
