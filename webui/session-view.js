@@ -89,6 +89,22 @@ function renderTorn() {
     + "to separate them — keep answering as before.";
 }
 
+/** What the robot believes of the teacher (`belief.reliability`): the share of their answers
+ * that agree with each other (with the task it believes), once that is more than its prior. */
+function renderReliability() {
+  const r = app.session.belief.reliability;
+  const line = $("reliability");
+  line.hidden = !r;
+  if (!r) return;
+  line.dataset.value = String(r.agreement);
+  line.dataset.shown = String(r.shown);
+  line.textContent = r.shown
+    ? `Your answers agree with each other ${pct(r.agreement)} of the time.`
+    : "How often your answers agree with each other: not known yet.";
+  line.title = "The share of your answers that fit the task the robot believes. "
+    + "The answers that do not are marked in the history.";
+}
+
 function renderBelief() {
   const s = app.session;
   const list = $("belief");
@@ -125,6 +141,7 @@ function renderBelief() {
   $("confidence").dataset.value = String(c);
   $("confident").hidden = !(c > CONFIDENT);
   renderFirstAnswers();
+  renderReliability();
   renderTorn();
   const width = Math.max(240, Math.round($("plot").clientWidth || 400));
   $("plot").replaceChildren(drawPlot(s.belief_history || [], { width, height: 96 }));
@@ -155,7 +172,11 @@ export async function loadSteps() {
     button.textContent = step.button ? BUTTON_LABELS[step.button] || step.button : "—";
     tr.appendChild(button);
     const meaning = document.createElement("td");
-    meaning.appendChild(meaningChip(step.meaning, step.meaning_p[step.meaning]));
+    // A button pressed alone is known, not guessed; the robot's doubt is of the teacher (the flag).
+    meaning.appendChild(step.known ? meaningChip(step.meaning, undefined, " (button)")
+      : meaningChip(step.meaning, step.meaning_p[step.meaning]));
+    if (step.flagged) meaning.appendChild(mistakeFlag(step, step.n === steps.length - 1));
+    tr.classList.toggle("flagged", Boolean(step.flagged));
     tr.appendChild(meaning);
     body.appendChild(tr);
   }
@@ -170,13 +191,32 @@ export async function loadSteps() {
   }
 }
 
-function meaningChip(meaning, p) {
+function meaningChip(meaning, p, suffix = "") {
   const chip = document.createElement("span");
   chip.className = "chip";
   chip.dataset.meaning = meaning;
   chip.style.setProperty("--c", MEANING_COLOURS[meaning] || "#555");
-  chip.textContent = p === undefined ? meaning : `${meaning} ${pct(p)}`;
+  chip.textContent = (p === undefined ? meaning : `${meaning} ${pct(p)}`) + suffix;
   return chip;
+}
+
+/** "The robot thinks this answer was a mistake": the latest answer gets an undo of its own. */
+function mistakeFlag(step, latest) {
+  const flag = document.createElement("div");
+  flag.className = "flag small";
+  flag.dataset.testid = "mistake-flag";
+  flag.textContent = `The robot thinks this answer was a mistake (${pct(step.mistake)}).`;
+  if (latest) {
+    const b = document.createElement("button");
+    b.type = "button";
+    b.textContent = "Undo it";
+    b.setAttribute("aria-label", `Undo your answer to step ${step.n + 1}`);
+    b.addEventListener("click", () => $("undo").click());
+    flag.appendChild(b);
+  } else {
+    flag.append(" Undo withdraws answers from the latest back.");
+  }
+  return flag;
 }
 
 let player = null;

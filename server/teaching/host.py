@@ -21,6 +21,20 @@ from parlance.server.teaching.views import action_selection_of
 from parlance.sessions import SessionRecord, SessionStore
 
 
+RELIABILITY_FROM = 10  # answers before the robot's belief in the teacher is more than its prior
+
+
+def teacher_reliability(learner) -> dict:
+    """What the robot believes of the teacher (`learner.posterior.reliability`), and ``shown``:
+    whether it is more than the prior, i.e. RELIABILITY_FROM answers or more, and the robot no
+    longer unsure whether the words mean anything (under "they mean nothing" a word says
+    nothing of the teacher)."""
+    r = learner.reliability()
+    return {"agreement": float(r.agreement), "word_error": float(r.word_error),
+            "button_error": float(r.button_error), "words": int(r.words), "buttons": int(r.buttons),
+            "shown": bool(learner.n_steps >= RELIABILITY_FROM and learner.unknown_probability() <= 0.5)}
+
+
 class LocalHost:
     """Learners and speech in this process. ``factory(frame, modality, reused, action_selection)``
     builds a session's empty learner; ``reused_model(dict)`` a frozen instruction model."""
@@ -57,7 +71,8 @@ class LocalHost:
         torn = separation.torn_between(learner)
         return {"torn": [] if torn is None else [int(g) for g in torn],
                 "torn_count": separation.torn_count(learner) if torn is not None else 0,
-                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()}}
+                "frames": {k: float(v) for k, v in learner.frame_probabilities().items()},
+                "reliability": teacher_reliability(learner)}
 
     def answer(self, record: SessionRecord, signal, button, rng: np.random.Generator,
                answered_at: float) -> tuple[np.ndarray, float, int]:
@@ -85,6 +100,13 @@ class LocalHost:
     def meanings(self, record: SessionRecord) -> np.ndarray:
         """p(meaning | step), (steps, meanings)."""
         return np.asarray(self.learners.get(record).step_meanings())
+
+    def mistakes(self, record: SessionRecord) -> tuple[np.ndarray, bool]:
+        """((steps,) p(each answer was a mistake) as the robot believes it, whether the robot
+        knows enough of the teacher to flag any: :func:`teacher_reliability`'s ``shown``)."""
+        learner = self.learners.get(record)
+        return (np.asarray(learner.mistake_probabilities()),
+                teacher_reliability(learner)["shown"])
 
     def reusable(self, record: SessionRecord) -> tuple[int, dict]:
         """(the most likely goal, its instruction model as a dict) for reuse."""

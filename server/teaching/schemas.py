@@ -81,6 +81,21 @@ class GoalProbability(BaseModel):
     p: float
 
 
+class TeacherReliability(BaseModel):
+    """What the robot believes of the teacher, mixed over its belief in the task."""
+
+    agreement: float = Field(description="The share of your answers that agree with the task "
+                             "the robot believes (so with each other): 0.96 reads 'your answers "
+                             "agree with each other 96 % of the time'.")
+    word_error: float = Field(description="The believed rate at which a word means what the task "
+                              "does not (the frames' alpha, learnt).")
+    button_error: float = Field(description="The same for a known button pressed alone.")
+    words: int = Field(description="Answers with a word.")
+    buttons: int = Field(description="Answers with a button alone.")
+    shown: bool = Field(description="False while the number is mostly the robot's prior: fewer "
+                        "than 10 answers, or 'I can't tell yet' above one half.")
+
+
 class Belief(BaseModel):
     top: list[GoalProbability] = Field(description="The 5 most likely goals, most likely first.")
     confidence: float = Field(description="The probability of the most likely goal.")
@@ -95,6 +110,8 @@ class Belief(BaseModel):
     frames: dict[str, float] = Field(
         default_factory=dict, description="q(frame): how the robot thinks the teacher teaches "
         "(1 for the session's known frame).")
+    reliability: TeacherReliability | None = Field(None, description="What the robot believes of "
+                                                   "the teacher (null before it is computed).")
 
 
 class BeliefPoint(BaseModel):
@@ -156,8 +173,17 @@ class Step(BaseModel):
     button: str | None
     has_audio: bool
     audio_url: str | None
-    meaning: str = Field(description="The meaning the current most likely hypothesis gives it.")
-    meaning_p: dict[str, float]
+    meaning: str = Field(description="The meaning the robot believes it had (a known button's "
+                         "own, see `known`).")
+    meaning_p: dict[str, float] = Field(description="p(meaning | step) as the robot believes it; "
+                                        "for a known button pressed alone, its trust in this "
+                                        "teacher's press, not a guess of the button.")
+    known: bool = Field(False, description="A known button pressed alone: `meaning` is the "
+                        "button's, known, not guessed.")
+    mistake: float | None = Field(None, description="The robot's belief that this answer was a "
+                                  "mistake (it contradicts the task the robot believes).")
+    flagged: bool = Field(False, description="The robot believes this answer was a mistake "
+                          "(mistake > 0.5, once it knows the teacher): undo withdraws the latest.")
     confidence: float = Field(description="The top goal probability right after this step.")
     secret_p: float | None
     time: float

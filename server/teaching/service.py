@@ -265,7 +265,8 @@ class TeachingService:
             steps = self.store.steps(session_id)
             meanings = FRAMES[record.frame].meanings
             z = self.host.meanings(record) if steps else np.zeros((0, len(meanings)))
-        return self.views.steps(record, steps, z)
+            mistakes, flagging = self.host.mistakes(record) if steps else (np.zeros(0), False)
+        return self.views.steps(record, steps, z, mistakes, flagging)
 
     def audio(self, session_id: str, n: int) -> Recording:
         data, content_type = self.store.audio(session_id, n)

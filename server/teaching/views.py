@@ -11,6 +11,7 @@ from parlance.server.teaching.errors import BadRequest
 from parlance.sessions import SessionRecord, StepRecord
 
 TOP_GOALS = 5
+FLAG = 0.5  # p(mistake) above which the history flags an answer
 
 
 def inputs(modality: str) -> tuple[bool, bool]:
@@ -68,6 +69,8 @@ class Views:
                       for g in (reading or {}).get("torn", [])],
                 torn_count=int((reading or {}).get("torn_count", 0)),
                 frames=dict((reading or {}).get("frames", {record.frame: 1.0})),
+                reliability=None if (reading or {}).get("reliability") is None
+                else schemas.TeacherReliability(**reading["reliability"]),
             ),
             buttons=list(FRAMES[record.frame].meanings) if uses_buttons else [],
             words=uses_words, reused_from=record.reused_from,
@@ -79,18 +82,24 @@ class Views:
             created=record.created, updated=record.updated,
         )
 
-    def steps(self, record: SessionRecord, steps: list[StepRecord],
-              meanings_p: np.ndarray) -> list[schemas.Step]:
-        """``meanings_p``: (steps, meanings), the learner's p(meaning | step)."""
+    def steps(self, record: SessionRecord, steps: list[StepRecord], meanings_p: np.ndarray,
+              mistakes: np.ndarray | None = None, flagging: bool = False) -> list[schemas.Step]:
+        """``meanings_p``: (steps, meanings), the learner's p(meaning | step); ``mistakes``:
+        (steps,) p(the answer was a mistake); ``flagging``: whether the robot knows the
+        teacher well enough to flag answers (a flag needs p > FLAG)."""
         meanings = FRAMES[record.frame].meanings
+        mistakes = np.full(len(steps), np.nan) if mistakes is None else np.asarray(mistakes)
         out = []
-        for s, row in zip(steps, meanings_p):
+        for s, row, mistake in zip(steps, meanings_p, mistakes):
+            known = s.button is not None and s.signal is None
             out.append(schemas.Step(
                 n=s.n, action=ACTIONS[s.action], previous_state=self.state(s.previous_state),
                 state=self.state(s.state), button=s.button, has_audio=s.has_audio,
                 audio_url=f"/api/sessions/{record.id}/steps/{s.n}/audio" if s.has_audio else None,
-                meaning=meanings[int(np.argmax(row))],
-                meaning_p={m: float(v) for m, v in zip(meanings, row)},
+                meaning=s.button if known else meanings[int(np.argmax(row))],
+                meaning_p={m: float(v) for m, v in zip(meanings, row)}, known=known,
+                mistake=float(mistake) if np.isfinite(mistake) else None,
+                flagged=bool(flagging and mistake > FLAG),
                 confidence=s.confidence, secret_p=s.secret_p, time=s.time,
             ))
         return out

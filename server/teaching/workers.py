@@ -152,6 +152,9 @@ class WorkerPool:
     def meanings(self, record):
         return self._of(record.id).call("meanings", record)
 
+    def mistakes(self, record):
+        return self._of(record.id).call("mistakes", record)
+
     def reusable(self, record):
         return self._of(record.id).call("reusable", record)
 
