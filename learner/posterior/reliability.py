@@ -145,32 +145,35 @@ class AnswerCounts:
 
     def counts(self, classes, answers: list[tuple[bool, int | None]]) -> Counts:
         """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button)."""
-        C, M = classes.n_classes, classes.n_meanings
+        C, M, T = classes.n_classes, classes.n_meanings, classes.n_steps
         codes = classes.codes                                            # (steps, C)
-        learnt = classes.learnt_steps
+        learnt = list(classes.learnt_steps)
         learnt_set = set(learnt)
         read = [t for t, (word, _) in enumerate(answers) if word and t not in learnt_set]
         pressed = [(t, b) for t, (word, b) in enumerate(answers) if not word and b is not None]
-
-        def p_of(t):   # (C,) p(contradicts) of step t under z and the known likelihoods alone
-            z = classes.step_rows(t)
-            with np.errstate(invalid="ignore"):
-                return (np.nan_to_num(z / z.sum(axis=1, keepdims=True)) * self.disagree_table[codes[t]]).sum(axis=1)
-
-        column = lambda steps, f: np.stack([f(t) for t in steps], axis=-1) if steps else np.zeros((C, 0))
+        # per step and code (a class's step depends on it through its code alone): p(contradicts)
+        # under z and the known likelihoods, and log of their sum (a press's Eq. 6 evidence)
+        tables = np.stack(classes.tables) if T else np.zeros((0, len(self.disagree_table), M))
+        total = tables.sum(axis=2)                                       # (steps, codes)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            by_code = (np.nan_to_num(tables / total[:, :, None]) * self.disagree_table).sum(axis=2)
+            log_total = np.log(total)
+        rows = np.arange(T)[:, None]
+        p = by_code[rows, codes]                                         # (steps, C)
         words = learnt + read
         word_n = self.counted_table[codes[words]].sum(axis=0) if words else np.zeros(C)
-        button_d, button_n, button_offset, button_log = (np.zeros(C) for _ in range(4))
-        for t, b in pressed:
-            button_d = button_d + self.disagree_table[codes[t], b]
-            button_n = button_n + self.counted_table[codes[t]]
-            button_offset = button_offset + self.offset_table[codes[t], b]
-            with np.errstate(divide="ignore"):
-                button_log = button_log + np.log(classes.step_rows(t).sum(axis=1))
+        steps, buttons = [t for t, _ in pressed], [b for _, b in pressed]
+        button_codes = codes[steps]                                      # (presses, C)
+        button_log = (log_total[np.array(steps)[:, None], button_codes].sum(axis=0) if steps
+                      else np.zeros(C))
+        press = np.array(buttons, dtype=np.int64)[:, None]
         disagree = (self.disagree_table[codes[learnt]].transpose(1, 2, 0) if learnt
                     else np.zeros((C, M, 0)))
-        return Counts(disagree, column(learnt, p_of), column(read, p_of), word_n, button_d,
-                      button_n, button_offset, button_log, read, pressed)
+        return Counts(disagree, p[learnt].T.reshape(C, -1), p[read].T.reshape(C, -1), word_n,
+                      self.disagree_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
+                      self.counted_table[button_codes].sum(axis=0) if steps else np.zeros(C),
+                      self.offset_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
+                      button_log, read, pressed)
 
     def _p(self, counts: Counts, meanings: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """(C, words) p(contradicts) of every word, learnt ones first, with meaningful signals
