@@ -9,7 +9,8 @@ the runs' beliefs are those simulate gives. One CSV row per finished run, append
 run already in the file is skipped, so the script resumes); rates interleaved run by run.
 
     OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python docs/results/reliability/fresh.py run fresh.csv --runs 100
-    .venv/bin/python docs/results/reliability/fresh.py summary docs/results/reliability/fresh.csv
+    OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python docs/results/reliability/fresh.py run fresh-learnt.csv --learn --rates 0.2
+    .venv/bin/python docs/results/reliability/fresh.py summary docs/results/reliability/fresh*.csv
 """
 
 import argparse
@@ -47,8 +48,8 @@ def run_all(args) -> None:
         for rate in args.rates:
             if (rate, r) in done:
                 continue
-            config = RunConfig(learner=LearnerConfig(frame=args.frame), iterations=args.iterations,
-                               mistakes=rate)
+            config = RunConfig(learner=LearnerConfig(frame=args.frame, learn_reliability=args.learn),
+                               iterations=args.iterations, mistakes=rate)
             seen = {}
 
             def at_the_end(learner, step):
@@ -87,20 +88,23 @@ def bootstrap_mean(values: np.ndarray, rng: np.random.Generator, n: int = 2000) 
 
 
 def summary(args) -> None:
-    rows = [r for path in args.paths for r in _rows(path)]
     rng = np.random.default_rng(0)
-    for rate in sorted({float(r["rate"]) for r in rows}):
-        mine = [r for r in rows if float(r["rate"]) == rate]
-        within = np.array([int(r["within_0.05"]) for r in mine], float)
-        err = np.array([float(r["believed_error"]) - float(r["mistake_share"]) for r in mine])
-        low, high = bootstrap_mean(within, rng)
-        flags = np.array([float(r["flags_right"]) for r in mine])
-        print(f"mistakes {rate:.0%}: {len(mine)} runs; believed error within {TOLERANCE} of the run's "
-              f"mistake share in {within.mean():.3f} of runs (5-95 % [{low:.3f}, {high:.3f}]); "
-              f"error (believed - actual) median {np.median(err):+.4f}, mean {err.mean():+.4f}, "
-              f"|max| {np.abs(err).max():.4f}; flags (p > 0.5) agreeing with the true mistakes "
-              f"{flags.mean():.3f} of answers; q(goal) at the end "
-              f"{np.mean([float(r['q_goal_final']) for r in mine]):.3f}")
+    for path in args.paths:
+        rows = _rows(path)
+        for rate in sorted({float(r["rate"]) for r in rows}):
+            mine = [r for r in rows if float(r["rate"]) == rate]
+            within = np.array([int(r["within_0.05"]) for r in mine], float)
+            err = np.array([float(r["believed_error"]) - float(r["mistake_share"]) for r in mine])
+            low, high = bootstrap_mean(within, rng)
+            flags = np.array([float(r["flags_right"]) for r in mine])
+            shown = np.array([float(r["q_unknown_final"]) <= 0.5 for r in mine])
+            print(f"{path}, mistakes {rate:.0%}: {len(mine)} runs; believed error within {TOLERANCE} of "
+                  f"the run's mistake share in {within.mean():.3f} of runs (5-95 % [{low:.3f}, {high:.3f}]); "
+                  f"error (believed - actual) median {np.median(err):+.4f}, mean {err.mean():+.4f}, "
+                  f"|max| {np.abs(err).max():.4f}; where the page shows it (I can't tell yet <= 0.5 at "
+                  f"the end, {int(shown.sum())} runs): {within[shown].mean() if shown.any() else float('nan'):.3f}; "
+                  f"flags (p > 0.5) agreeing with the true mistakes {flags.mean():.3f} of answers; "
+                  f"q(goal) at the end {np.mean([float(r['q_goal_final']) for r in mine]):.3f}")
 
 
 def main(argv=None) -> int:
@@ -114,6 +118,8 @@ def main(argv=None) -> int:
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--iterations", type=int, default=150)
     r.add_argument("--frame", default="feedback")
+    r.add_argument("--learn", action="store_true",
+                   help="the score learns the rates too (learn_reliability; write to another file)")
     s = sub.add_parser("summary")
     s.add_argument("paths", nargs="+")
     args = p.parse_args(argv)
