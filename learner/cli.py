@@ -29,6 +29,9 @@ def register(sub, bench) -> None:
     p.add_argument("--goal-distance", type=int, default=None, metavar="D",
                    help="the goal D moves from the start (0: the start itself; default: a goal drawn at random)")
     p.add_argument("--alpha", type=float, default=0.1, help="the learner's assumed teacher error rate")
+    p.add_argument("--learn-reliability", action="store_true",
+                   help="the score learns the teacher's error rates per session (their priors' means: "
+                        "--alpha, 0.1) instead of fixing them")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
@@ -79,7 +82,8 @@ def _simulate(args) -> int:
             learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em,
                                   score=args.score, alpha=args.alpha,
                                   action_selection=args.action_selection,
-                                  stall_guard=not args.no_stall_guard),
+                                  stall_guard=not args.no_stall_guard,
+                                  learn_reliability=args.learn_reliability),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)
@@ -134,7 +138,8 @@ def _simulate(args) -> int:
                        "q_unknown": [r.q_unknown.tolist() for r in results],
                        "q_frame": [r.q_frame.tolist() for r in results],
                        "q_frames": [{k: v.tolist() for k, v in r.q_frames.items()} for r in results],
-                       "goals": [r.goal for r in results], "starts": [r.start for r in results]},
+                       "goals": [r.goal for r in results], "starts": [r.start for r in results],
+                       "mistakes": [r.mistakes.astype(int).tolist() for r in results]},
                       f, indent=1)
     return 0
 
