@@ -116,3 +116,18 @@ def test_the_simulated_teacher_marks_the_answers_that_contradict_the_task():
     truthful = run(RunConfig(LearnerConfig(), iterations=60), SyntheticSource(seed=2),
                    np.random.default_rng(1))
     assert not truthful.mistakes.any()
+
+
+def test_with_a_frozen_reused_model_the_words_read_by_it_are_counted_too():
+    """A second task taught with the words of a first (reuse without adaptation): the words are
+    read by the frozen model, not learnt, and their mistakes are counted all the same."""
+    source = SyntheticSource(separation=6.0)
+    first = run(RunConfig(LearnerConfig(), iterations=60), source, np.random.default_rng(2))
+    seen = {}
+    hook = lambda learner, step: seen.update(reliability=learner.reliability(),
+                                             flags=learner.mistake_probabilities())
+    second = run(RunConfig(LearnerConfig(), iterations=40, mistakes=0.2), source,
+                 np.random.default_rng(3), reused=first.model, words=first.words, each_step=hook)
+    assert seen["reliability"].words == 40
+    assert abs((1 - seen["reliability"].agreement) - second.mistakes.mean()) < 0.05
+    assert ((seen["flags"] > 0.5) == second.mistakes).mean() >= 0.9
