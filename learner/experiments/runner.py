@@ -42,9 +42,23 @@ def _key(text: str) -> int:
     return zlib.crc32(text.encode())
 
 
+LATE_OPTIONS = ("learn_reliability", "reliability_strength")
+"""Learner options added after the results in docs/results were made: in a run's key only when
+they differ from their defaults, so that adding an option leaves the moves and takes of every
+configuration that does not use it as they were (each new field used to change them all)."""
+
+
 def config_key(config: RunConfig) -> str:
     """What a run depends on, besides the seed and its index: the configuration, less its length."""
-    return repr(replace(config, iterations=0))
+    learner, defaults = config.learner, type(config.learner)()
+    text = repr(replace(config, iterations=0))
+    late = []
+    for name in LATE_OPTIONS:
+        value = getattr(learner, name)
+        text = text.replace(f", {name}={value!r}", "", 1)
+        if value != getattr(defaults, name):
+            late.append(f"{name}={value!r}")
+    return text + (f" +({', '.join(late)})" if late else "")
 
 
 def shared_rng(seed: int, r: int, *extra: int) -> np.random.Generator:

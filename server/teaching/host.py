@@ -21,15 +21,30 @@ from parlance.server.teaching.views import action_selection_of
 from parlance.sessions import SessionRecord, SessionStore
 
 
+RELIABILITY_FROM = 10  # answers before the robot's belief in the teacher is more than its prior
+
+
+def teacher_reliability(learner) -> dict:
+    """What the robot believes of the teacher (`learner.posterior.reliability`), and ``shown``:
+    whether it is more than the prior, i.e. RELIABILITY_FROM answers or more, and the robot no
+    longer unsure whether the words mean anything (under "they mean nothing" a word says
+    nothing of the teacher)."""
+    r = learner.reliability()
+    return {"agreement": float(r.agreement), "word_error": float(r.word_error),
+            "button_error": float(r.button_error), "words": int(r.words), "buttons": int(r.buttons),
+            "shown": bool(learner.n_steps >= RELIABILITY_FROM and learner.unknown_probability() <= 0.5)}
+
+
 def reading(learner) -> dict:
     """What the robot says of its belief beyond q: the goals it cannot tell apart once its
-    answers stop moving it (issue 21: the first few named, how many in all), and how it thinks
-    the teacher teaches and whether that is settled (issue 24). Computed where the learner is,
-    with the answer or belief it goes with, so a view costs no call of its own."""
+    answers stop moving it (issue 21: the first few named, how many in all), how it thinks
+    the teacher teaches and whether that is settled (issue 24), and what it believes of the
+    teacher (issue 20). Computed where the learner is, with the answer or belief it goes
+    with, so a view costs no call of its own."""
     torn, count = separation.torn(learner)
     return {"torn": torn, "torn_count": count,
             "frames": {k: float(v) for k, v in learner.frame_probabilities().items()},
-            "settled": learner.settled_frame()}
+            "settled": learner.settled_frame(), "reliability": teacher_reliability(learner)}
 
 
 class LocalHost:
@@ -92,6 +107,13 @@ class LocalHost:
         robot reads the teacher in (with the frame inferred, the most likely one)."""
         learner = self.learners.get(record)
         return tuple(learner.frame.meanings), np.asarray(learner.step_meanings())
+
+    def mistakes(self, record: SessionRecord) -> tuple[np.ndarray, bool]:
+        """((steps,) p(each answer was a mistake) as the robot believes it, whether the robot
+        knows enough of the teacher to flag any: :func:`teacher_reliability`'s ``shown``)."""
+        learner = self.learners.get(record)
+        return (np.asarray(learner.mistake_probabilities()),
+                teacher_reliability(learner)["shown"])
 
     def reusable(self, record: SessionRecord) -> tuple[int, dict, str | None, dict]:
         """(the most likely goal, its instruction model as a dict, the settled frame or None,

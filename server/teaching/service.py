@@ -266,7 +266,8 @@ class TeachingService:
             record = self.store.get(session_id)
             steps = self.store.steps(session_id)
             names, z = self.host.meanings(record) if steps else ((), np.zeros((0, 0)))
-        return self.views.steps(record, steps, z, names)
+            mistakes, flagging = self.host.mistakes(record) if steps else (np.zeros(0), False)
+        return self.views.steps(record, steps, z, names, mistakes, flagging)
 
     def audio(self, session_id: str, n: int) -> Recording:
         data, content_type = self.store.audio(session_id, n)

@@ -133,3 +133,20 @@ def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
     assert tuple(table[0]) == TABLE_COLUMNS and len(table) == 9
     assert {(r["classifier"], r["words_per_meaning"]) for r in table} == {
         (c, str(w)) for c in ("gaussian", "svm", "logreg") for w in (1, 3, 6)}
+
+
+def test_an_option_added_later_changes_no_run_that_does_not_use_it():
+    """A run's moves and takes are seeded by its configuration's key: the options added after the
+    published results are in it only when set, so those results stay reproducible."""
+    from parlance.learner.agent import LearnerConfig
+    from parlance.learner.experiments.runner import LATE_OPTIONS, config_key
+    from parlance.learner.simulation import RunConfig
+
+    plain = RunConfig()
+    assert not any(name in config_key(plain) for name in LATE_OPTIONS)
+    assert "em_warm_start=False" in config_key(plain)   # the others stay, set or not
+    learning = replace(plain, learner=replace(plain.learner, learn_reliability=True))
+    stronger = replace(plain, learner=replace(plain.learner, reliability_strength=3.0))
+    keys = {config_key(c) for c in (plain, learning, stronger)}
+    assert len(keys) == 3 and config_key(replace(plain, iterations=7)) == config_key(plain)
+    assert LearnerConfig().learn_reliability is False
