@@ -16,7 +16,6 @@ said again), which are not the files' bytes, so the belief can take a slightly d
 from __future__ import annotations
 
 import io
-import re
 
 import httpx
 import numpy as np
@@ -24,24 +23,22 @@ import pytest
 
 from tests.server.test_goal_at_start import BOUND, SEED, WORDS
 from tests.spoken_teacher import TruthfulSpeaker, q_of
-from tests.webui.pages import session_of, wait_step
+from tests.webui.pages import SpokenTeacher, session_of, wait_step
 
 pytestmark = pytest.mark.browser
 
 TOO_SHORT = "too short for a word"  # what the page says of a sound it drops
 
 
-class MicrophoneTeacher:
+class MicrophoneTeacher(SpokenTeacher):
     """Speaks ``speaker``'s take for each move into the fake microphone while the server's
-    answer to the previous word is held back (as `tests.webui.pages.SpokenTeacher` does), until
-    q(goal) passes 0.9 or ``answers`` words are said; then the room is quiet."""
+    answer to the previous word is held back (`SpokenTeacher`'s way), until q(goal) passes 0.9
+    or ``answers`` words are said; then the room is quiet."""
 
     def __init__(self, page, microphone, speaker: TruthfulSpeaker, folder, quiet, answers: int):
-        self.microphone, self.speaker, self.folder = microphone, speaker, folder
-        self.quiet, self.answers = quiet, answers
-        self.sessions: list[dict] = []
+        self.speaker, self.folder = speaker, folder
         self.again = 0  # takes said again
-        page.route(re.compile(r"/api/sessions/[^/]+/instructions$"), self._answered)
+        super().__init__(page, microphone, {}, answers=answers, quiet=quiet)
 
     @property
     def done(self) -> bool:
@@ -66,13 +63,6 @@ class MicrophoneTeacher:
         wav = self.folder / f"{len(self.speaker.said):03d}-{self.again}.wav"  # the fake microphone reads WAV
         soundfile.write(wav, x, rate, subtype="PCM_16")
         self.microphone.play(wav)
-
-    def _answered(self, route) -> None:
-        response = route.fetch()
-        if response.ok:
-            self.sessions.append(response.json())
-            self.speak_for(self.sessions[-1])
-        route.fulfill(response=response)
 
 
 @pytest.mark.slow
