@@ -74,9 +74,11 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                     fast.add_step(*steps[done])
                     done += 1
                 fast.log_likelihood()
-                times = []
+                times, queries = [], []
                 for _ in range(timed[m]):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
+                    if name == "gaussian-em":  # what the server asks after each answer (pure)
+                        queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
                 # The reference gets the same history and the state a step needs (the prequential
                 # running sums; with a warm start, EM's weights), then does the same update by refitting
@@ -105,12 +107,26 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None) -> list[dict]:
                     print(f"{name:22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
                           f"{row['max_ms']:7.2f} over {len(times)} steps)  reference {ref_ms:9.1f} ms  "
                           f"x{row['ratio']:7.1f}  ({row['classes']} classes)", file=out, flush=True)
+                if queries:
+                    rows.append(_reliability_row(queries, fast_ms, m, out))
                 if name == "gaussian-em":
                     for selection in SELECTIONS:
                         rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
         rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
                                                           if r["variant"] == "gaussian-em"}, out)
     return rows
+
+
+def _reliability_row(queries: list[float], update_ms: float, m: int, out) -> dict:
+    """The teacher's reliability and the answers' mistake probabilities, asked after each timed
+    update of ``gaussian-em`` (the first ask at a step count does the work)."""
+    query_ms = float(np.median(queries))
+    row = {"variant": "reliability-query", "m": m, "fast_ms": round(query_ms, 3),
+           "max_ms": round(float(np.max(queries)), 3), "step_ms": round(update_ms + query_ms, 3)}
+    if out is not None:
+        print(f"{'reliability-query':22s} m={m:4d}  query {query_ms:6.2f} ms (max {row['max_ms']:7.2f})  "
+              f"update + query {row['step_ms']:7.2f} ms", file=out, flush=True)
+    return row
 
 
 def _auto_rows(steps, sizes, timed, optimal, known_ms: dict[int, float], out) -> list[dict]:

@@ -40,6 +40,7 @@ MAX_ITER = 50
 TOL = 1e-6          # on the expected count of contradicting words
 REPORT_MASS = 1e-3  # classes holding this much of the belief are read with converged EM,
 REPORT_CLASSES = 16 # at most this many (the most likely): a spread belief would make it all
+REPORT_ITERATE = 1e-6  # what the robot reports iterates alpha's q for the classes holding this
 
 
 @dataclass(frozen=True)
@@ -185,9 +186,10 @@ class AnswerCounts:
         return np.hstack([learnt, counts.read_p]), null
 
     def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
-                   total_null: np.ndarray) -> WordRates:
+                   total_null: np.ndarray, masses: tuple | None = None) -> WordRates:
         """The words' counts and the corrections, iterating the classes whose totals (the
-        fixed-rate log scores) are near the best of either version."""
+        fixed-rate log scores) are near the best of either version; for a report, ``masses``
+        (meaningful, meaningless) per class: only those holding REPORT_ITERATE of the belief."""
         p, p_null = self._p(counts, meanings)
         a_b, b_b = self.button_prior
         buttons = (betaln(a_b + counts.button_d, b_b + counts.button_n - counts.button_d)
@@ -195,9 +197,9 @@ class AnswerCounts:
         best = max(total[np.isfinite(total)].max(initial=-np.inf),
                    total_null[np.isfinite(total_null)].max(initial=-np.inf))
         out = []
-        for probs, tot in ((p, total), (p_null, total_null)):
-            d, gain = variational_words(probs, counts.word_n, self.word_prior, self.alpha,
-                                        tot + buttons >= best - FOCUS_NATS)
+        for k, (probs, tot) in enumerate(((p, total), (p_null, total_null))):
+            active = tot + buttons >= best - FOCUS_NATS if masses is None else masses[k] >= REPORT_ITERATE
+            d, gain = variational_words(probs, counts.word_n, self.word_prior, self.alpha, active)
             out.append((d, gain + buttons))
         (d, gain), (d_null, gain_null) = out
         return WordRates(d, d_null, counts.word_n, gain, gain_null)

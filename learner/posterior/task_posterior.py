@@ -295,7 +295,7 @@ class TaskPosterior:
             if mass.sum() > 0 and mass_null.sum() > 0:
                 mass, mass_null = mass / mass.sum(), np.zeros_like(mass_null)
             return self._counts.reliability(self._answer_counts(), mass, mass_null,
-                                            self._word_rates(report=True), self.n_steps)
+                                            self._word_rates((mass, mass_null)), self.n_steps)
         return self._kept("reliability", compute)
 
     def mistake_probabilities(self) -> np.ndarray:
@@ -336,14 +336,15 @@ class TaskPosterior:
             return meanings
         return self._kept("meanings", compute)
 
-    def _word_rates(self, report: bool = False) -> WordRates:
+    def _word_rates(self, masses: tuple | None = None) -> WordRates:
         """The words' counts under the fixed-rate score's EM meanings (what the learnt score
-        adds to), or under :meth:`_report_meanings` (what the robot reports)."""
+        adds to), or, given the report's ``masses``, under :meth:`_report_meanings`."""
         def compute():
             meaningful, meaningless, em = self._fixed_rate_scores()
-            meanings = self._report_meanings() if report else None if em is None else em.meanings
-            return self._counts.word_rates(self._answer_counts(), meanings, meaningful, meaningless)
-        return self._kept(f"rates-{report}", compute)
+            meanings = self._report_meanings() if masses else None if em is None else em.meanings
+            return self._counts.word_rates(self._answer_counts(), meanings, meaningful, meaningless,
+                                           masses)
+        return self._kept(f"rates-{masses is not None}", compute)
 
     # -- scores ---------------------------------------------------------------------------------
 
