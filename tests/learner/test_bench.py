@@ -9,8 +9,8 @@ from parlance.server.cli.main import main
 def test_a_bench_of_one_variant_without_the_reference_has_its_selection_and_frame_rows():
     rows = bench_learner([20], repeats=1, variants=["gaussian-em"], reference=False)
     names = [r["variant"] for r in rows]
-    assert names == ["gaussian-em", "selection-uncertainty", "selection-separate", "selection-guard",
-                     "gaussian-em-auto"]
+    assert names == ["gaussian-em", "reliability-query", "selection-uncertainty", "selection-separate",
+                     "selection-guard", "gaussian-em-auto"]
     assert all("ratio" not in r and r["fast_ms"] > 0 for r in rows)
     assert rows[-1]["known_frame_ms"] == rows[0]["fast_ms"]
 
