@@ -63,6 +63,9 @@ def register(bench) -> None:
                    help="--workers of the SQLite server (default: 2, `parlance serve`'s here)")
     b.add_argument("--kills", type=int, default=10,
                    help="SIGKILLs of one server in the last run (default: 10; 0: no such run)")
+    b.add_argument("--pg-restarts", type=int, default=0, metavar="N",
+                   help="then a run where the bench's PostgreSQL crashes and restarts N times "
+                        "(each down 3 s) under the load (default: 0, no such run)")
     b.add_argument("--json", type=pathlib.Path, help="also write the figures to this JSON file")
     b.set_defaults(func=servers_command)
 
@@ -196,9 +199,9 @@ def teacher(fleet: Fleet, speech, run: Run, *, think: float, seed: int, ready: t
 
 
 def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: float, seed: int,
-              kills: int = 0, victim: int = 0) -> tuple[dict, Run]:
+              kills: int = 0, victim: int = 0, disrupt=None) -> tuple[dict, Run]:
     """One run: ``seconds`` of teaching, or as long as ``kills`` SIGKILLs and restarts of
-    server ``victim`` take."""
+    server ``victim`` take, or as ``disrupt(stop, run)`` takes (it returns more figures)."""
     import numpy as np
 
     from parlance.server.cli.loadbench import summarise
@@ -213,6 +216,7 @@ def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: flo
     ready.wait()
     start, cpu = time.perf_counter(), fleet.cpu()
     restarts: list[float] = []
+    extra: dict = {}
     try:
         if kills:
             rng = np.random.default_rng([seed, 2])
@@ -225,6 +229,8 @@ def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: flo
                 fleet.restart(victim)
                 restarts.append(round(time.perf_counter() - t0, 2))
             stop.wait(3.0)
+        elif disrupt is not None:
+            extra = disrupt(stop, run)
         else:
             stop.wait(seconds)
     finally:
@@ -242,6 +248,10 @@ def run_fleet(fleet: Fleet, speech, *, teachers: int, think: float, seconds: flo
                          "failures": {what: n for (server, what), n in run.failures.items()
                                       if server == k}}
     figures["servers"] = per_server
+    failed = [s.seconds for _, s in run.samples if not s.ok and s.seconds > 0]
+    figures["failed_max_ms"] = round(max(failed, default=0.0) * 1000, 1)  # how long a refusal took
+    if disrupt is not None:
+        figures.update(extra)
     if figures["answers"]:
         figures["server_cpu_ms_per_answer"] = round(cpu * 1000 / figures["answers"], 2)
     if kills:
@@ -324,6 +334,14 @@ def servers_command(args: argparse.Namespace) -> int:
                                         seconds=args.seconds, seed=900, kills=args.kills)
                 figures["kill_run"] = {**result, "check": check(url, run, fleet.bases,
                                                                 fleet.headers)}
+            if args.pg_restarts and cluster is not None:
+                from parlance.server.cli.pgcluster import crashing
+
+                result, run = run_fleet(fleet, speech, teachers=args.teachers, think=args.think,
+                                        seconds=args.seconds, seed=950,
+                                        disrupt=crashing(cluster, args.pg_restarts, seed=950))
+                figures["pg_restart_run"] = {**result, "check": check(url, run, fleet.bases,
+                                                                      fleet.headers)}
         finally:
             if sqlite is not None:
                 stop_server(sqlite)
@@ -361,6 +379,18 @@ def _print(f: dict, args: argparse.Namespace) -> None:
     if "kill_run" in f:
         k = f["kill_run"]
         print(f"  kill run: {k['kills']} SIGKILLs of server 0 (restarts took {k['restart_s']} s)")
+        line("  all answers", k)
+        for i, s in k["servers"].items():
+            print(f"    server {i}: {s['answers']} answers, {s['errors']} errors {s['failures']}")
+        c = k["check"]
+        print(f"    {c['acknowledged']} acknowledged, {c['lost']} lost; "
+              f"{c['sessions'] - c['beliefs_unlike_replay']} of {c['sessions']} beliefs equal "
+              f"to a replay")
+    if "pg_restart_run" in f:
+        k = f["pg_restart_run"]
+        print(f"  PostgreSQL restart run: {k['pg_restarts']} crashes, each down {k['down_s']} s; "
+              f"the slowest refusal {k['failed_max_ms']:.0f} ms; {k['answers_after_last_restart']} "
+              "answers acknowledged after the last restart")
         line("  all answers", k)
         for i, s in k["servers"].items():
             print(f"    server {i}: {s['answers']} answers, {s['errors']} errors {s['failures']}")

@@ -153,3 +153,28 @@ class TemporaryCluster:
 
     def __exit__(self, *exc) -> None:
         self.cleanup()
+
+
+def crashing(cluster: TemporaryCluster, times: int, seed: int, down_s: float = 3.0):
+    """A ``disrupt`` for `multibench.run_fleet`: ``times`` crashes of the database (``pg_ctl
+    stop -m immediate``, recovered from its WAL at the next start), each after 2-4 s of load
+    and down ``down_s``, then 5 s more of load to show the servers recover by themselves."""
+    import time
+
+    import numpy as np
+
+    def disrupt(stop, run) -> dict:
+        rng = np.random.default_rng([seed, 3])
+        for _ in range(times):
+            stop.wait(float(rng.uniform(2.0, 4.0)))
+            cluster.stop("immediate")
+            time.sleep(down_s)
+            cluster.start()
+        with run.lock:
+            before = len(run.acknowledged)
+        stop.wait(5.0)
+        with run.lock:
+            after = len(run.acknowledged)
+        return {"pg_restarts": times, "down_s": down_s, "answers_after_last_restart": after - before}
+
+    return disrupt
