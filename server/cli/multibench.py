@@ -364,6 +364,14 @@ def _print(f: dict, args: argparse.Namespace) -> None:
               f"({run['achieved_per_s']:.1f}/s), server CPU "
               f"{run.get('server_cpu_ms_per_answer', 0):.1f} ms per answer")
 
+    def by_server(run: dict) -> None:
+        for i, s in run["servers"].items():
+            print(f"    server {i}: {s['answers']} answers, {s['errors']} errors {s['failures']}")
+        c = run["check"]
+        print(f"    {c['acknowledged']} acknowledged, {c['lost']} lost; "
+              f"{c['sessions'] - c['beliefs_unlike_replay']} of {c['sessions']} beliefs equal "
+              f"to a replay")
+
     print(f"parlance bench servers: {args.teachers} teachers, words, think {args.think:g} s, "
           f"{args.seconds:g} s runs, median of {args.repeat} (load average before "
           f"{f['load_before']}, after {f['load_after']}, {f['cpus']} CPUs)")
@@ -380,21 +388,11 @@ def _print(f: dict, args: argparse.Namespace) -> None:
         k = f["kill_run"]
         print(f"  kill run: {k['kills']} SIGKILLs of server 0 (restarts took {k['restart_s']} s)")
         line("  all answers", k)
-        for i, s in k["servers"].items():
-            print(f"    server {i}: {s['answers']} answers, {s['errors']} errors {s['failures']}")
-        c = k["check"]
-        print(f"    {c['acknowledged']} acknowledged, {c['lost']} lost; "
-              f"{c['sessions'] - c['beliefs_unlike_replay']} of {c['sessions']} beliefs equal "
-              f"to a replay")
+        by_server(k)
     if "pg_restart_run" in f:
         k = f["pg_restart_run"]
         print(f"  PostgreSQL restart run: {k['pg_restarts']} crashes, each down {k['down_s']} s; "
               f"the slowest refusal {k['failed_max_ms']:.0f} ms; {k['answers_after_last_restart']} "
               "answers acknowledged after the last restart")
         line("  all answers", k)
-        for i, s in k["servers"].items():
-            print(f"    server {i}: {s['answers']} answers, {s['errors']} errors {s['failures']}")
-        c = k["check"]
-        print(f"    {c['acknowledged']} acknowledged, {c['lost']} lost; "
-              f"{c['sessions'] - c['beliefs_unlike_replay']} of {c['sessions']} beliefs equal "
-              f"to a replay")
+        by_server(k)
