@@ -30,8 +30,10 @@ def teacher_reliability(learner) -> dict:
     longer unsure whether the words mean anything (under "they mean nothing" a word says
     nothing of the teacher)."""
     r = learner.reliability()
-    return {"agreement": float(r.agreement), "word_error": float(r.word_error),
-            "button_error": float(r.button_error), "words": int(r.words), "buttons": int(r.buttons),
+    # Rounded: its sums run through BLAS, whose threads order them per process, so a worker and
+    # the server process (or a replay) could differ in the last bits of what is shown as a percent.
+    return {"agreement": round(float(r.agreement), 9), "word_error": round(float(r.word_error), 9),
+            "button_error": round(float(r.button_error), 9), "words": int(r.words), "buttons": int(r.buttons),
             "shown": bool(learner.n_steps >= RELIABILITY_FROM and learner.unknown_probability() <= 0.5)}
 
 

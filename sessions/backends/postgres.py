@@ -111,6 +111,7 @@ class PostgresBackend:
         self._held = threading.local()  # the connection this thread is using (nested calls)
         self._down = False
         self._report = threading.Lock()
+        self._suspect_since = 0.0  # the last time the database failed: older connections are checked
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -126,7 +127,7 @@ class PostgresBackend:
                                 "port, database) is right.") from exc
         pool = ConnectionPool(
             self.url, min_size=self._sizes[0], max_size=self._sizes[1], timeout=self._timeout,
-            open=False, check=_check_if_idle, reset=_returned, configure=_configure,
+            open=False, check=self._check, reset=_returned, configure=_configure,
             kwargs={"autocommit": True, "connect_timeout": 2}, name="parlance",
             reconnect_timeout=0,  # never give up reconnecting: the database will come back
         )
@@ -194,7 +195,18 @@ class PostgresBackend:
             return _reason(exc)
         return f"no free connection within {self._timeout:g} s"
 
+    def _check(self, conn: psycopg.Connection) -> None:
+        """The pool's check, for a connection idle longer than CHECK_IDLE_S, never used, or
+        returned before the database last failed (it may have outlived a restart); one
+        returned more recently was working a moment ago. A connection broken while in use is
+        discarded by the pool when it comes back."""
+        returned = _RETURNED.get(conn)
+        if returned is None or returned <= self._suspect_since \
+                or time.monotonic() - returned > CHECK_IDLE_S:
+            ConnectionPool.check_connection(conn)
+
     def _unreachable(self, reason: str) -> StoreUnusable:
+        self._suspect_since = time.monotonic()
         with self._report:
             if not self._down:
                 self._down = True
@@ -243,15 +255,6 @@ _RETURNED: "weakref.WeakKeyDictionary[psycopg.Connection, float]" = weakref.Weak
 
 def _returned(conn: psycopg.Connection) -> None:
     _RETURNED[conn] = time.monotonic()
-
-
-def _check_if_idle(conn: psycopg.Connection) -> None:
-    """The pool's check, for a connection idle longer than CHECK_IDLE_S (or never used): one
-    that may have outlived a database restart. A connection broken while in use is discarded
-    by the pool when it comes back, so after a restart the first answers get a fresh one."""
-    returned = _RETURNED.get(conn)
-    if returned is None or time.monotonic() - returned > CHECK_IDLE_S:
-        ConnectionPool.check_connection(conn)
 
 
 def _configure(conn: psycopg.Connection) -> None:
