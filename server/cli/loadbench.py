@@ -182,7 +182,7 @@ def cpu_seconds(pid: int | None, tree: bool = True) -> float:
     if pid is None:
         return 0.0
     total = 0
-    for p in _tree(pid) if tree else [pid]:
+    for p in process_tree(pid) if tree else [pid]:
         try:
             fields = pathlib.Path(f"/proc/{p}/stat").read_text().rpartition(")")[2].split()
             total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14, 15)
@@ -247,7 +247,7 @@ def memory_of(pid: int) -> dict[str, float]:
     """Resident memory of a process and its descendants (worker processes), now and the sum
     of their peaks, in MB (Linux /proc)."""
     rss = peak = 0
-    for p in _tree(pid):
+    for p in process_tree(pid):
         try:
             for line in pathlib.Path(f"/proc/{p}/status").read_text().splitlines():
                 key, _, value = line.partition(":")
@@ -258,10 +258,11 @@ def memory_of(pid: int) -> dict[str, float]:
         except OSError:
             pass
     return {"rss_mb": round(rss / 1024.0, 1), "peak_rss_mb": round(peak / 1024.0, 1),
-            "processes": len(_tree(pid))}
+            "processes": len(process_tree(pid))}
 
 
-def _tree(pid: int) -> list[int]:
+def process_tree(pid: int) -> list[int]:
+    """``pid`` and every process below it (Linux /proc: no third-party process library)."""
     out, todo = [], [pid]
     while todo:
         p = todo.pop()

@@ -189,20 +189,9 @@ def test_bench_load_auth_compare_loads_a_server_with_and_one_without_sign_in(tmp
 
 
 def _descendants(pid: int) -> set[int]:
-    """Every process below ``pid`` (Linux /proc: no third-party process library)."""
-    import pathlib
+    from parlance.server.cli.loadbench import process_tree
 
-    found, todo = set(), [pid]
-    while todo:
-        p = todo.pop()
-        for task in pathlib.Path(f"/proc/{p}/task").glob("*"):
-            try:
-                kids = {int(k) for k in (task / "children").read_text().split()}
-            except OSError:
-                continue
-            todo += kids - found
-            found |= kids
-    return found
+    return set(process_tree(pid)) - {pid}
 
 
 def _alive(pid: int) -> bool:

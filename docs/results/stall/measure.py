@@ -72,14 +72,19 @@ def longest_stall(q_top: np.ndarray) -> int:
     return best
 
 
+def row(label, r, start, goal, q_true, q_top) -> tuple:
+    """One CSV row: the first answer past 0.9 (empty: never), the longest stall, q(goal)."""
+    above = np.flatnonzero(q_true > 0.9)
+    return (label, r, start, goal, int(above[0]) + 1 if above.size else "",
+            longest_stall(q_top), " ".join(f"{v:.3g}" for v in q_true))
+
+
 def one(label, config, source, r):
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
         result = curve_run(config, source, SEED, r)
-    above = np.flatnonzero(result.q_true > 0.9)
-    return (label, r, result.start, result.goal, int(above[0]) + 1 if above.size else "",
-            longest_stall(result.q_top), " ".join(f"{v:.3g}" for v in result.q_true))
+    return row(label, r, result.start, result.goal, result.q_true, result.q_top)
 
 
 def one_reuse(source, r):
@@ -93,12 +98,7 @@ def one_reuse(source, r):
                 (_cfg(100, **NEW[1]),) + tuple(config for _, config in curves), r, SEED)
     with threadpool_limits(1):
         _, traces, _ = simulate_traces(task, source)
-    rows = []
-    for label, trace in traces.items():
-        above = np.flatnonzero(trace.q_true > 0.9)
-        rows.append((label, r, "", "", int(above[0]) + 1 if above.size else "",
-                     longest_stall(trace.q_top), " ".join(f"{v:.3g}" for v in trace.q_true)))
-    return rows
+    return [row(label, r, "", "", trace.q_true, trace.q_top) for label, trace in traces.items()]
 
 
 def main(path: str, runs: int, names: list[str]) -> None:
@@ -112,7 +112,7 @@ def main(path: str, runs: int, names: list[str]) -> None:
     done = set()
     try:
         with open(path) as f:
-            done = {(row["curve"], int(row["run"])) for row in csv.DictReader(f)}
+            done = {(seen["curve"], int(seen["run"])) for seen in csv.DictReader(f)}
     except FileNotFoundError:
         with open(path, "w", newline="") as f:
             csv.writer(f).writerow(["curve", "run", "start", "goal", "first_0.9", "longest_stall", "q_goal"])
@@ -124,8 +124,7 @@ def main(path: str, runs: int, names: list[str]) -> None:
     with open(path, "a", newline="") as f:
         out = csv.writer(f)
         for rows in Parallel(n_jobs=2, return_as="generator")(todo):
-            for row in rows if isinstance(rows, list) else [rows]:
-                out.writerow(row)
+            out.writerows(rows if isinstance(rows, list) else [rows])
             f.flush()
 
 
