@@ -118,10 +118,25 @@ def plan_to_separation(values: np.ndarray, next_state: np.ndarray, state: int,
 
 def most_separating(posterior: np.ndarray, task_posterior, state: int, rng: np.random.Generator,
                     tie: float = 1e-5) -> int:
-    """The move from ``state`` that leads soonest to the most separating answer (ties, within
-    float32's rounding, broken by ``rng``): the stall guard's move, whatever it costs the guess."""
-    planned = plan_to_separation(separation(posterior, task_posterior), _next_state(), state)
+    """The move from ``state`` that leads soonest to the answer that best separates the goals
+    the robot is torn between (:func:`torn_weights`; ties, within float32's rounding, broken by
+    ``rng``): the stall guard's move, whatever it costs the guess."""
+    weights = torn_weights(active.readable_belief(posterior, task_posterior))
+    planned = plan_to_separation(separation(posterior, task_posterior, weights), _next_state(), state)
     return int(rng.choice(np.flatnonzero(planned >= planned.max() * (1 - tie))))
+
+
+def torn_weights(weights: np.ndarray) -> np.ndarray:
+    """``weights`` kept on the tasks holding at least TORN of the top one's mass (the goals the
+    page names as torn), renormalised. In a stall the robot must tell those apart: with the
+    whole belief, moves that separated only the 1 % held elsewhere outvalued the far move that
+    separates the tied goals (issue 21: three goals tied at 1/3 for 44 answers, 10 of them on
+    such moves). Fewer than two such tasks (a stall under "I can't tell yet"): ``weights``."""
+    keep = weights >= TORN * weights.max()
+    if keep.sum() < 2:
+        return weights
+    kept = np.where(keep, weights, 0.0)
+    return kept / kept.sum()
 
 
 def stalled(trace, unknown: float = 0.0, window: int = STALL_WINDOW, move: float = STALL_MOVE) -> bool:
