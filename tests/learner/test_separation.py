@@ -209,3 +209,27 @@ def test_when_nothing_near_separates_the_guard_heads_for_the_nearest_answer_that
     near = separation.plan_separation(values, next_state)[far]
     assert np.array_equal(separation.plan_to_separation(values, next_state, far), near)  # near: as before
     assert not separation.plan_to_separation(np.zeros(next_state.shape), next_state, start).any()
+
+
+def test_the_guard_weighs_only_the_goals_it_is_torn_between():
+    """Three goals tied at 1/3 that only a far state tells apart, 1 % of the mass spread over
+    every other task (random-goal run 275 of the stall measure): on the whole belief the moves
+    near the start separate that 1 % and outvalue the far move; on the torn goals nothing near
+    separates, so the guard heads for the far answer (issue 21: a 44-answer stall, now 22)."""
+    learner, world = Learner(), default_world()
+    weights = np.random.default_rng(0).dirichlet(np.ones(624)) * 0.01
+    weights[[32, 33, 34]] += 0.99 / 3
+    torn = separation.torn_weights(weights)
+    assert set(np.flatnonzero(torn)) == {32, 33, 34} and torn.sum() == pytest.approx(1.0)
+    reading = np.broadcast_to(np.eye(2), (624, 2, 2)).copy()
+    table = active.questions(learner.optimal, FEEDBACK, 0.1)
+    whole = table.information(weights, reading, impurity=active.gini)
+    between = table.information(torn, reading, impurity=active.gini)
+    start = 328
+    assert separation.plan_separation(whole, world.next_state)[start].max() > 100 * separation.SEPARATES
+    assert separation.plan_separation(between, world.next_state)[start].max() < separation.SEPARATES
+    assert between.max() > 0.5                                   # a far state separates the three
+    assert separation.plan_to_separation(between, world.next_state, start).max() > separation.SEPARATES
+    single = np.full(624, 0.5 / 623)
+    single[7] = 0.5
+    assert np.array_equal(separation.torn_weights(single), single)   # nothing torn: the belief as it is
