@@ -203,7 +203,7 @@ class SessionStore:
             if cur.rowcount == 0:
                 self._raise_conflict(db, session_id, step.n)
             db.execute(INSERT_STEP, step_row(session_id, step))
-        return self.get(session_id)
+            return self.get(session_id)  # read in the transaction: if it fails, nothing is stored
 
     def move(self, session_id: str, expected_step: int, pending: Pending) -> SessionRecord:
         """Replace the pending step without answering it (the robot was asked to show its
@@ -217,7 +217,7 @@ class SessionStore:
             )
             if cur.rowcount == 0:
                 self._raise_conflict(db, session_id, expected_step)
-        return self.get(session_id)
+            return self.get(session_id)
 
     def undo(self, session_id: str, expected_step: int) -> SessionRecord:
         """Withdraw the latest answer (step ``expected_step - 1``): delete it, with its
@@ -243,7 +243,7 @@ class SessionStore:
                 "updated = ? WHERE id = ?",
                 (n, int(prev), int(action), int(state), time.time(), session_id),
             )
-        return self.get(session_id)
+            return self.get(session_id)
 
     def steps(self, session_id: str, since: int = 0) -> list[StepRecord]:
         """Every answered step from number ``since`` on, in order (without the recordings'

@@ -24,7 +24,7 @@ from parlance.server.http.access import DOCUMENTED, authorize
 from parlance.server.scene import relay as scene_routes
 from parlance.server.teaching.learners import warm_up_learners
 from parlance.server.http.boundary import Boundary
-from parlance.server.http.limits import BodyLimit
+from parlance.server.http.limits import BodyLimit, DatabaseBudget
 from parlance.server.http.ratelimit import SignInLimiter, TooManyAttempts
 from parlance.server.teaching.service import BadRequest, TeachingService
 from parlance.server.settings import Settings
@@ -94,6 +94,7 @@ def create_app(settings: Settings | None = None, *, service: TeachingService | N
     app.state.settings = settings
     app.state.viser_port = None
     app.state.sign_in_limiter = SignInLimiter()
+    app.add_middleware(DatabaseBudget)
     app.add_middleware(BodyLimit)
     # Outermost: a request the browser boundary refuses reaches nothing else.
     app.add_middleware(Boundary, host=settings.host, allowed_hosts=settings.allowed_hosts)

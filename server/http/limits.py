@@ -1,4 +1,5 @@
-"""A cap on request bodies, enforced while they stream in (ASGI middleware).
+"""Limits on a request (ASGI middleware): a cap on its body, enforced while it streams in,
+and its time with the database (`DatabaseBudget`).
 
 A body whose Content-Length is over the cap is refused without being stored; a body without
 one (chunked) is counted as it arrives and refused as soon as it passes the cap. Either way
@@ -15,6 +16,7 @@ import re
 from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from parlance.sessions.budget import BUDGET_S, budget
 from parlance.server.settings import MAX_FORM_OVERHEAD, MAX_IMPORT_BYTES, MAX_JSON_BYTES, MAX_UPLOAD_BYTES
 
 MAX_DRAIN_BYTES = 64 * 2**20
@@ -35,6 +37,20 @@ def limit_for(path: str) -> tuple[int, str]:
             f"The session archive is larger than {MAX_IMPORT_BYTES // 2**20} MB; it is refused."
         )
     return MAX_JSON_BYTES, f"The request body is larger than {MAX_JSON_BYTES // 2**20} MB."
+
+
+class DatabaseBudget:
+    """Every HTTP request's store calls share `sessions.budget.BUDGET_S` of database time: a
+    request is refused (503) once it is spent, however many calls it makes."""
+
+    def __init__(self, app: ASGIApp, seconds: float = BUDGET_S):
+        self.app, self.seconds = app, seconds
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        with budget(self.seconds):
+            await self.app(scope, receive, send)
 
 
 class BodyLimit:

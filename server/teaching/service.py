@@ -190,7 +190,9 @@ class TeachingService:
 
         with self.locks(session_id):
             clock = time.perf_counter()
-            record = self.store.get(session_id)
+            with self.store.reading():  # one connection for both
+                record = self.store.get(session_id)
+                history = self.store.history(session_id)
             if step != record.step:
                 raise StepConflict(session_id, expected=record.step, given=step)
             p = record.pending
@@ -216,7 +218,9 @@ class TeachingService:
                 self.host.forget(session_id)  # the learner is ahead of the store
                 raise
             clock = time.perf_counter()
-            view = self._view(record, (q, unknown, said))
+            # nothing after the commit reads the store: an answer committed is answered
+            history.append((step, new.confidence, new.secret_p))
+            view = self._view(record, (q, unknown, said), history)
         self._show(record, pending, int(np.argmax(q)))
         parts["view"] = time.perf_counter() - clock
         if timings is not None:
@@ -335,12 +339,14 @@ class TeachingService:
         return model_id, model_dict
 
     def _view(self, record: SessionRecord,
-              belief: tuple[np.ndarray, float, dict] | None = None) -> schemas.Session:
+              belief: tuple[np.ndarray, float, dict] | None = None,
+              history: list[tuple[int, float, float | None]] | None = None) -> schemas.Session:
         """``belief``: (q, unknown, reading) as the host's `belief` or `answer` gave them
-        (asked of the host when not given)."""
+        (asked of the host when not given); ``history``: the store's (read when not given)."""
         q, unknown, said = self.host.belief(record) if belief is None else belief
-        return self.views.session(record, np.asarray(q), unknown, self.store.history(record.id),
-                                  said)
+        if history is None:
+            history = self.store.history(record.id)
+        return self.views.session(record, np.asarray(q), unknown, history, said)
 
     def _show(self, record: SessionRecord, pending: Pending, ghost: int | None = None) -> None:
         """Animate the robot's move; the ghost is the robot's most likely goal (none before the

@@ -6,8 +6,10 @@ action) runs in one of N worker processes, so it does not serialise on one inter
 session is pinned to one worker (the next in turn when the pool first sees it, so that a few
 busy sessions spread evenly), where its learner lives; a worker
 that has no learner for it, or an outdated one, replays it from the store, which it reads
-through its own connection. The store stays the one source of truth, written only by the
-HTTP process, one step per transaction, so two answers to one step still have one winner.
+through its own connection, within what is left of the request's time with the database
+(`sessions.budget`: the worker reports what it spent). The store stays the one source of
+truth, written only by the HTTP process, one step per transaction, so two answers to one step
+still have one winner.
 
 A worker that dies is started again on the next call to it (the call fails with a message;
 its sessions are replayed from the store on their next call).
@@ -20,6 +22,7 @@ import multiprocessing
 import threading
 
 from parlance.server.teaching.host import LocalHost
+from parlance.sessions import budget
 
 
 PRELOAD = ["parlance.server.teaching.workers", "parlance.server.teaching.service", "parlance.server.teaching.learners", "parlance.speech.features", "librosa",
@@ -51,15 +54,18 @@ class _Worker:
                 if not self._ready:
                     self._receive()  # the worker says it is ready (after its warm-up)
                     self._ready = True
-                self.conn.send((method, args))
-                return self._receive()
+                spending = budget.current()  # the worker spends the request's budget
+                self.conn.send((method, args, None if spending is None else spending.remaining))
+                return self._receive(spending)
             except (EOFError, OSError) as exc:
                 self._restart()
                 raise WorkerDied(f"A worker process ended during '{method}'; it was started "
                                  "again. Try again.") from exc
 
-    def _receive(self):
-        status, value = self.conn.recv()
+    def _receive(self, spending: budget.Budget | None = None):
+        status, value, spent = self.conn.recv()
+        if spending is not None:
+            spending.spent += spent
         if status == "error":
             raise _rebuild(*value)
         return value
@@ -76,7 +82,7 @@ class _Worker:
     def stop(self) -> None:
         with self.lock:
             try:
-                self.conn.send(("stop", ()))
+                self.conn.send(("stop", (), None))
             except OSError:
                 pass
             self.process.join(timeout=5)
@@ -180,20 +186,21 @@ def _serve(conn, data_dir: str, memory_bytes: int, warm_up: bool, database: str 
     try:
         host = _make_host(data_dir, memory_bytes, warm_up, database)
     except BaseException as exc:
-        conn.send(("error", _describe(exc)))
+        conn.send(("error", _describe(exc), 0.0))
         return
-    conn.send(("ok", None))
+    conn.send(("ok", None, 0.0))
     while True:
         try:
-            method, args = conn.recv()
+            method, args, seconds = conn.recv()
         except (EOFError, OSError):
             return
         if method == "stop":
             return
-        try:
-            reply = ("ok", getattr(host, method)(*args))
-        except BaseException as exc:  # the HTTP process raises it again, as the same type
-            reply = ("error", _describe(exc))
+        with budget.budget(budget.BUDGET_S if seconds is None else seconds) as spending:
+            try:
+                reply = ("ok", getattr(host, method)(*args), spending.spent)
+            except BaseException as exc:  # the HTTP process raises it again, as the same type
+                reply = ("error", _describe(exc), spending.spent)
         conn.send(reply)
 
 

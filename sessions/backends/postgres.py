@@ -11,14 +11,25 @@ The same guarantees as SQLite's: every write is one transaction, committed (Post
 default ``synchronous_commit=on``: flushed to its WAL) before the method returns, and
 answering a step is a conditional UPDATE of the session's step counter, so of two answers to
 one step, from any number of servers, one is stored (the second waits for the first's row
-lock, then finds the counter moved). When the database cannot be reached, every call fails
-within `TIMEOUT_S` with `StoreUnusable` (a 503 for the page), the server says so once on
-stderr, and the pool reconnects by itself when the database is back.
+lock, then finds the counter moved). When the database cannot be reached, a request is
+refused with `StoreUnusable` (a 503 for the page) once its time with the database
+(`sessions.budget`: the pool wait, connecting, the statements, over all its calls) is spent;
+while the database is known to be down, a call waits at most `PROBE_S` (so a worker's queue of
+requests does not wait a budget each); the server says so once on stderr, and the pool
+reconnects by itself when the database is back.
+
+Where a restart's slow answers came from (docs/load/servers run-6: p99 5.8 s): each store call
+waited up to its own 3 s (a request makes about seven, and a worker's catch-up more), and after
+the restart psycopg_pool's own check of a pooled connection, failing on every connection the
+restart had broken, slept 1 s, then 2 s, between them (its back-off against a busy loop), while
+a worker, which answers one call at a time, held every request queued behind it. The pool no
+longer checks: `PostgresBackend._connection` does, discarding a broken connection at once.
 """
 
 from __future__ import annotations
 
 import functools
+import logging
 import re
 import sys
 import threading
@@ -28,21 +39,31 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import psycopg
-from psycopg import conninfo
+from psycopg import conninfo, errors
 from psycopg_pool import ConnectionPool, PoolTimeout
 
+from parlance.sessions import budget
+from parlance.sessions.budget import BUDGET_S
 from parlance.sessions.errors import SessionError, StoreUnusable
 from parlance.sessions.schema import MIGRATIONS, SCHEMA, SCHEMA_VERSION
 
-TIMEOUT_S = 3.0
-"""How long a request waits for a connection before it is refused: under the 5 s a page may
-wait, and above a restart's few hundred milliseconds of reconnecting."""
+TIMEOUT_S = BUDGET_S
+"""A call's time with the database outside a request (start-up, the command line)."""
+PROBE_S = 0.5
+"""While the database is known to be down, how long a call waits for a connection."""
+RETRY_S = 0.25
+"""A wait for a connection is cut into slices this long: each asks the pool to connect again
+(psycopg_pool gives up a failed reconnection, and tries again only when asked)."""
+SLACK_S = 0.5
+"""A connection's statement timeout is lowered to what remains of the budget only when it
+exceeds it by more than this (a SET is a round trip: a healthy request never pays it)."""
 CHECK_IDLE_S = 1.0
 """A pooled connection idle longer than this is checked (a round trip) before it is used; one
 returned more recently was working a moment ago. Checking every checkout cost an answer 6-7 of
 its ~17 round trips (identity, ownership, the session read twice, the write, the history)."""
-STATEMENT_TIMEOUT_MS = 4000
-"""No statement holds a request longer (a database that hangs rather than refuses)."""
+STATEMENT_TIMEOUT_MS = int(BUDGET_S * 1000)
+"""No statement holds a request longer (a database that hangs rather than refuses); lowered
+to what remains of a request's budget when less remains (`SLACK_S`)."""
 SCHEMA_LOCK = 0x7061726C  # "parl": servers starting at once create or migrate the schema once
 
 _TYPES = (
@@ -112,6 +133,7 @@ class PostgresBackend:
         self._down = False
         self._report = threading.Lock()
         self._suspect_since = 0.0  # the last time the database failed: older connections are checked
+        self._reason = ""  # why the database could not be reached, while it is down
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -125,11 +147,16 @@ class PostgresBackend:
             raise StoreUnusable(f"Cannot use the database {self.location}: {_reason(exc)}. "
                                 "Check that PostgreSQL is running and the URL (user, host, "
                                 "port, database) is right.") from exc
+        # psycopg_pool warns of every failed reconnection (two lines each, several a second
+        # while requests wait): the server says it once instead (`_unreachable`)
+        logging.getLogger("psycopg.pool").setLevel(logging.ERROR)
         pool = ConnectionPool(
             self.url, min_size=self._sizes[0], max_size=self._sizes[1], timeout=self._timeout,
-            open=False, check=self._check, reset=_returned, configure=_configure,
+            open=False, reset=_returned, configure=_configure,
             kwargs={"autocommit": True, "connect_timeout": 2}, name="parlance",
-            reconnect_timeout=0,  # never give up reconnecting: the database will come back
+            # a failed reconnection is given up at once; `_connection` asks again while a
+            # request waits (every `RETRY_S`), so the pool reconnects when the database is back
+            reconnect_timeout=0,
         )
         pool.open(wait=False)
         self._pool = pool
@@ -148,28 +175,71 @@ class PostgresBackend:
     @contextmanager
     def read(self) -> Iterator[Connection]:
         """A connection (autocommit) for the calls inside; nested calls on this thread share
-        it, so a transaction's own reads see it and a request never waits on itself."""
+        it, so a transaction's own reads see it and a request never waits on itself. The
+        wait for it and its statements are taken from the request's budget."""
         held = getattr(self._held, "conn", None)
         if held is not None:
             yield held
             return
         if self._pool is None:
             raise RuntimeError("the session store is not open")
+        spending = budget.current()
+        start = time.monotonic()
+        limit = self._timeout if spending is None else spending.remaining
+        if self._down:
+            limit = min(limit, PROBE_S)
         try:
-            with self._pool.connection() as raw:
+            raw = self._connection(start + limit)
+            try:
                 self._reachable()
+                _limit_statements(raw, start + limit - time.monotonic())
                 self._held.conn = conn = Connection(raw)
                 try:
                     yield conn
                 finally:
                     self._held.conn = None
+            finally:
+                self._pool.putconn(raw)
         except PoolTimeout as exc:
-            raise self._unreachable(self._probe()) from exc
+            if self._down:
+                raise self._unreachable(self._reason) from exc
+            reason = self._probe()
+            if reason is None:  # reachable: every connection was busy for the whole budget
+                raise self._late(f"no free connection within {limit:.1f} s") from exc
+            raise self._unreachable(reason) from exc
+        except errors.QueryCanceled as exc:  # the statement timeout: up, but too slow
+            raise self._late(_reason(exc)) from exc
         except psycopg.OperationalError as exc:
             raise self._unreachable(_reason(exc)) from exc
         except psycopg.Error as exc:
             raise StoreUnusable(f"The database {self.location} refused the request "
                                 f"({_reason(exc)}); nothing was changed.") from exc
+        finally:
+            if spending is not None:
+                spending.spent += time.monotonic() - start
+
+    def _connection(self, deadline: float) -> psycopg.Connection:
+        """A working connection by ``deadline`` (`PoolTimeout` if none): the pool's, checked
+        if it may have outlived a restart (`_suspect`); a broken one is discarded and the next
+        taken at once."""
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise PoolTimeout("the request's time with the database is spent")
+            try:
+                raw = self._pool.getconn(timeout=min(left, RETRY_S))
+            except PoolTimeout:
+                continue  # asking again asks the pool to connect again
+            if not self._suspect(raw):
+                return raw
+            try:
+                ConnectionPool.check_connection(raw)
+            except psycopg.Error:
+                self._suspect_since = time.monotonic()  # its siblings are checked too
+                raw.close()
+                self._pool.putconn(raw)  # a closed connection is replaced, not pooled
+                continue
+            return raw
 
     @contextmanager
     def write(self) -> Iterator[Connection]:
@@ -187,28 +257,35 @@ class PostgresBackend:
 
     # --- the database going away and coming back ------------------------------------------
 
-    def _probe(self) -> str:
-        """Why no connection could be had (the pool only says it waited)."""
+    def _probe(self) -> str | None:
+        """Why no connection could be had (the pool only says it waited); None if the
+        database can be reached. Asked once per outage: while it is down, the reason is kept."""
         try:
             psycopg.connect(self.url, connect_timeout=1).close()
         except psycopg.Error as exc:
             return _reason(exc)
-        return f"no free connection within {self._timeout:g} s"
+        return None
 
-    def _check(self, conn: psycopg.Connection) -> None:
-        """The pool's check, for a connection idle longer than CHECK_IDLE_S, never used, or
-        returned before the database last failed (it may have outlived a restart); one
-        returned more recently was working a moment ago. A connection broken while in use is
-        discarded by the pool when it comes back."""
+    def _late(self, reason: str) -> StoreUnusable:
+        """The database is up but did not serve the request within its budget."""
+        return StoreUnusable(
+            f"The database {self.location} did not answer in time ({reason}); nothing was "
+            "stored. It may be overloaded: try again in a moment.")
+
+    def _suspect(self, conn: psycopg.Connection) -> bool:
+        """Whether a connection is checked (a round trip) before use: one idle longer than
+        CHECK_IDLE_S, never used, or returned before the database last failed (it may have
+        outlived a restart); one returned more recently was working a moment ago. A
+        connection broken while in use is discarded by the pool when it comes back."""
         returned = _RETURNED.get(conn)
-        if returned is None or returned <= self._suspect_since \
-                or time.monotonic() - returned > CHECK_IDLE_S:
-            ConnectionPool.check_connection(conn)
+        return returned is None or returned <= self._suspect_since \
+            or time.monotonic() - returned > CHECK_IDLE_S
 
     def _unreachable(self, reason: str) -> StoreUnusable:
         self._suspect_since = time.monotonic()
         with self._report:
             if not self._down:
+                self._reason = reason
                 self._down = True
                 print(f"parlance: the database {self.location} cannot be reached ({reason}); "
                       "answers are refused (503) until it is back.", file=sys.stderr, flush=True)
@@ -253,7 +330,20 @@ def set_up(conn: psycopg.Connection, location: str) -> None:
 _RETURNED: "weakref.WeakKeyDictionary[psycopg.Connection, float]" = weakref.WeakKeyDictionary()
 
 
+_LOWERED: "weakref.WeakSet[psycopg.Connection]" = weakref.WeakSet()
+
+
+def _limit_statements(conn: psycopg.Connection, left: float) -> None:
+    """The connection's statements end by what is left of the budget (`SLACK_S`)."""
+    if left * 1000 < STATEMENT_TIMEOUT_MS - SLACK_S * 1000:
+        conn.execute(f"SET statement_timeout = {max(int(left * 1000), 10)}")
+        _LOWERED.add(conn)
+
+
 def _returned(conn: psycopg.Connection) -> None:
+    if conn in _LOWERED:
+        _LOWERED.discard(conn)
+        _configure(conn)
     _RETURNED[conn] = time.monotonic()
 
 
