@@ -243,14 +243,17 @@ class TeachingService:
         """"Show me": the robot plans from where it is to its most likely goal and goes there,
         then chooses its next action from the goal (which the teacher answers as usual)."""
         with self.locks(session_id):
-            record = self.store.get(session_id)
+            with self.store.reading():
+                record = self.store.get(session_id)
+                history = self.store.history(session_id)
             rng = np.random.default_rng([record.seed, record.step, record.shows + 1])
             goal, action = self.host.show(record, rng)
+            belief = self.host.belief(record)  # a move changes no step: the same belief after it
             start = record.pending.state
             actions = plan(self.world, start, goal)
             pending = Pending(goal, action, int(self.world.next_state[goal, action]))
             record = self.store.move(session_id, record.step, pending)
-            view = self._view(record)
+            view = self._view(record, belief, history)  # nothing read after the commit
         ghost = goal if record.step > 0 else None
         if self.scene is not None:
             state = start
