@@ -9,6 +9,7 @@ import secrets
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 
 
@@ -31,15 +32,17 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
                "--data-dir", str(data_dir), *extra]
     token = (env or {}).get("PARLANCE_TOKEN") or secrets.token_urlsafe(32)
     t0 = time.perf_counter()
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    # stderr into a file, not a pipe: nobody reads a pipe while the server runs, and a server
+    # that wrote 64 kB to one (psycopg_pool's reconnection warnings) blocked for good.
+    log = tempfile.TemporaryFile()
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=log,
                             env={**os.environ, **(env or {}), "PARLANCE_TOKEN": token})
-    proc.token = token
+    proc.token, proc.log = token, log
     url = f"http://127.0.0.1:{port}/api/config"
     try:
         while True:
             if proc.poll() is not None:
-                raise RuntimeError(f"the server exited with code {proc.returncode}: "
-                                   f"{proc.stderr.read().decode(errors='replace')[-2000:]}")
+                raise RuntimeError(f"the server exited with code {proc.returncode}: {server_log(proc)}")
             try:
                 if httpx.get(url, timeout=1.0).status_code == 200:
                     return proc, time.perf_counter() - t0
@@ -52,6 +55,12 @@ def start_server(data_dir: pathlib.Path, port: int, timeout: float = 60.0,
         proc.kill()
         proc.wait()
         raise
+
+
+def server_log(proc: subprocess.Popen, tail: int = 2000) -> str:
+    """The last ``tail`` characters the server wrote to its stderr."""
+    proc.log.seek(0)
+    return proc.log.read().decode(errors="replace")[-tail:]
 
 
 def auth_headers(proc: subprocess.Popen) -> dict[str, str]:

@@ -16,7 +16,7 @@ import time
 import httpx
 import pytest
 
-from parlance.server.cli.process import auth_headers, free_port, start_server, stop_server
+from parlance.server.cli.process import auth_headers, free_port, server_log, start_server, stop_server
 from parlance.server.teaching.service import TeachingService
 from parlance.sessions import SessionStore
 from tests.server.conftest import assert_same_belief
@@ -161,6 +161,6 @@ def test_a_database_restart_gives_503s_in_seconds_then_recovery_and_the_server_s
     steps = httpx.get(f"{b}/api/sessions/{session['id']}/steps", headers=HEADERS, timeout=30)
     assert len(steps.json()) == 4
     stop_server(proc_a)  # the last test of the module: read what A said meanwhile
-    said = proc_a.stderr.read().decode()
+    said = server_log(proc_a, tail=100_000)
     assert "cannot be reached" in said and "answers are refused (503)" in said
     assert "is reachable again" in said and "Traceback" not in said
