@@ -38,6 +38,29 @@ class GaussianData:
     n_meanings: int
 
 
+def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.linalg.solve(K, V)`` and ``np.linalg.slogdet(K)[1]`` for a stack of M x M matrices
+    K (c, M, M) and V (c, M, r). For M = 2 (feedback) by the arithmetic LAPACK's LU does on
+    this build (row swap when |k21| > |k11|, reciprocal pivots: the same numbers bit for bit,
+    tests/learner/test_engine_speed.py), without a LAPACK call per class; a singular K goes
+    to LAPACK, which refuses it as before."""
+    if K.shape[1] != 2 or V.shape[2] < 2:   # LAPACK takes another path for one right-hand side
+        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
+    k11, k12, k21, k22 = K[:, 0, 0], K[:, 0, 1], K[:, 1, 0], K[:, 1, 1]
+    swap = np.abs(k21) > np.abs(k11)
+    u11, u12 = np.where(swap, k21, k11), np.where(swap, k22, k12)
+    l21 = np.where(swap, k11, k21) * (1.0 / u11)
+    u22 = np.where(swap, k12, k22) - l21 * u12
+    if not (np.all(u11 != 0) and np.all(u22 != 0)):
+        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
+    v1 = np.where(swap[:, None], V[:, 1], V[:, 0])
+    v2 = np.where(swap[:, None], V[:, 0], V[:, 1])
+    x = np.empty_like(V, dtype=float)
+    x[:, 1] = (v2 - l21[:, None] * v1) * (1.0 / u22)[:, None]
+    x[:, 0] = (v1 - u12[:, None] * x[:, 1]) * (1.0 / u11)[:, None]
+    return x, np.log(np.abs(u11)) + np.log(np.abs(u22))
+
+
 def full_engine(data: GaussianData):
     """One covariance per meaning: log densities and weighted statistics both become one
     product with the quadratic features Phi(x) (P = 1 + D + D(D+1)/2 columns)."""
@@ -86,7 +109,7 @@ def tied_engine(data: GaussianData):
     # What every class's pooled scatter starts from, the prior's and the fixed signals' (D, D):
     # a class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
-    B_inv, logdet_B = linalg.precision_logdet(B_prior + T)
+    shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
     diagonal = np.arange(M)
 
     def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
@@ -108,7 +131,9 @@ def tied_engine(data: GaussianData):
         w = N + kappa
         mu = (S + kappa * centre) / w[:, :, None]
         if included is None:
-            inv, logdet_b = B_inv, logdet_B
+            if not shared_b:
+                shared_b.extend(linalg.precision_logdet(B_prior + T))
+            inv, logdet_b = shared_b
         else:  # each class's own scatter: T less that of the signals it leaves out (few)
             from scipy import sparse
 
@@ -120,9 +145,10 @@ def tied_engine(data: GaussianData):
         K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
         K[:, diagonal, diagonal] += 1.0 / w
         s = nu + N.sum(axis=1)                                   # (c,)
-        precision = inv + V.transpose(0, 2, 1) @ np.linalg.solve(K, V)
+        solved, logdet_k = solve_and_logdet(K, V)
+        precision = inv + V.transpose(0, 2, 1) @ solved
         precision *= s[:, None, None]
-        logdet = logdet_b + np.log(w).sum(axis=1) + np.linalg.slogdet(K)[1] - d * np.log(s)
+        logdet = logdet_b + np.log(w).sum(axis=1) + logdet_k - d * np.log(s)
         return mu, precision, logdet
 
     def from_cov(mu, cov):  # the one-step covariances come as one (broadcast) copy per meaning
@@ -131,9 +157,58 @@ def tied_engine(data: GaussianData):
     return evaluate, refit, from_cov
 
 
+def start_weights(log_z: np.ndarray) -> np.ndarray:
+    """z normalised per signal (c, M, n), what theta^0 is fitted on; any weights where a class
+    finds a step impossible. Each signal's column depends on its own log z alone, so a caller
+    may keep the columns of earlier signals (:class:`learner.posterior.batch.Starts`)."""
+    with np.errstate(invalid="ignore"):
+        from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
+    return np.nan_to_num(from_z, nan=1.0 / log_z.shape[1])
+
+
+def start_included(log_z: np.ndarray) -> np.ndarray:
+    """(c, n) the steps whose z names one meaning, those theta^0 is fitted on with
+    ``start="unambiguous"`` (column by column, as :func:`start_weights`)."""
+    return unambiguous(np.exp(log_z), axis=1)
+
+
+def _evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`learner.engines.common.evidence_and_weights` with the same operations on the
+    same values, done in place in ``log_joint`` (a temporary, overwritten): where every signal
+    is possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each
+    total >= 1, so the guards against impossible signals are skipped."""
+    top = log_joint.max(axis=1, keepdims=True)
+    if not np.isfinite(top).all():
+        return evidence_and_weights(log_joint)
+    if log_joint.shape[1] == 2:
+        return _evidence_and_weights_2(log_joint, top)
+    joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
+    total = joint.sum(axis=1, keepdims=True)
+    log_evidence = (np.log(total) + top)[:, 0, :]
+    return log_evidence, np.divide(joint, total, out=joint)
+
+
+def _evidence_and_weights_2(log_joint: np.ndarray, top: np.ndarray):
+    """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
+    (the totals 1 + e, their logs and the weights 1 / total and e / total are those of
+    :func:`_evidence_and_weights`, bit for bit)."""
+    a0, a1 = log_joint[:, 0], log_joint[:, 1]
+    first = a0 >= a1
+    top = top[:, 0]
+    e = np.exp(np.subtract(np.minimum(a0, a1), top))
+    total = e + 1.0
+    log_evidence = np.log(total)
+    log_evidence += top
+    best, other = np.divide(1.0, total), np.divide(e, total, out=e)
+    weights = log_joint   # overwritten: a0 and a1 are read by first and e already
+    np.copyto(weights[:, 0], np.where(first, best, other))
+    np.copyto(weights[:, 1], np.where(first, other, best))
+    return log_evidence, weights
+
+
 def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tied: bool,
-              start: str = "z", warm: bool = False, tol: float = 1e-3,
-              max_iter: int = 5) -> tuple[np.ndarray, np.ndarray, list[int], tuple]:
+              start: str = "z", warm: bool = False, tol: float = 1e-3, max_iter: int = 5,
+              starts: tuple | None = None) -> tuple[np.ndarray, np.ndarray, list[int], tuple]:
     """Penalised log evidence per class after EM (Algorithm 1), p(meaning | signal) under each
     class's final model (c, M, n), the active classes per iteration, and each class's final
     parameters (the engine's tuple, for :func:`window_scores`). ``log_z`` (c, M, n);
@@ -143,7 +218,9 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
     ``start="z"`` fits theta^0 on z (Algorithm 2); ``"unambiguous"`` fits it on the steps whose
     z names one meaning only, so that the first E-step labels the split steps from what the
     other steps taught (a class with no such step starts from the prior). With ``warm`` the
-    previous weights are tried too, and the better start kept.
+    previous weights are tried too, and the better start kept. ``starts`` is
+    (:func:`start_weights`, :func:`start_included` or None) of ``log_z`` if the caller keeps
+    them (read, never written).
     """
     if start not in STARTS:
         raise ValueError(f"unknown EM start '{start}': use {' or '.join(STARTS)}")
@@ -152,14 +229,17 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
     def fit_and_score(W, lz, included=None):  # M-step on W; the next E-step's weights; the score
         params = refit(W) if included is None else refit(W, included)
         ll, log_prior = evaluate(*params)
-        log_evidence, weights_next = evidence_and_weights(ll + lz)
+        log_evidence, weights_next = _evidence_and_weights(np.add(ll, lz, out=ll))
         return weights_next, log_evidence.sum(axis=1) + log_prior, params
 
-    with np.errstate(invalid="ignore"):
-        from_z = np.exp(log_z - logsumexp_meanings(log_z)[:, None, :])
-    from_z = np.nan_to_num(from_z, nan=1.0 / log_z.shape[1])     # impossible steps: any weights
+    from_z, included = (None, None) if starts is None else starts
+    if from_z is None:
+        from_z = start_weights(log_z)
+    elif warm:
+        from_z = from_z.copy()
     if start == "unambiguous":
-        included = unambiguous(np.exp(log_z), axis=1)            # (c, n)
+        if included is None:
+            included = start_included(log_z)                     # (c, n)
         initial = from_z * included[:, None, :]
         if tied:
             nxt, score, params = fit_and_score(initial, log_z, included)
@@ -175,10 +255,34 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
             p[better] = p_w[better]
         from_z[better] = weights[better]
     weights[:] = from_z
-    meanings = nxt.copy()                      # p(meaning | signal) under the model as it stands
     active = np.flatnonzero(np.isfinite(score))
+    if len(active) == len(score):   # every class iterates until one converges: no indexing
+        return _em_every(fit_and_score, log_z, weights, nxt, score, params, tol, max_iter)
+    meanings = nxt.copy()                      # p(meaning | signal) under the model as it stands
     nxt = nxt[active]
+    return _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active, tol,
+                    max_iter, [])
+
+
+def _em_every(fit_and_score, log_z, weights, nxt, score, params, tol, max_iter):
+    """The EM iterations while every class is active (the arrays are whole, not indexed)."""
     iterations = []
+    for k in range(max_iter):
+        iterations.append(len(score))
+        weights[:] = nxt                                                      # E-step
+        nxt, new, params = fit_and_score(nxt, log_z)                          # M-step
+        keep = np.abs(new - score) >= tol
+        score = new
+        if not keep.all():
+            active = np.flatnonzero(keep)
+            return _em_some(fit_and_score, log_z, weights, nxt, nxt[active], score, params,
+                            active, tol, max_iter - k - 1, iterations)
+    return score, nxt, iterations, params
+
+
+def _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active, tol, max_iter,
+             iterations):
+    """The EM iterations of the ``active`` classes (``nxt`` their next weights)."""
     for _ in range(max_iter):
         if not len(active):
             break

@@ -38,6 +38,48 @@ class EMScores:
     fits: int | None = None
 
 
+class Starts:
+    """Where each class's EM starts, per learnt signal: z normalised, and with
+    ``start="unambiguous"`` whether z names one meaning (:func:`.gaussian.start_weights`,
+    :func:`.gaussian.start_included`). Both are functions of each signal's column of log z
+    alone, so each column is computed once, when its signal arrives, and the columns are
+    reindexed when the classes split (a cache of a function of the steps)."""
+
+    def __init__(self, unambiguous: bool):
+        self.unambiguous = unambiguous
+        self.n = 0                   # the columns computed
+        self.from_z = None           # (classes, M, capacity)
+        self.included = None         # (classes, capacity), with start="unambiguous"
+
+    def take(self, parent: np.ndarray) -> None:
+        if self.from_z is not None:
+            self.from_z = self.from_z[parent]
+            if self.included is not None:
+                self.included = self.included[parent]
+
+    def of(self, log_z: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """(start weights (C, M, n), included (C, n) or None) of the classes' ``log_z`` (C, M, n)."""
+        C, M, n = log_z.shape
+        if self.from_z is None or len(self.from_z) != C or n < self.n:
+            self.n, self.from_z = 0, np.empty((C, M, max(16, n)))
+            self.included = np.empty((C, self.from_z.shape[2]), bool) if self.unambiguous else None
+        if n > self.from_z.shape[2]:
+            grown = np.empty((C, M, max(n, 2 * self.from_z.shape[2])))
+            grown[:, :, : self.n] = self.from_z[:, :, : self.n]
+            self.from_z = grown
+            if self.included is not None:
+                grown_b = np.empty((C, grown.shape[2]), bool)
+                grown_b[:, : self.n] = self.included[:, : self.n]
+                self.included = grown_b
+        if n > self.n:
+            columns = log_z[:, :, self.n : n]
+            self.from_z[:, :, self.n : n] = gaussian.start_weights(columns)
+            if self.included is not None:
+                self.included[:, self.n : n] = gaussian.start_included(columns)
+            self.n = n
+        return self.from_z[:, :, :n], None if self.included is None else self.included[:, :n]
+
+
 class PluginEM:
     """Configured once per posterior; :meth:`scores` is a function of the steps it is given
     (and of the refresh cache, itself a function of the steps)."""
@@ -49,8 +91,10 @@ class PluginEM:
         self.tol, self.max_iter, self.start, self.warm, self.null = tol, max_iter, start, warm, null
         self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
         self.focused = None if focus is None else FocusedEM(focus, tied)
+        self.starts = Starts(start == "unambiguous")
 
     def take(self, parent: np.ndarray) -> None:
+        self.starts.take(parent)
         if self.focused is not None:
             self.focused.take(parent)
 
@@ -89,9 +133,10 @@ class PluginEM:
         n = len(X)
         data_at = lambda r: self._data(X, origin, r)
 
-        def em(data, log_z_, weights_):
+        def em(data, log_z_, weights_, starts_):
             return gaussian.em_scores(data, log_z_, weights_, tied=self.tied, start=self.start,
-                                      warm=self.warm, tol=self.tol, max_iter=self.max_iter)
+                                      warm=self.warm, tol=self.tol, max_iter=self.max_iter,
+                                      starts=starts_)
 
         data = data_at(n)
         null = gaussian.null_score(data) if self.null else 0.0
@@ -100,11 +145,12 @@ class PluginEM:
             mu, cov = stats.params(*gaussian_prior(every))
             scores, meanings = gaussian.one_step_scores(data, log_z, mu, cov, self.tied)
             return EMScores(scores, null, meanings, weights, [])
+        starts = self.starts.of(log_z)
         if self.focused is not None and self.focused.due(n):
             scores, meanings, weights, iterations = self.focused.scores(data, data_at, log_z, weights,
-                                                                        log_other, em)
+                                                                        log_other, em, starts)
             return EMScores(scores, null, meanings, weights, iterations)
-        scores, meanings, iterations, params = em(data, log_z, weights)
+        scores, meanings, iterations, params = em(data, log_z, weights, starts)
         if self.focused is not None:
             self.focused.store(n, params, scores, meanings)
         return EMScores(scores, null, meanings, weights, iterations)

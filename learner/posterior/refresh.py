@@ -60,7 +60,8 @@ class FocusedEM:
             self._refreshed = (n, params, scores.copy(), meanings.copy())
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
-               log_other: np.ndarray, em) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+               log_other: np.ndarray, em,
+               starts: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
         """Full EM for the classes that matter, a lower bound for the others: the scores, the
         p(meaning | signal) and the weights of every class, and EM's active classes per iteration.
 
@@ -77,21 +78,33 @@ class FocusedEM:
         were within twice ``focus`` of the best at the refresh run full EM too, whatever their
         bound says now (a class 33 nats below at the refresh came within 8 of the best 21
         signals later while its bound fell to 159 below).
+
+        ``starts`` (:class:`.batch.Starts`) is where EM starts for every class and signal. Early
+        in a session every class is often within twice ``focus`` of the best at the refresh:
+        all then run full EM and no bound is computed.
         """
+        from_z, included = starts
         r = refresh_point(log_z.shape[2])
         if self._refreshed is None or self._refreshed[0] != r:
-            scores_r, meanings_r, _, params_r = em(data_at(r), log_z[:, :, :r], weights[:, :, :r].copy())
+            scores_r, meanings_r, _, params_r = em(
+                data_at(r), log_z[:, :, :r], weights[:, :, :r].copy(),
+                (from_z[:, :, :r], None if included is None else included[:, :r]))
             self._refreshed = (r, params_r, scores_r, meanings_r)
         _, params_r, scores_r, meanings_r = self._refreshed
+        wide = near_best(log_other + scores_r, 2 * self.focus)
+        if wide.all():
+            scores, meanings, iterations, _ = em(data, log_z, weights, starts)
+            return scores, meanings, weights, iterations
         window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
                                        data.nu, data.n_meanings)
         added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
         scores = scores_r + added
         meanings = np.concatenate([meanings_r, meanings_w], axis=2)
-        focus = np.flatnonzero(near_best(log_other + scores, self.focus)
-                               | near_best(log_other + scores_r, 2 * self.focus))
+        focus = np.flatnonzero(near_best(log_other + scores, self.focus) | wide)
         w_focus = weights[focus]
-        scores[focus], meanings[focus], iterations, _ = em(data, log_z[focus], w_focus)
+        scores[focus], meanings[focus], iterations, _ = em(
+            data, log_z[focus], w_focus,
+            (from_z[focus], None if included is None else included[focus]))
         weights = meanings.copy()
         weights[focus] = w_focus
         return scores, meanings, weights, iterations
