@@ -44,7 +44,8 @@ def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarr
     this build (row swap when |k21| > |k11|, reciprocal pivots: the same numbers bit for bit,
     tests/learner/test_engine_speed.py), without a LAPACK call per class; a singular K goes
     to LAPACK, which refuses it as before."""
-    if K.shape[1] != 2 or V.shape[2] < 2:   # LAPACK takes another path for one right-hand side
+    if K.shape[1] != 2 or V.shape[2] < 2 or len(K) < 48:
+        # LAPACK takes another path for one right-hand side; below ~48 classes its calls cost less
         return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
     k11, k12, k21, k22 = K[:, 0, 0], K[:, 0, 1], K[:, 1, 0], K[:, 1, 1]
     swap = np.abs(k21) > np.abs(k11)

@@ -104,23 +104,23 @@ def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], 
     a, b = prior
     log_alpha, log_keep = np.log(alpha), np.log1p(-alpha)
     p = np.clip(p, 0.0, 1.0)   # sums of EM weights may pass 1 by a rounding error
-    q = p.copy()
+    d = p.sum(axis=1)          # the classes that keep p (each row's sum is its own)
+    kl = np.zeros(len(p))      # and their KL: rel_entr(p, p) is 0 for every word
     if active.any():
         pa = p[active]
         with np.errstate(divide="ignore"):
             logit = np.log(pa) - np.log1p(-pa)                     # +-inf where p is 0 or 1
-        d, na = pa.sum(axis=1), n[active]
+        d_a, na = pa.sum(axis=1), n[active]
         for _ in range(MAX_ITER):
-            shift = (digamma(a + d) - log_alpha) - (digamma(b + na - d) - log_keep)
+            shift = (digamma(a + d_a) - log_alpha) - (digamma(b + na - d_a) - log_keep)
             qa = expit(logit + shift[:, None])
             new = qa.sum(axis=1)
-            done = np.abs(new - d).max() < TOL
-            d = new
+            done = np.abs(new - d_a).max() < TOL
+            d_a = new
             if done:
                 break
-        q[active] = qa
-    d = q.sum(axis=1)
-    kl = (rel_entr(q, p) + rel_entr(1 - q, 1 - p)).sum(axis=1)
+        d[active] = d_a
+        kl[active] = (rel_entr(qa, pa) + rel_entr(1 - qa, 1 - pa)).sum(axis=1)
     gain = -kl - d * log_alpha - (n - d) * log_keep + betaln(a + d, b + n - d) - betaln(a, b)
     return d, gain
 
@@ -143,6 +143,9 @@ class AnswerCounts:
         self.alpha, self.button_error = alpha, button_error
         self.word_prior = (alpha * strength, (1 - alpha) * strength)
         self.button_prior = (button_error * strength, (1 - button_error) * strength)
+        self._kept_p = None   # (counts, meanings, what _p gave for them)
+        n_codes = len(exact)
+        self._rows = (0, np.empty((0, n_codes)), np.empty((0, n_codes)))   # :meth:`_by_code`'s
 
     def counts(self, classes, answers: list[tuple[bool, int | None]]) -> Counts:
         """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button)."""
@@ -152,38 +155,66 @@ class AnswerCounts:
         learnt_set = set(learnt)
         read = [t for t, (word, _) in enumerate(answers) if word and t not in learnt_set]
         pressed = [(t, b) for t, (word, b) in enumerate(answers) if not word and b is not None]
-        # per step and code (a class's step depends on it through its code alone): p(contradicts)
-        # under z and the known likelihoods, and log of their sum (a press's Eq. 6 evidence)
-        tables = np.stack(classes.tables) if T else np.zeros((0, len(self.disagree_table), M))
-        total = tables.sum(axis=2)                                       # (steps, codes)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            by_code = (np.nan_to_num(tables / total[:, :, None]) * self.disagree_table).sum(axis=2)
-            log_total = np.log(total)
-        rows = np.arange(T)[:, None]
-        p = by_code[rows, codes]                                         # (steps, C)
-        words = learnt + read
-        word_n = self.counted_table[codes[words]].sum(axis=0) if words else np.zeros(C)
+        by_code, log_total = self._by_code(classes.tables)
+        # each class's code at the learnt and the read steps, a row per class (C, steps)
+        learnt_codes = np.ascontiguousarray(codes[learnt].T)
+        read_codes = np.ascontiguousarray(codes[read].T)
+        flat, n_codes = by_code.ravel(), by_code.shape[1]            # by_code[t, code], gathered
+        p_learnt = np.take(flat, learnt_codes + n_codes * np.array(learnt, dtype=np.int64))
+        p_read = np.take(flat, read_codes + n_codes * np.array(read, dtype=np.int64))
+        # the words counted: sums of 0s and 1s, exact whatever their order
+        word_n = (np.take(self.counted_table, learnt_codes).sum(axis=1)
+                  + np.take(self.counted_table, read_codes).sum(axis=1))
         steps, buttons = [t for t, _ in pressed], [b for _, b in pressed]
         button_codes = codes[steps]                                      # (presses, C)
         button_log = (log_total[np.array(steps)[:, None], button_codes].sum(axis=0) if steps
                       else np.zeros(C))
         press = np.array(buttons, dtype=np.int64)[:, None]
-        disagree = (self.disagree_table[codes[learnt]].transpose(1, 2, 0) if learnt
-                    else np.zeros((C, M, 0)))
-        return Counts(disagree, p[learnt].T.reshape(C, -1), p[read].T.reshape(C, -1), word_n,
+        disagree = np.empty((C, M, len(learnt)))                         # (C, M, n)
+        for j in range(M):
+            disagree[:, j, :] = np.take(self.disagree_table[:, j], learnt_codes)
+        return Counts(disagree, p_learnt, p_read, word_n,
                       self.disagree_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
                       self.counted_table[button_codes].sum(axis=0) if steps else np.zeros(C),
                       self.offset_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
                       button_log, read, pressed)
 
+    def _by_code(self, tables: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Per step and code (a class's step depends on it through its code alone), (steps,
+        codes): p(contradicts) under z and the known likelihoods, and log of their sum (a
+        press's Eq. 6 evidence). Each step's row is its table's alone, so the rows are kept
+        and only the new steps' computed."""
+        done, by_code, log_total = self._rows
+        T = len(tables)
+        if T > len(by_code):
+            grown = max(T, 2 * len(by_code), 16)
+            by_code = np.concatenate([by_code[:done], np.empty((grown - done, by_code.shape[1]))])
+            log_total = np.concatenate([log_total[:done], np.empty((grown - done, by_code.shape[1]))])
+        if T > done:
+            new = np.stack(tables[done:])
+            total = new.sum(axis=2)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                by_code[done:T] = (np.nan_to_num(new / total[:, :, None]) * self.disagree_table).sum(axis=2)
+                log_total[done:T] = np.log(total)
+        self._rows = (T, by_code, log_total)
+        return by_code[:T], log_total[:T]
+
     def _p(self, counts: Counts, meanings: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """(C, words) p(contradicts) of every word, learnt ones first, with meaningful signals
-        and without."""
-        null = np.hstack([counts.null_p, counts.read_p])
+        and without. The last one is kept: a report asks it twice of the same counts and
+        meanings (the rates, then the answers' mistakes), neither of which is changed later."""
+        kept = self._kept_p
+        if kept is not None and kept[0] is counts and kept[1] is meanings:
+            return kept[2]
+        null = (counts.null_p if not counts.read_p.shape[1]   # (read by no frozen model)
+                else np.hstack([counts.null_p, counts.read_p]))
         if meanings is None or not counts.disagree.shape[2]:   # no weights kept: z alone
-            return null, null
-        learnt = np.einsum("cmn,cmn->cn", meanings, counts.disagree)
-        return np.hstack([learnt, counts.read_p]), null
+            out = null, null
+        else:
+            learnt = np.einsum("cmn,cmn->cn", meanings, counts.disagree)
+            out = (learnt if not counts.read_p.shape[1] else np.hstack([learnt, counts.read_p])), null
+        self._kept_p = (counts, meanings, out)
+        return out
 
     def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
                    total_null: np.ndarray, masses: tuple | None = None) -> WordRates:

@@ -41,9 +41,10 @@ def test_the_two_by_two_solve_is_lapack_s_to_the_bit(n_rhs):
 
 
 def test_a_singular_system_is_refused_as_lapack_refuses_it():
-    K = np.array([[[1.0, 2.0], [2.0, 4.0]], [[1.0, 0.0], [0.0, 1.0]]])
+    K = np.repeat(np.eye(2)[None], 64, axis=0)   # enough classes for the two-by-two path
+    K[5] = [[1.0, 2.0], [2.0, 4.0]]
     with pytest.raises(np.linalg.LinAlgError):
-        gaussian.solve_and_logdet(K, np.ones((2, 2, 3)))
+        gaussian.solve_and_logdet(K, np.ones((64, 2, 3)))
 
 
 @pytest.mark.parametrize("meanings", [2, 4])
