@@ -111,7 +111,6 @@ def tied_engine(data: GaussianData):
     # a class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
     shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
-    diagonal = np.arange(M)
 
     def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
         b = mu @ precision                                       # (c, M, D): Λ mu_j
@@ -142,12 +141,16 @@ def tied_engine(data: GaussianData):
             outer = (X[:, :, None] * X[:, None, :]).reshape(n, d * d)
             scatter = T - (left_out @ outer).reshape(len(W), d, d)
             inv, logdet_b = linalg.precision_logdet(B_prior + scatter)
-        V = mu @ inv                                             # (c, M, D): B^-1 mu_j
+        if inv.ndim == 2:   # B shared: one product for every class (the same numbers)
+            V = (mu.reshape(-1, d) @ inv).reshape(mu.shape)      # (c, M, D): B^-1 mu_j
+        else:
+            V = mu @ inv
         K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
-        K[:, diagonal, diagonal] += 1.0 / w
+        K.reshape(len(K), M * M)[:, :: M + 1] += 1.0 / w         # its diagonal
         s = nu + N.sum(axis=1)                                   # (c,)
         solved, logdet_k = solve_and_logdet(K, V)
-        precision = inv + V.transpose(0, 2, 1) @ solved
+        precision = np.matmul(V.transpose(0, 2, 1), solved)
+        precision += inv                                         # inv + (...): the same sums
         precision *= s[:, None, None]
         logdet = logdet_b + np.log(w).sum(axis=1) + logdet_k - d * np.log(s)
         return mu, precision, logdet
@@ -178,11 +181,14 @@ def _evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray
     same values, done in place in ``log_joint`` (a temporary, overwritten): where every signal
     is possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each
     total >= 1, so the guards against impossible signals are skipped."""
+    if log_joint.shape[1] == 2:
+        top = np.maximum(log_joint[:, 0], log_joint[:, 1])
+        if not np.isfinite(top).all():
+            return evidence_and_weights(log_joint)
+        return _evidence_and_weights_2(log_joint, top)
     top = log_joint.max(axis=1, keepdims=True)
     if not np.isfinite(top).all():
         return evidence_and_weights(log_joint)
-    if log_joint.shape[1] == 2:
-        return _evidence_and_weights_2(log_joint, top)
     joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
     total = joint.sum(axis=1, keepdims=True)
     log_evidence = (np.log(total) + top)[:, 0, :]
@@ -195,15 +201,18 @@ def _evidence_and_weights_2(log_joint: np.ndarray, top: np.ndarray):
     :func:`_evidence_and_weights`, bit for bit)."""
     a0, a1 = log_joint[:, 0], log_joint[:, 1]
     first = a0 >= a1
-    top = top[:, 0]
-    e = np.exp(np.subtract(np.minimum(a0, a1), top))
+    e = np.minimum(a0, a1)
+    e = np.exp(np.subtract(e, top, out=e), out=e)
     total = e + 1.0
-    log_evidence = np.log(total)
-    log_evidence += top
     best, other = np.divide(1.0, total), np.divide(e, total, out=e)
+    log_evidence = np.log(total, out=total)
+    log_evidence += top
     weights = log_joint   # overwritten: a0 and a1 are read by first and e already
-    np.copyto(weights[:, 0], np.where(first, best, other))
-    np.copyto(weights[:, 1], np.where(first, other, best))
+    w0, w1 = weights[:, 0], weights[:, 1]
+    np.copyto(w0, other)
+    np.copyto(w0, best, where=first)
+    np.copyto(w1, best)
+    np.copyto(w1, other, where=first)
     return log_evidence, weights
 
 
@@ -307,7 +316,7 @@ def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
     evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
     ll, shared = evaluate(*params, with_prior=False)
-    log_evidence, meanings = evidence_and_weights(ll + log_z)
+    log_evidence, meanings = _evidence_and_weights(np.add(ll, log_z, out=ll))
     return log_evidence.sum(axis=1) + shared, meanings
 
 

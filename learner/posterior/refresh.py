@@ -99,12 +99,14 @@ class FocusedEM:
                                        data.nu, data.n_meanings)
         added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
         scores = scores_r + added
-        meanings = np.concatenate([meanings_r, meanings_w], axis=2)
-        focus = np.flatnonzero(near_best(log_other + scores, self.focus) | wide)
+        focused = near_best(log_other + scores, self.focus) | wide
+        focus, rest = np.flatnonzero(focused), np.flatnonzero(~focused)
         w_focus = weights[focus]
-        scores[focus], meanings[focus], iterations, _ = em(
+        scores[focus], meanings_focus, iterations, _ = em(
             data, log_z[focus], w_focus,
             (from_z[focus], None if included is None else included[focus]))
-        weights = meanings.copy()
-        weights[focus] = w_focus
+        meanings, weights = np.empty(log_z.shape), np.empty(log_z.shape)
+        meanings[focus], weights[focus] = meanings_focus, w_focus
+        bound = np.concatenate([meanings_r[rest], meanings_w[rest]], axis=2)  # the rest keep the bound
+        meanings[rest], weights[rest] = bound, bound
         return scores, meanings, weights, iterations
