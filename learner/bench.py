@@ -13,7 +13,7 @@ import numpy as np
 from parlance.learner import active, separation
 from parlance.learner.agent import Learner, LearnerConfig
 from parlance.learner.frame_posterior import FramePosterior
-from parlance.learner.frames import FEEDBACK, FRAMES
+from parlance.learner.frames import FEEDBACK, FRAMES, Frame
 from parlance.learner.posterior import TaskPosterior, refresh_point
 from parlance.learner.reference import ReferencePosterior
 from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
@@ -25,13 +25,13 @@ VARIANTS = {
 }
 
 
-def teaching_history(n_steps: int, seed: int = 0) -> tuple[list[tuple], int]:
-    """A realistic history: an epsilon-greedy learner taught feedback with one synthetic word per meaning."""
+def teaching_history(n_steps: int, seed: int = 0, frame: Frame = FEEDBACK) -> tuple[list[tuple], int]:
+    """A realistic history: an epsilon-greedy learner taught in ``frame`` with one synthetic word per meaning."""
     rng = np.random.default_rng(seed)
     source = SyntheticSource(seed=seed)
-    learner = Learner(LearnerConfig(em="none", score="prequential"))
+    learner = Learner(LearnerConfig(frame=frame.name, em="none", score="prequential"))
     goal, state = int(rng.integers(624)), int(rng.integers(624))
-    teacher = SimulatedTeacher(FEEDBACK, learner.optimal[goal], assign_words(FEEDBACK, source.words, 1, rng), source)
+    teacher = SimulatedTeacher(frame, learner.optimal[goal], assign_words(frame, source.words, 1, rng), source)
     steps = []
     for _ in range(n_steps):
         action = learner.choose_action(state, rng)
@@ -58,19 +58,20 @@ def _timed(f) -> float:
 
 
 def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[str] | None = None,
-                  reference: bool = True) -> list[dict]:
+                  reference: bool = True, frame: Frame = FEEDBACK) -> list[dict]:
+    """``frame``: the history's teacher's, which every row but the frame-inferred ones knows."""
     from threadpoolctl import threadpool_limits
 
     sizes = sorted(sizes)
     timed = {m: max(repeats, _refresh_gap(m)) for m in sizes}
-    steps, _ = teaching_history(sizes[-1] + timed[sizes[-1]] + 1)
+    steps, _ = teaching_history(sizes[-1] + timed[sizes[-1]] + 1, frame=frame)
     optimal = Learner().optimal
     rows = []
     with threadpool_limits(1):
         for name, options in VARIANTS.items():
             if variants is not None and name not in variants:
                 continue
-            fast = TaskPosterior(optimal, FEEDBACK, **options)
+            fast = TaskPosterior(optimal, frame, **options)
             done = 0
             for m in sizes:
                 while done < m:
@@ -83,7 +84,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                     if name == "gaussian-em":  # what the server asks after each answer (pure)
                         queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
-                ref_ms = _reference_ms(optimal, options, steps, done, fast) if reference else None
+                ref_ms = _reference_ms(optimal, frame, options, steps, done, fast) if reference else None
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                        "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
@@ -103,16 +104,15 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                     for selection in SELECTIONS:
                         rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
         if variants is None or "gaussian-em" in variants:
-            rows += _auto_rows(steps, sizes, timed, optimal, {r["m"]: r["fast_ms"] for r in rows
-                                                              if r["variant"] == "gaussian-em"}, out)
+            rows += _auto_rows(steps, sizes, timed, optimal, frame, out)
     return rows
 
 
-def _reference_ms(optimal, options: dict, steps, done: int, fast: TaskPosterior) -> float:
+def _reference_ms(optimal, frame: Frame, options: dict, steps, done: int, fast: TaskPosterior) -> float:
     """The plain reference's time for the same update: it gets the same history and the state a
     step needs (the prequential running sums; with a warm start, EM's weights), then refits every
     hypothesis from scratch. Only its time is used here: the tests check that both give the same q."""
-    ref = ReferencePosterior(optimal, FEEDBACK, **options)
+    ref = ReferencePosterior(optimal, frame, **options)
     ref.steps = list(steps[: done - 1])  # the history, without replaying EM on it
     if ref._warm:
         ref.weights = [fast.em_weights()[fast.class_of[k]].T[: fast.n_learnt - 1].copy()
@@ -140,31 +140,51 @@ def _reliability_row(queries: list[float], update_ms: float, m: int, out) -> dic
     return row
 
 
-def _auto_rows(steps, sizes, timed, optimal, known_ms: dict[int, float], out) -> list[dict]:
+def _auto_rows(steps, sizes, timed, optimal, known: Frame, out) -> list[dict]:
     """Full EM with the frame inferred (:class:`learner.frame_posterior.FramePosterior`: one
-    posterior per frame) on the same history and the same steps as ``gaussian-em``, whose
-    known-frame time, measured in the same run, is the reference (issue 24: at most 2.5x)."""
-    belief = FramePosterior(optimal, FRAMES, em="full", score="batch")
+    posterior per frame) on gaussian-em's history (taught in ``known``), timed step by step in one
+    loop with what it is measured against: the known frame (gaussian-em's update again, so the
+    ratio is of interleaved times; issue 24: at most 2.5x) and every frame's posterior on its
+    own, whose sum is what inferring the frame costs if the frames do not share work. Row
+    ``gaussian-em-auto-focused``: the same with ``focus_across_frames``."""
+    options = dict(em="full", score="batch")
+    beliefs = {"known": TaskPosterior(optimal, known, **options),
+               **{f"alone-{name}": TaskPosterior(optimal, frame, **options)
+                  for name, frame in FRAMES.items() if frame != known},
+               "gaussian-em-auto": FramePosterior(optimal, FRAMES, **options),
+               "gaussian-em-auto-focused": FramePosterior(optimal, FRAMES, focus_across_frames=True,
+                                                          **options)}
     rows, done = [], 0
     for m in sizes:
         while done < m:
-            belief.add_step(*steps[done])
+            for belief in beliefs.values():  # a frame posterior scores each step as it comes
+                belief.add_step(*steps[done])
             done += 1
-        belief.posterior()
-        times = []
+        times = {name: [] for name in beliefs}
+        for belief in beliefs.values():
+            belief.posterior()
         for _ in range(timed[m]):
-            times.append(_timed(lambda: (belief.add_step(*steps[done]), belief.posterior())))
+            for name, belief in beliefs.items():
+                times[name].append(_timed(lambda: (belief.add_step(*steps[done]), belief.posterior())))
             done += 1
-        fast_ms = float(np.median(times))
-        row = {"variant": "gaussian-em-auto", "m": m, "fast_ms": round(fast_ms, 3),
-               "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),
-               "steps_timed": len(times), "known_frame_ms": known_ms[m],
-               "ratio_to_known": round(fast_ms / known_ms[m], 2), "classes": int(belief.n_classes)}
-        rows.append(row)
-        if out is not None:
-            print(f"{'gaussian-em-auto':22s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
-                  f"{row['max_ms']:7.2f} over {len(times)} steps)  x{row['ratio_to_known']:.2f} the known "
-                  f"frame (gaussian-em)  ({row['classes']} classes, both frames)", file=out, flush=True)
+        median = {name: float(np.median(t)) for name, t in times.items()}
+        alone = median["known"] + sum(v for k, v in median.items() if k.startswith("alone-"))
+        for name in ("gaussian-em-auto", "gaussian-em-auto-focused"):
+            fast_ms, belief = median[name], beliefs[name]
+            row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
+                   "mean_ms": round(float(np.mean(times[name])), 3),
+                   "max_ms": round(float(np.max(times[name])), 3), "steps_timed": len(times[name]),
+                   "known_frame_ms": round(median["known"], 3),
+                   "ratio_to_known": round(fast_ms / median["known"], 2),
+                   "frames_alone_ms": round(alone, 3), "ratio_to_frames_alone": round(fast_ms / alone, 2),
+                   "classes": {f: int(tp.n_classes) for f, tp in belief.by_frame.items()}}
+            rows.append(row)
+            if out is not None:
+                classes = "+".join(str(c) for c in row["classes"].values())
+                print(f"{name:24s} m={m:4d}  fast {fast_ms:8.2f} ms (mean {row['mean_ms']:7.2f}, max "
+                      f"{row['max_ms']:7.2f} over {len(times[name])} steps)  x{row['ratio_to_known']:.2f} "
+                      f"the known frame ({median['known']:.2f} ms), x{row['ratio_to_frames_alone']:.2f} "
+                      f"the frames alone ({alone:.2f} ms)  ({classes} classes)", file=out, flush=True)
     return rows
 
 

@@ -54,6 +54,9 @@ def register(sub, bench) -> None:
     b.add_argument("--variants", default=None, metavar="NAMES",
                    help="only these updates, comma-separated (default: all; the selection rows follow "
                         "gaussian-em, the frame-inferred row needs it)")
+    b.add_argument("--teacher-frame", choices=["feedback", "guidance"], default="feedback",
+                   help="the frame the timed history is taught in (every row but the frame-inferred "
+                        "ones knows it)")
     b.add_argument("--no-reference", action="store_true",
                    help="skip the plain reference's refit (minutes a row at large m): no ratio column")
     b.set_defaults(func=_bench)
@@ -153,6 +156,7 @@ def _bench(args) -> int:
     from parlance.learner.bench import bench_learner
 
     from parlance.learner.bench import VARIANTS
+    from parlance.learner.frames import get_frame
 
     sizes = [int(s) for s in args.sizes.split(",")]
     variants = None if args.variants is None else args.variants.split(",")
@@ -162,7 +166,7 @@ def _bench(args) -> int:
               f"{', '.join(VARIANTS)}", file=sys.stderr)
         return 2
     rows = bench_learner(sizes, repeats=args.repeats, out=sys.stdout, variants=variants,
-                         reference=not args.no_reference)
+                         reference=not args.no_reference, frame=get_frame(args.teacher_frame))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"rows": rows}, f, indent=1)

@@ -39,16 +39,22 @@ guidance words) is not one of the hypotheses; the words, once learnt, outweigh a
 A frozen reused model carries its frame (:class:`learner.reuse.ReusedModel`): a session that
 reuses one has its frame known and does not come here.
 
-**Cost: focus across frames.** One posterior per frame on the same steps would cost the sum
-of the known-frame costs, and more: focused EM (:meth:`TaskPosterior._focused_em_scores`) runs
-full EM for the classes within ``focus`` nats of *its own* best, and in the frame the teacher
-does not use the scores are flat, so nearly every class is near that best and runs full EM at
-every step (measured: 1.0 s a step at m = 400, 44 x the known frame). What matters is the
-distance to the best of *all* hypotheses, so each frame's posterior gets the focus
-``FOCUS_NATS`` less the gap between its best and the overall best (0 when the gap is wider: its
-best class alone runs full EM, the others keep focused EM's lower bound; every class still
-runs full EM at each refresh). The gap is that of the previous step's scores, and a step is
-scored as it is added, so the belief stays a function of the steps alone.
+**Cost: focus across frames.** One posterior per frame on the same steps costs the sum of
+what each frame's posterior costs on its own, and in the frame the teacher does not use that is
+most of it: focused EM (:mod:`learner.posterior.refresh`) runs full EM for the classes within
+``focus`` nats of *its own* best, and there the scores are flat, so nearly every class runs
+full EM at every step (`parlance bench learner`, feedback-taught, m = 400: guidance ~1355
+class-iterations of EM a step against feedback's 15; the pair costs 1.00 x the two frames
+alone, 19 x the known frame, 29 x at m = 1000).
+What matters is the distance to the best of *all* hypotheses: with ``focus_across_frames``
+each frame's posterior gets the focus ``FOCUS_NATS`` less the gap between its best and the
+overall best (0 when the gap is wider: its best class alone runs full EM, the others keep
+focused EM's lower bound; every class still runs full EM at each refresh). The gap is that of
+the previous step's scores, and a step is scored as it is added, so the belief stays a function
+of the steps alone. It is off by default: the narrowed focus reached the engine only until the
+posterior's split into :mod:`learner.posterior` (249e82d; it set an attribute nothing read
+since), and the frame-inferred results on main were measured with every frame's own focus;
+turning it on moves the belief by the classes it leaves at their bound.
 """
 
 from __future__ import annotations
@@ -72,10 +78,12 @@ def button_frame(button: str, frames: dict[str, Frame] = FRAMES) -> tuple[str, i
 
 class FramePosterior:
     """Algorithm 2 over (task, frame) hypotheses and the null; ``**options`` are those of
-    :class:`learner.posterior.TaskPosterior`, shared by every frame."""
+    :class:`learner.posterior.TaskPosterior`, shared by every frame. ``focus_across_frames``:
+    focused EM measured against the best of all frames (above; it changes the belief slightly)."""
 
     def __init__(self, optimal: np.ndarray, frames: dict[str, Frame] = FRAMES, *,
-                 null: bool = True, null_prior: float = 0.5, button_error: float = 0.1, **options):
+                 null: bool = True, null_prior: float = 0.5, button_error: float = 0.1,
+                 focus_across_frames: bool = False, **options):
         if not frames:
             raise ValueError("at least one frame is needed")
         self.frames = dict(frames)
@@ -86,7 +94,8 @@ class FramePosterior:
             for name, frame in self.frames.items()}
         self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
         self._cached = None
-        self._focus = {name: tp.focus for name, tp in self.by_frame.items()}  # None: no focused EM
+        self._focus = {name: tp.focus for name, tp in self.by_frame.items()  # each frame's own,
+                       if focus_across_frames and tp.focus is not None}      # narrowed each step
         self._last_scores: dict | None = None  # log_scores() of the last step
 
     # -- bookkeeping ----------------------------------------------------------------------------
@@ -152,10 +161,10 @@ class FramePosterior:
         if owner is not None:
             for name in self.frames:
                 self._foreign[name] += name != owner
-        gaps = self._gaps()
-        for name, tp in self.by_frame.items():
-            if self._focus[name] is not None:
-                tp.focus = max(0.0, self._focus[name] - gaps[name])
+        if self._focus:
+            gaps = self._gaps()
+            for name, nats in self._focus.items():
+                self.by_frame[name].focus = max(0.0, nats - gaps[name])
         self._cached = None
         self.joint()  # scored now, so that the next step's focus is a function of the steps
 

@@ -24,7 +24,6 @@ from parlance.learner.posterior.reliability import (AnswerCounts, Counts, Reliab
 from parlance.learner.posterior.statistics import RunningStatistics
 
 
-
 class TaskPosterior:
     """Algorithm 2 over ``optimal.shape[0]`` hypotheses (one per goal state), and the null.
 
@@ -56,7 +55,7 @@ class TaskPosterior:
         self.warm_start, self.start, self.null = warm_start, start, null
         self.null_prior = float(null_prior)
         self._warm = warm_start and classifier == "gaussian" and em == "full"
-        self.focus = None if focus is None or self._warm else float(focus)
+        focus = None if focus is None or self._warm else float(focus)
         self.n_hypotheses = optimal.shape[0]
         self.n_meanings = len(frame.meanings)
         self._code_table = frame.code_table(alpha)
@@ -80,7 +79,7 @@ class TaskPosterior:
             self._prequential = PrequentialScore(null)
             self._classes.on_split(self._prequential.take)
         self._plugin = PluginEM(classifier, em, self.model_params, fixed, tol=tol, max_iter=max_iter,
-                                start=start, warm=self._warm, null=null, focus=self.focus,
+                                start=start, warm=self._warm, null=null, focus=focus,
                                 tied=self._tied, kappa=kappa, nu=nu, n_meanings=self.n_meanings)
         self._classes.on_split(self._plugin.take)
         self.learn_reliability = bool(learn_reliability)
@@ -94,6 +93,10 @@ class TaskPosterior:
     @property
     def n_steps(self) -> int:
         return self._classes.n_steps
+
+    focus = property(lambda self: None if self._plugin.focused is None else self._plugin.focused.focus,
+                     lambda self, nats: setattr(self._plugin.focused, "focus", float(nats)),
+                     doc="Focused EM's width in nats (None: every class runs full EM), set between steps.")
 
     @property
     def n_classes(self) -> int:

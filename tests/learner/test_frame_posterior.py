@@ -7,7 +7,7 @@ from parlance.learner.agent import Learner, LearnerConfig
 from parlance.learner.frame_posterior import FramePosterior, button_frame
 from parlance.learner.frames import FEEDBACK, FRAMES, GUIDANCE
 from parlance.learner.planning import optimal_actions
-from parlance.learner.posterior import TaskPosterior
+from parlance.learner.posterior import FOCUS_NATS, TaskPosterior
 from parlance.learner.simulation import RunConfig, first_above, run
 from parlance.learner.teacher import SyntheticSource
 from parlance.learner.world import default_world
@@ -161,20 +161,43 @@ def _taught_history(n, frame="feedback", seed=7):
     return steps
 
 
+def test_by_default_each_frame_is_scored_as_it_would_be_on_its_own(optimal):
+    """Without focus across frames the frame posterior is its frames' posteriors side by side,
+    bit for bit (the frame-inferred results on main were measured so): it costs their sum."""
+    from parlance.learner.posterior import FOCUS_FROM
+
+    steps = _taught_history(FOCUS_FROM + 4)
+    belief = FramePosterior(optimal)
+    alone = {name: TaskPosterior(optimal, frame) for name, frame in FRAMES.items()}
+    for step in steps:
+        belief.add_step(*step)
+        for tp in alone.values():
+            tp.add_step(*step)
+            tp.log_likelihood()
+    for name, tp in alone.items():
+        assert belief.by_frame[name].focus == tp.focus
+        assert np.array_equal(belief.by_frame[name].log_likelihood(), tp.log_likelihood())
+
+
 @pytest.mark.slow
 def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal):
     """The frame the teacher does not use gets less focus the further its best is below the
-    best of all (its classes hold no mass); the belief must be that of full EM in every frame."""
+    best of all (its classes hold no mass): far fewer of its classes run full EM, and the belief
+    must be that of full EM in every frame."""
     from parlance.learner.posterior import FOCUS_FROM
 
     steps = _taught_history(FOCUS_FROM + 30)
-    focused, plain = FramePosterior(optimal), FramePosterior(optimal, focus=None)
+    across = FramePosterior(optimal, focus_across_frames=True)
+    own, plain = FramePosterior(optimal), FramePosterior(optimal, focus=None)
     for step in steps:
-        focused.add_step(*step)
-        plain.add_step(*step)
-    assert focused.by_frame["guidance"].focus < 1.0  # the guidance frame is far below: focused down
-    np.testing.assert_allclose(focused.posterior(), plain.posterior(), atol=1e-7)
-    assert focused.frame_probabilities()["feedback"] == pytest.approx(plain.frame_probabilities()["feedback"], abs=1e-9)
+        for belief in (across, own, plain):
+            belief.add_step(*step)
+    assert across.by_frame["guidance"].focus < 1.0  # the guidance frame is far below: focused down
+    assert own.by_frame["guidance"].focus == across.by_frame["feedback"].focus == FOCUS_NATS
+    work = lambda belief: sum(belief.by_frame["guidance"].em_iterations_)  # classes x EM iterations
+    assert work(across) < work(own) / 10
+    np.testing.assert_allclose(across.posterior(), plain.posterior(), atol=1e-7)
+    assert across.frame_probabilities()["feedback"] == pytest.approx(plain.frame_probabilities()["feedback"], abs=1e-9)
 
 
 @pytest.mark.slow
