@@ -78,9 +78,14 @@ class PluginEM:
 
     def scores(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, stats: RunningStatistics | None) -> EMScores:
-        """``X`` the learnt signals (n, D), ``log_z`` (C, M, n), ``weights`` (C, M, n) a copy of
-        the weights EM may start from (the previous step's, with ``warm``; overwritten),
+        """``X`` the learnt signals (n, D), ``log_z`` (C, M, n), ``weights`` (C, M, n) the weights
+        EM may start from (the previous step's, with ``warm``; left as they are: copied for the
+        engines that write into them, not for focused EM, which copies only its classes'),
         ``log_other`` the classes' other evidence (which decides where EM focuses)."""
+        focused = (self.classifier == "gaussian" and self.em == "full" and self.focused is not None
+                   and self.focused.due(len(X)))
+        if not focused:
+            weights = weights.copy()
         if self.classifier != "gaussian":
             scores, meanings, fits = discriminative.em_scores(
                 self.new_model(), X, self.fixed, log_z, weights, em=self.em, tol=self.tol,
@@ -100,7 +105,7 @@ class PluginEM:
             mu, cov = stats.params(*gaussian_prior(every))
             scores, meanings = gaussian.one_step_scores(data, log_z, mu, cov, self.tied)
             return EMScores(scores, null, meanings, weights, [])
-        if self.focused is not None and self.focused.due(n):
+        if focused:
             scores, meanings, weights, iterations = self.focused.scores(data, data_at, log_z, weights,
                                                                         log_other, em)
             return EMScores(scores, null, meanings, weights, iterations)

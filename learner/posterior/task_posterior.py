@@ -391,7 +391,7 @@ class TaskPosterior:
             return (classes.log_other + self._prequential.sums,
                     meaningless + self._prequential.null_sum, None)
         em = self._plugin.scores(self.signals, self._origin, classes.log_z.view,
-                                 self._weights.view.copy(), classes.log_other, self._stats)
+                                 self._weights.view, classes.log_other, self._stats)
         penalty = null_hypothesis.null_penalty(
             self.classifier, self.n_meanings, self.signals.shape[1], self.n_learnt, self._tied,
             self._n_fixed) if self.null else 0.0
