@@ -45,16 +45,17 @@ most of it: focused EM (:mod:`learner.posterior.refresh`) runs full EM for the c
 ``focus`` nats of *its own* best, and there the scores are flat, so nearly every class runs
 full EM at every step (`parlance bench learner`, feedback-taught, m = 400: guidance ~1355
 class-iterations of EM a step against feedback's 15; the pair costs 1.00 x the two frames
-alone, 19 x the known frame, 29 x at m = 1000).
+alone, 20 x the known frame, 30-35 x at m = 1000: docs/results/frame/bench.txt).
 What matters is the distance to the best of *all* hypotheses: with ``focus_across_frames``
 each frame's posterior gets the focus ``FOCUS_NATS`` less the gap between its best and the
 overall best (0 when the gap is wider: its best class alone runs full EM, the others keep
 focused EM's lower bound; every class still runs full EM at each refresh). The gap is that of
 the previous step's scores, and a step is scored as it is added, so the belief stays a function
 of the steps alone. It is off by default: the narrowed focus reached the engine only until the
-posterior's split into :mod:`learner.posterior` (249e82d; it set an attribute nothing read
-since), and the frame-inferred results on main were measured with every frame's own focus;
-turning it on moves the belief by the classes it leaves at their bound.
+posterior's split into :mod:`learner.posterior` (249e82d, merged with this at a8a8935, after
+which it set an attribute nothing read), and the frame-inferred results on main since were
+measured with every frame's own focus; turning it on moves the belief by the classes it leaves
+at their bound (on seeded runs only the wrong frame's q, ~1e-37, in its 12th digit).
 """
 
 from __future__ import annotations
