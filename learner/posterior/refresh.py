@@ -11,8 +11,6 @@ step counts, so the scores are a function of the steps alone: a replay gives the
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from parlance.learner.engines import gaussian
@@ -62,11 +60,9 @@ class FocusedEM:
             self._refreshed = (n, params, scores.copy(), meanings.copy())
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
-               log_other: np.ndarray, em) -> tuple[np.ndarray, Callable, list[int]]:
-        """Full EM for the classes that matter, a lower bound for the others: the scores, a
-        function giving the p(meaning | signal) and the weights of every class (built when asked:
-        (C, M, n) each, which a frame far below the best never needs), and EM's active classes
-        per iteration.
+               log_other: np.ndarray, em) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+        """Full EM for the classes that matter, a lower bound for the others: the scores, the
+        p(meaning | signal) and the weights of every class, and EM's active classes per iteration.
 
         Every class keeps the parameters of the last refresh (every class's full EM at
         :func:`refresh_point`) and adds the later signals' evidence under them; that is a lower
@@ -91,16 +87,11 @@ class FocusedEM:
                                        data.nu, data.n_meanings)
         added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
         scores = scores_r + added
+        meanings = np.concatenate([meanings_r, meanings_w], axis=2)
         focus = np.flatnonzero(near_best(log_other + scores, self.focus)
                                | near_best(log_other + scores_r, 2 * self.focus))
         w_focus = weights[focus]
-        scores[focus], meanings_focus, iterations, _ = em(data, log_z[focus], w_focus)
-
-        def meanings_and_weights() -> tuple[np.ndarray, np.ndarray]:
-            meanings = np.concatenate([meanings_r, meanings_w], axis=2)
-            meanings[focus] = meanings_focus
-            weights = meanings.copy()
-            weights[focus] = w_focus
-            return meanings, weights
-
-        return scores, meanings_and_weights, iterations
+        scores[focus], meanings[focus], iterations, _ = em(data, log_z[focus], w_focus)
+        weights = meanings.copy()
+        weights[focus] = w_focus
+        return scores, meanings, weights, iterations
