@@ -92,7 +92,8 @@ class FocusedEM:
             self._refreshed = (r, params_r, scores_r, meanings_r)
         _, params_r, scores_r, meanings_r = self._refreshed
         wide = near_best(log_other + scores_r, 2 * self.focus)
-        if wide.all():
+        if wide.all():  # full EM writes into the weights it starts from: a copy (the caller's are read-only)
+            weights = weights.copy()
             scores, meanings, iterations, _ = em(data, log_z, weights, starts)
             return scores, meanings, weights, iterations
         window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
