@@ -43,6 +43,7 @@ class LearnerConfig:
     em_warm_start: bool = False        # also try the previous step's EM weights (Gaussian)
     learn_reliability: bool = False    # the score learns alpha and button_error per session (their priors' means)
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
+    evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -77,7 +78,7 @@ class Learner:
             button_error=config.button_error, null=config.null, null_prior=config.null_prior,
             start=config.em_start, max_iter=config.em_max_iter, tol=config.em_tol,
             warm_start=config.em_warm_start, learn_reliability=config.learn_reliability,
-            reliability_strength=config.reliability_strength)
+            reliability_strength=config.reliability_strength, evidence=config.evidence)
         self.frames: FramePosterior | None = None  # with the frame inferred: every frame's belief
         if config.frame == AUTO:
             self.frames = FramePosterior(self.optimal, FRAMES, **options)

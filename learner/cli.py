@@ -32,6 +32,9 @@ def register(sub, bench) -> None:
     p.add_argument("--learn-reliability", action="store_true",
                    help="the score learns the teacher's error rates per session (their priors' means: "
                         "--alpha, 0.1) instead of fixing them")
+    p.add_argument("--evidence", choices=("schwarz", "bayes"), default="schwarz",
+                   help="how a hypothesis's Gaussian pays for its parameters: the Schwarz penalty, or "
+                        "integrated out (learner.posterior.bayes)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
@@ -88,7 +91,7 @@ def _simulate(args) -> int:
                                   score=args.score, alpha=args.alpha,
                                   action_selection=args.action_selection,
                                   stall_guard=not args.no_stall_guard,
-                                  learn_reliability=args.learn_reliability),
+                                  learn_reliability=args.learn_reliability, evidence=args.evidence),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

@@ -13,7 +13,7 @@ import numpy as np
 from parlance.learner.em import e_step, fit_em, normalise
 from parlance.learner.frames import Frame, known_signal_likelihood
 from parlance.learner.models import GaussianModel
-from parlance.learner.posterior import null as null_hypothesis
+from parlance.learner.posterior import bayes, null as null_hypothesis
 from parlance.learner.posterior.batch import EMScores, PluginEM
 from parlance.learner.posterior.classes import Classes, Columns
 from parlance.learner.posterior.options import check_options
@@ -45,7 +45,8 @@ class TaskPosterior:
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
                  null_prior: float = 0.5, focus: float | None = FOCUS_NATS,
-                 learn_reliability: bool = False, reliability_strength: float = 10.0):
+                 learn_reliability: bool = False, reliability_strength: float = 10.0,
+                 evidence: str = "schwarz"):
         check_options(em=em, score=score, start=start, alpha=alpha, button_error=button_error,
                       classifier=classifier, known=known, fixed=fixed, max_iter=max_iter,
                       null_prior=null_prior, learn_reliability=learn_reliability)
@@ -54,7 +55,7 @@ class TaskPosterior:
         self.model_params = dict(model_params or {})
         self.known, self.fixed, self.tol, self.max_iter = known, fixed, tol, max_iter
         self.warm_start, self.start, self.null = warm_start, start, null
-        self.null_prior = float(null_prior)
+        self.null_prior, self.evidence = float(null_prior), evidence  # evidence: .bayes
         self._warm = warm_start and classifier == "gaussian" and em == "full"
         self.focus = None if focus is None or self._warm else float(focus)
         self.n_hypotheses = optimal.shape[0]
@@ -62,6 +63,7 @@ class TaskPosterior:
         self._code_table = frame.code_table(alpha)
         defaults = GaussianModel()
         self._tied = bool(self.model_params.get("tied", defaults.tied))
+        bayes.check(evidence, classifier=classifier, em=em, score=score, fixed=fixed, tied=self._tied)
         kappa = float(self.model_params.get("kappa", defaults.kappa))
         nu = float(self.model_params.get("nu", defaults.nu))
 
@@ -389,6 +391,9 @@ class TaskPosterior:
                     meaningless + self._prequential.null_sum, None)
         em = self._plugin.scores(self.signals, self._origin, classes.log_z.view,
                                  self._weights.view.copy(), classes.log_other, self._stats)
+        if self.evidence == "bayes":  # the parameters integrated out, not penalised (.bayes)
+            cs, null = bayes.scores(self.signals, classes.log_z.view, em.meanings)
+            return classes.log_other + cs, meaningless + null, em
         penalty = null_hypothesis.null_penalty(
             self.classifier, self.n_meanings, self.signals.shape[1], self.n_learnt, self._tied,
             self._n_fixed) if self.null else 0.0
