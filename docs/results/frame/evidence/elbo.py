@@ -17,18 +17,14 @@ from parlance.learner.posterior import bayes
 from parlance.learner.posterior import TaskPosterior
 from parlance.learner.world import default_world
 
-optimal, next_state = optimal_actions(default_world()), default_world().next_state
+sys.path.insert(0, __import__("os").path.dirname(__file__))
+from noise import noise_steps  # noqa: E402
+
+optimal = optimal_actions(default_world())
 for kappa0 in [float(a) for a in sys.argv[1:]] or [1.0]:
     for frame in (FEEDBACK, GUIDANCE):
         for seed in range(3):
-            rng = np.random.default_rng(seed)
-            tp = TaskPosterior(optimal, frame, start="unambiguous")
-            s = int(rng.integers(624))
-            for _ in range(25):
-                a = int(rng.integers(4))
-                x = int(next_state[s, a])
-                tp.add_step(s, a, x, rng.normal(size=20))
-                s = x
+            tp = noise_steps(TaskPosterior(optimal, frame, start="unambiguous"), seed, 25)
             X = tp.signals
             prior = bayes.prior_of(X, kappa0)
             W = tp._scores()[3].meanings
