@@ -2,7 +2,9 @@
 learner's ``evidence="bayes"``, each run taught with its curve's own start, goal, words and
 random stream (curve_run's ``key``), written run by run (a stopped run keeps what finished).
 
-    python docs/results/frame/evidence/closed.py OUT_DIR RUNS [feedback|guidance ...]
+    python docs/results/frame/evidence/closed.py OUT_DIR RUNS [feedback|guidance ...] [--options K=V,K=V]
+
+``--options`` the learner's variant (default evidence=bayes; e.g. score=prequential,em=none).
 
 OUT_DIR/runs.csv has the curves' rows in the experiment's format (the "frame known" curves
 copied from BASELINE, the default learner's fresh runs at 183a597), so that
@@ -29,6 +31,11 @@ def main(argv):
     from parlance.speech.source import simulation_source
 
     out, runs = Path(argv[0]), int(argv[1])
+    options = {"evidence": "bayes"}
+    if "--options" in argv:
+        i = argv.index("--options")
+        options = dict(kv.split("=") for kv in argv[i + 1].split(","))
+        argv = argv[:i] + argv[i + 2:]
     frames = argv[2:] or ["guidance", "feedback"]
     out.mkdir(parents=True, exist_ok=True)
     path = out / "runs.csv"
@@ -43,7 +50,7 @@ def main(argv):
     source = simulation_source(None, progress=False)
     for frame in frames:
         base = curves[f"{frame}, frame inferred: q(ξ*)"].config
-        config = replace(base, learner=replace(base.learner, evidence="bayes"))
+        config = replace(base, learner=replace(base.learner, **options))
         labels = [c for c in curves if c.startswith(f"{frame}, frame inferred")]
         for r in range(runs):
             t0 = time.process_time()

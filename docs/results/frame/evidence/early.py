@@ -1,9 +1,10 @@
 """Median q(the teacher's frame) at answers 5..40, default (BASELINE) against bayes (closed/).
 
-    python docs/results/frame/evidence/early.py
+    python docs/results/frame/evidence/early.py [FOLDER LABEL]   # default: closed bayes
 """
 
 import csv
+import sys
 
 import numpy as np
 
@@ -18,9 +19,10 @@ def load(path):
 
 
 here = __import__("os").path.dirname(__file__) or "."
+folder, label = sys.argv[1:3] if len(sys.argv) > 2 else (f"{here}/closed", "bayes")
 for curve in ("feedback, frame inferred: q(feedback)", "guidance, frame inferred: q(guidance)"):
     print(curve)
-    for name, data in (("default", load(BASELINE)), ("bayes", load(f"{here}/closed/runs.csv"))):
+    for name, data in (("default", load(BASELINE)), (label, load(f"{folder}/runs.csv"))):
         v = data[curve]
         print(f"  {name:8s} median at answers 5/10/15/20/30/40:",
               " ".join(f"{np.median(v[:, t - 1]):.3g}" for t in (5, 10, 15, 20, 30, 40)),

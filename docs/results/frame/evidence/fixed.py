@@ -2,7 +2,7 @@
 ``evidence="bayes"``: the same steps (the default learner's moves and the teacher's words),
 belief after every answer.
 
-    python docs/results/frame/evidence/fixed.py steps.npz OUT.csv [KAPPA0]
+    python docs/results/frame/evidence/fixed.py steps.npz OUT.csv [KAPPA0] [--variants schwarz,bayes,prequential]
 
 (KAPPA0: learner.posterior.bayes.KAPPA0 for the "bayes" rows, default 1.)
 
@@ -26,8 +26,12 @@ sys.path.insert(0, __import__("os").path.dirname(__file__))
 from record import config_of  # noqa: E402
 
 
+VARIANTS = {"schwarz": {}, "bayes": {"evidence": "bayes"},
+            "prequential": {"score": "prequential", "em": "none"}}
+
+
 def belief_path(sas, signals, goal, evidence):
-    learner = Learner(replace(config_of().learner, evidence=evidence))
+    learner = Learner(replace(config_of().learner, **VARIANTS[evidence]))
     rows = []
     for t, ((s, a, s2), x) in enumerate(zip(sas, signals)):
         learner.observe(int(s), int(a), int(s2), x, None)
@@ -39,6 +43,10 @@ def belief_path(sas, signals, goal, evidence):
 
 def main(argv):
     limit_threads()
+    variants = ("schwarz", "bayes")
+    if "--variants" in argv:
+        i = argv.index("--variants")
+        variants, argv = tuple(argv[i + 1].split(",")), argv[:i] + argv[i + 2:]
     d = np.load(argv[0])
     if len(argv) > 2:
         from parlance.learner.posterior import bayes
@@ -49,7 +57,7 @@ def main(argv):
         out.writerow(["run", "evidence", "answer", "q_goal", "top", "q_top", "q_guidance"])
         for r in runs:
             goal = int(d[f"r{r}_goal"])
-            for evidence in ("schwarz", "bayes"):
+            for evidence in variants:
                 t0 = time.process_time()
                 rows = belief_path(d[f"r{r}_sas"], d[f"r{r}_signals"], goal, evidence)
                 cpu = time.process_time() - t0
