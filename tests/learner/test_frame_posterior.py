@@ -201,7 +201,7 @@ def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 24: a teacher who changes frame is no hypothesis (each is one "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 24: a teacher who changes frame is no hypothesis (each is one "
                    "frame throughout), so after the switch the frame that explains the later words must "
                    "mislabel the earlier ones, and some wrong task does that best: on the shipped database "
                    "every one of 20 runs held a wrong task >= 0.9 at some step after the switch and 3 ended "
@@ -213,13 +213,13 @@ def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong():
     from parlance.speech.source import DatabaseSource
 
     config = RunConfig(LearnerConfig(frame="auto"), iterations=150, teacher_frame="feedback:40,guidance")
-    result = run(config, DatabaseSource.from_dir(None), np.random.default_rng(np.random.SeedSequence(0).spawn(2)[1]))
+    result = run(config, DatabaseSource.from_dir(None, replay=True), np.random.default_rng(np.random.SeedSequence(0).spawn(2)[1]))
     assert result.goal == 422  # the run of docs/results/frame/switch.csv
     assert not result.confidently_wrong
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 24: with the shipped database (12 takes a word, replayed) a "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 24: with the shipped database (12 takes a word, replayed) a "
                    "feedback teacher's frame is found by answer 27.5 (median) and then lost: q(feedback) "
                    "falls below 0.5 after answer 30 in 39 of 40 runs and ends so in 21 (docs/results/frame/). "
                    "Suspected: guidance's four means split a word's takes where two actions are optimal, "
@@ -232,6 +232,6 @@ def test_a_feedback_teacher_s_frame_once_found_is_kept():
     from parlance.speech.source import DatabaseSource
 
     curve = next(c for c in EXPERIMENTS["frame"].curves if c.label == "feedback, frame inferred: q(ξ*)")
-    result = curve_run(curve.config, DatabaseSource.from_dir(None), 0, 0)
+    result = curve_run(curve.config, DatabaseSource.from_dir(None, replay=True), 0, 0)
     assert result.q_frame[59] > 0.99  # found
     assert result.q_frame[-1] > 0.5   # and kept
