@@ -31,6 +31,7 @@ from __future__ import annotations
 import functools
 import logging
 import re
+import select
 import sys
 import threading
 import time
@@ -275,11 +276,12 @@ class PostgresBackend:
     def _suspect(self, conn: psycopg.Connection) -> bool:
         """Whether a connection is checked (a round trip) before use: one idle longer than
         CHECK_IDLE_S, never used, or returned before the database last failed (it may have
-        outlived a restart); one returned more recently was working a moment ago. A
-        connection broken while in use is discarded by the pool when it comes back."""
+        outlived a restart), or whose socket has something to read while idle (`_hung_up`);
+        one returned more recently was working a moment ago. A connection broken while in use
+        is discarded by the pool when it comes back."""
         returned = _RETURNED.get(conn)
         return returned is None or returned <= self._suspect_since \
-            or time.monotonic() - returned > CHECK_IDLE_S
+            or time.monotonic() - returned > CHECK_IDLE_S or _hung_up(conn)
 
     def _unreachable(self, reason: str) -> StoreUnusable:
         self._suspect_since = time.monotonic()
@@ -331,6 +333,18 @@ _RETURNED: "weakref.WeakKeyDictionary[psycopg.Connection, float]" = weakref.Weak
 
 
 _LOWERED: "weakref.WeakSet[psycopg.Connection]" = weakref.WeakSet()
+
+
+def _hung_up(conn: psycopg.Connection) -> bool:
+    """An idle connection's socket is readable: the server hung up (a restarted database
+    closes every backend's socket) or sent a notice; either way worth the check's round trip.
+    Without it a process that did not see the database go (another server, a worker) could
+    use a pre-restart connection returned under CHECK_IDLE_S ago and answer 503 once it is
+    back (a fresh-clone CI run at 6338bfd did). A zero-timeout poll: no round trip."""
+    try:
+        return bool(select.select([conn.fileno()], [], [], 0)[0])
+    except (OSError, ValueError, psycopg.Error):
+        return True
 
 
 def _limit_statements(conn: psycopg.Connection, left: float) -> None:

@@ -98,3 +98,22 @@ def test_a_request_on_a_stopped_database_is_refused_within_its_budget_then_nothi
         assert store.record_step(r.id, step(3), Pending(10, 2, 10)).step == 4
     said = capfd.readouterr().err
     assert "cannot be reached" in said and "is reachable again" in said
+
+
+def test_a_connection_the_database_hung_up_on_is_not_used_even_when_just_returned(
+        postgres_cluster, monkeypatch):
+    """A process that did not see the database go (another server, a worker) holds connections
+    returned a moment before the restart. With the idle check out of the way (CHECK_IDLE_S
+    made an hour), only the socket tells them apart: the first read after the restart must
+    succeed, not answer 503 (a fresh-clone CI run at 6338bfd did, through another server)."""
+    from parlance.sessions.backends import postgres
+
+    url = postgres_cluster.create_schema()
+    monkeypatch.setattr(postgres, "CHECK_IDLE_S", 3600.0)
+    with SessionStore("unused", database=url) as store:
+        r = store.record_step(make(store).id, step(0), Pending(10, 2, 10))
+        postgres_cluster.stop("immediate")   # nothing of this store asks while it is down
+        postgres_cluster.start()             # its old backends, and their sockets, are gone
+        with budget(4.0):
+            assert store.get(r.id).step == 1
+        assert [s.n for s in store.steps(r.id)] == [0]
