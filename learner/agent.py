@@ -19,14 +19,21 @@ from parlance.learner.world import default_world
 
 AUTO = "auto"          # LearnerConfig.frame: the learner infers the frame with the task
 FRAME_SETTLED = 0.99   # q(frame) from which the robot reads the teacher in that frame only (issue 24)
+KNOWN_SCORE = {"score": "batch", "em": "full"}
+AUTO_SCORE = {"score": "prequential", "em": "none"}
+"""The score of a learner that infers the frame. The batch score's Schwarz penalty charges each of
+a meaning's means D/2 log n however few signals it explains, so a guidance teacher who has mostly
+named one action (three of four meanings with 1-7 signals) was read as a feedback teacher and a
+wrong task held q >= 0.9 at 3.4 % of the steps (docs/results/frame/evidence). The prequential score
+charges a meaning only for the signals it fails to predict."""
 
 
 @dataclass(frozen=True)
 class LearnerConfig:
     frame: str = "feedback"            # "feedback" | "guidance" | "auto" (inferred: learner.frame_posterior)
     classifier: str = "gaussian"       # "gaussian" | "svm" | "logreg"
-    em: str = "full"                   # "full" | "none" (the paper's one step)
-    score: str = "batch"               # "batch" (the paper's) | "prequential"
+    em: str | None = None              # "full" | "none" (the paper's one step); None: the frame's default
+    score: str | None = None           # "batch" (the paper's) | "prequential"; None: the frame's default
     alpha: float = 0.1                 # assumed teacher error rate in the frames
     button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
     action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty" | "separate"
@@ -44,6 +51,14 @@ class LearnerConfig:
     learn_reliability: bool = False    # the score learns alpha and button_error per session (their priors' means)
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
+
+    def __post_init__(self):
+        # A known frame: the paper's batch score after full EM. The frame inferred: the prequential
+        # score, which needs no penalty, so that a four-meaning model meets a two-meaning one
+        # fairly (docs/results/frame/auto; AUTO_SCORE).
+        for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -16,8 +16,10 @@ def register(sub, bench) -> None:
                    help="how the simulated teacher teaches, if not in the learner's frame: feedback, "
                         "guidance, or a switch such as feedback:40,guidance (40 answers, then guidance)")
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
-    p.add_argument("--em", choices=["full", "none"], default="full", help="full EM or the paper's one step")
-    p.add_argument("--score", choices=["batch", "prequential"], default="batch")
+    p.add_argument("--em", choices=["full", "none"], default=None,
+                   help="full EM or the paper's one step (default: full; with --frame auto none)")
+    p.add_argument("--score", choices=["batch", "prequential"], default=None,
+                   help="default: batch; with --frame auto prequential (learner.agent.AUTO_SCORE)")
     p.add_argument("--words-per-meaning", type=int, default=1)
     p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     p.add_argument("--buttons", type=float, default=0.0,
@@ -107,7 +109,7 @@ def _simulate(args) -> int:
     summary = summarise(results)
     teacher = f" (teacher: {args.teacher_frame})" if args.teacher_frame else ""
     print(f"{args.runs} runs, {args.iterations} iterations, {args.frame}{teacher}, {args.classifier}, "
-          f"em={args.em}, score={args.score}, source: {getattr(source, 'name', type(source).__name__)}"
+          f"em={config.learner.em}, score={config.learner.score}, source: {getattr(source, 'name', type(source).__name__)}"
           f"{' (takes replayed)' if getattr(source, 'replay', False) else ''}"
           + (f", goal {args.goal_distance} moves from the start" if args.goal_distance is not None else ""))
     skipped = getattr(source, "skipped", ())
