@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from parlance.learner import active, separation
-from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.agent import AUTO_SCORE, Learner, LearnerConfig
 from parlance.learner.frame_posterior import FramePosterior
 from parlance.learner.frames import FEEDBACK, FRAMES, Frame
 from parlance.learner.posterior import TaskPosterior, refresh_point
@@ -147,14 +147,16 @@ def _auto_rows(steps, sizes, timed, optimal, known: Frame, out) -> list[dict]:
     ratio is of interleaved times; issue 24: at most 2.5x) and every frame's posterior on its
     own, whose sum is what inferring the frame costs if the frames do not share work. Row
     ``gaussian-em-auto-own-focus``: the same with each frame's own focus (``focus_across_frames``
-    off, as on main from a8a8935 to stop 26)."""
+    off, as on main from a8a8935 to stop 26). Row ``auto-default``: the frame inferred as the app
+    runs it (``AUTO_SCORE``: prequential, no EM), against the known frame's default."""
     options = dict(em="full", score="batch")
     beliefs = {"known": TaskPosterior(optimal, known, **options),
                **{f"alone-{name}": TaskPosterior(optimal, frame, **options)
                   for name, frame in FRAMES.items() if frame != known},
                "gaussian-em-auto": FramePosterior(optimal, FRAMES, **options),
                "gaussian-em-auto-own-focus": FramePosterior(optimal, FRAMES, focus_across_frames=False,
-                                                            **options)}
+                                                            **options),
+               "auto-default": FramePosterior(optimal, FRAMES, **AUTO_SCORE)}
     rows, done = [], 0
     for m in sizes:
         while done < m:
@@ -170,7 +172,7 @@ def _auto_rows(steps, sizes, timed, optimal, known: Frame, out) -> list[dict]:
             done += 1
         median = {name: float(np.median(t)) for name, t in times.items()}
         alone = median["known"] + sum(v for k, v in median.items() if k.startswith("alone-"))
-        for name in ("gaussian-em-auto", "gaussian-em-auto-own-focus"):
+        for name in ("gaussian-em-auto", "gaussian-em-auto-own-focus", "auto-default"):
             fast_ms, belief = median[name], beliefs[name]
             row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                    "mean_ms": round(float(np.mean(times[name])), 3),

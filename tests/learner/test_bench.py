@@ -14,9 +14,9 @@ def test_a_bench_of_one_variant_without_the_reference_has_its_selection_and_fram
     rows = bench_learner([20], repeats=1, variants=["gaussian-em"], reference=False, frame=frame)
     names = [r["variant"] for r in rows]
     assert names == ["gaussian-em", "reliability-query", "selection-uncertainty", "selection-separate",
-                     "selection-guard", "gaussian-em-auto", "gaussian-em-auto-own-focus"]
+                     "selection-guard", "gaussian-em-auto", "gaussian-em-auto-own-focus", "auto-default"]
     assert all("ratio" not in r and r["fast_ms"] > 0 for r in rows)
-    for auto in rows[-2:]:  # against the known frame and the frames alone, timed in the same loop
+    for auto in rows[-3:]:  # against the known frame and the frames alone, timed in the same loop
         assert auto["classes"].keys() == {"feedback", "guidance"}
         assert auto["classes"][frame.name] == rows[0]["classes"]  # the known frame is the teacher's
         assert auto["frames_alone_ms"] > auto["known_frame_ms"] > 0

@@ -147,10 +147,8 @@ def test_with_the_frame_known_the_pinned_lesson_is_learnt_and_never_confidently_
     assert last["secret_p"] > 0.9 and wrong_and_sure(last) == []
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24's trust target is missed with the frame inferred "
-                   "(docs/results/frame: a wrong task at q >= 0.9 at 1.17 % of a guidance "
-                   "teacher's steps): this lesson, learnt at answer 32 with the frame known, holds "
-                   "a wrong goal at q >= 0.9 from answer 28 on (18 of the 50 answers after the 10th)")
 def test_with_the_frame_inferred_the_same_lesson_is_never_confidently_wrong(client, database):
+    """Under the batch score (before the frame inferred was scored prequentially, 839fcf0) this
+    lesson held a wrong goal at q >= 0.9 from answer 28 on, 18 of the 50 answers after the 10th."""
     s = new_session(client, frame="auto", modality="words", seed=1, secret_goal=GOAL)
     assert wrong_and_sure(teach(client, s, database, 60, seed=1)) == []
