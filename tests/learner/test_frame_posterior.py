@@ -211,16 +211,23 @@ def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal)
 
 
 @pytest.mark.slow
-def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong():
-    """Run 1 of `parlance simulate --frame auto --teacher-frame feedback:40,guidance --runs 20
-    --iterations 150 --seed 0` on the shipped database (goal 422). Under the batch score (before
-    839fcf0) it ended on task 138 with q = 1.0: after the switch the frame that explains the later
-    words had to mislabel the earlier ones, and a wrong task did that best."""
+@pytest.mark.parametrize("r, goal", [
+    (1, 422),  # under the batch score (before 839fcf0) it ended on task 138 with q = 1.0
+    pytest.param(6, 71, marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError, reason="issue 24: a teacher who changes frame is no "
+        "hypothesis (each is one frame throughout): 82 of 100 fresh-signal runs still read the "
+        "teacher in the first frame at the end and 10 end confidently wrong "
+        "(docs/results/frame/auto/switch.csv); this one ends on task 406 at q = 0.9996")),
+])
+def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong(r, goal):
+    """Run r of `parlance simulate --frame auto --teacher-frame feedback:40,guidance --runs 20
+    --iterations 150 --seed 0 --speech-dir shipped --replay`."""
     from parlance.speech.source import DatabaseSource
 
     config = RunConfig(LearnerConfig(frame="auto"), iterations=150, teacher_frame="feedback:40,guidance")
-    result = run(config, DatabaseSource.from_dir(None, replay=True), np.random.default_rng(np.random.SeedSequence(0).spawn(2)[1]))
-    assert result.goal == 422  # the run of docs/results/frame/switch.csv
+    result = run(config, DatabaseSource.from_dir(None, replay=True),
+                 np.random.default_rng(np.random.SeedSequence(0).spawn(r + 1)[r]))
+    assert result.goal == goal  # the run of docs/results/frame/auto/switch-shipped.csv
     assert not result.confidently_wrong
 
 
