@@ -52,10 +52,15 @@ def log_density_coefficients(mu: np.ndarray, precision: np.ndarray, logdet: np.n
 
 def log_density_at(x: np.ndarray, mu: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """log N(x | mu, cov) of one point under a stack of Gaussians (..., D): Cholesky and one
-    forward substitution, no inverse (the prequential score's whole cost)."""
+    forward substitution, no inverse (the prequential score's whole cost). ``cov`` is one
+    covariance per mean (..., D, D), or, for means (C, M, D) whose M share one (tied meanings),
+    (C, D, D): each is then factored once, not M times (the same factors, so the same bits)."""
     shape = mu.shape[:-1]
     d = mu.shape[-1]
-    L = np.linalg.cholesky(cov.reshape(-1, d, d))
+    if cov.ndim == mu.ndim:
+        L = np.repeat(np.linalg.cholesky(cov), mu.shape[-2], axis=0)
+    else:
+        L = np.linalg.cholesky(cov.reshape(-1, d, d))
     r = (x - mu).reshape(-1, d)
     y = np.empty_like(r)
     for k in range(d):

@@ -44,7 +44,7 @@ class PrequentialScore:
         stats.ensure(x, len(z))
         prior_mean, prior_cov = gaussian_prior(earlier)
         mu, cov = stats.params(prior_mean, prior_cov)
-        ll = linalg.log_density_at(x - stats.origin, mu, cov)  # (C, M)
+        ll = linalg.log_density_at(x - stats.origin, mu, cov[:, 0] if stats.tied else cov)  # (C, M)
         with np.errstate(divide="ignore"):
             a = ll + np.log(z)
         null = 0.0
