@@ -229,7 +229,9 @@ def report() -> str:
         lines.append(f"| {what} | {case}: {FIGURES[case]} | {n} | {fmt(measure, value, n)} | "
                      f"[{fmt(measure, low, n)}, {fmt(measure, high, n)}] | {tgt} | "
                      f"{'met' if meets(value, op, target) else 'MISSED'} | {'inside' if both else 'straddles' if either else 'outside'} |")
-    lines += ["", "Reported beside the targets:", "", "| case | measure | runs | figure | 5-95 % |", "|---|---|---|---|---|"]
+    lines += ["", "A count of 0 (or a share of 1) in every run resamples to 0 (1) only: its bootstrap interval is "
+              "a point. What 0 flips in n runs bounds is the per-run rate: below 3/n at 95 % (the rule of three).",
+              "", "Reported beside the targets:", "", "| case | measure | runs | figure | 5-95 % |", "|---|---|---|---|---|"]
     for case, measure, what in REPORTED + [(c, "wrong", "runs confidently wrong at some step") for c in meta] \
             + [(c, "median", "median answers to q(ξ*) > 0.9") for c in meta]:
         if case in runs:
