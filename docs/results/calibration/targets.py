@@ -64,6 +64,7 @@ REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's
             ("buttons", "precision", "precision at 0.9"), ("buttons", "flips", "flips")]
 RUN_FIELDS = ["run", "start", "goal", "answers", "mistakes", "to_0.9", "q_true_100", "q_true_end",
               "confident_steps", "confident_right", "confident_wrong_steps", "confidently_wrong",
+              "first_wrong", "last_wrong",
               "flip", "flip_200", "cpu_s"]
 
 
@@ -111,12 +112,14 @@ def to_csv(raw: pathlib.Path) -> None:
                 right = np.array(r["top_goal"]) == r["goal"]
                 above = q_true > LEVEL
                 late_conf = q_top[AFTER:] >= LEVEL
+                wrong = np.flatnonzero(late_conf & ~right[AFTER:])  # the answers (after 10) confidently wrong
                 n = len(q_true)
                 runs.writerow([r["run"], r["start"], r["goal"], n, sum(r["mistakes"]),
                                int(above.argmax()) + 1 if above.any() else "",
                                f"{q_true[99]:.6g}" if n >= 100 else "", f"{q_true[-1]:.6g}",
                                int(late_conf.sum()), int((late_conf & right[AFTER:]).sum()),
                                int((late_conf & ~right[AFTER:]).sum()), int((late_conf & ~right[AFTER:]).any()),
+                               *((wrong[0] + AFTER + 1, wrong[-1] + AFTER + 1) if len(wrong) else ("", "")),
                                int(_flip(q_top, right)), int(_flip(q_top[:200], right[:200])), r["cpu_s"]])
                 steps.writerow([r["run"], "".join("01"[int(v)] for v in right), " ".join(map(_q, q_top))])
     old = json.loads((OUT / "cases.json").read_text()) if (OUT / "cases.json").exists() else {}
@@ -243,6 +246,21 @@ def report() -> str:
               "|---|---|---|---|---|"]
     for case, m in meta.items():
         lines.append(f"| {case} | `{m['options']}` | {m['runs']} | {m['cpu_s']:.0f} | {int(runs[case]['conf'].sum())} |")
+    lines += ["", "The runs confidently wrong at some step after answer 10 (per run in CASE-runs.csv: "
+              "confident_wrong_steps, first_wrong, last_wrong):", ""]
+    for case in meta:
+        with open(OUT / f"{case}-runs.csv") as f, open(OUT / f"{case}-steps.csv") as g:
+            wrong = [r for r in csv.DictReader(f) if r["confidently_wrong"] == "1"]
+            ends_wrong = {r["run"] for r in csv.DictReader(g) if r["right"][-1] == "0"}
+        if wrong:
+            steps = [int(r["confident_wrong_steps"]) for r in wrong]
+            firsts = [int(r["first_wrong"]) for r in wrong]
+            lines.append(f"* {case}: {len(wrong)} runs, {sum(steps)} steps; {sum(s <= 3 for s in steps)} of the runs for "
+                         f"at most 3 steps, {sum(f > 100 for f in firsts)} first wrong after answer 100, "
+                         f"{sum(r['run'] in ends_wrong for r in wrong)} with a wrong top task at the last answer; "
+                         f"first wrong answer median {np.median(firsts):g}")
+        else:
+            lines.append(f"* {case}: none")
     lines += ["", "Reliability diagrams (after answer 10; bin, steps, mean q, share right):", ""]
     for case, m in meta.items():
         table = reliability_png(case, m["runs"])
