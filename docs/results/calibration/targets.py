@@ -150,10 +150,11 @@ def statistic(runs: dict, measure: str, picks: np.ndarray | None = None) -> floa
     return float(take(runs[measure]).sum())  # counts: flips, flips200, wrong
 
 
-def bootstrap(runs: dict, measure: str, rng: np.random.Generator) -> tuple[float, float]:
-    n = len(runs["flips"])
+def bootstrap(runs: dict, measure: str) -> tuple[float, float]:
+    """Every interval from its own stream of the same seed: a row does not move when a case is added."""
+    rng, n = np.random.default_rng(1218), len(runs["flips"])
     values = np.array([statistic(runs, measure, rng.integers(n, size=n)) for _ in range(RESAMPLES)])
-    low, high = np.nanpercentile(values, (5, 95))  # inf (never got there) sorts last
+    low, high = np.nanpercentile(values, (5, 95), method="nearest")  # a resample's value; inf sorts last
     return float(low), float(high)
 
 
@@ -207,7 +208,6 @@ def reliability_png(case: str, runs: int) -> list[tuple]:
 
 def report() -> str:
     meta = json.loads((OUT / "cases.json").read_text())
-    rng = np.random.default_rng(1218)
     runs = {case: read_runs(case) for case in meta}
     for case, m in meta.items():  # the CSVs give learner.calibration's figures of the exact q
         r, exact = runs[case], m["exact"]
@@ -226,7 +226,7 @@ def report() -> str:
             continue
         r = runs[case]
         n = len(r["flips"])
-        value, (low, high) = statistic(r, measure), bootstrap(r, measure, rng)
+        value, (low, high) = statistic(r, measure), bootstrap(r, measure)
         tgt = f"{op} {target:g}" + ("" if n >= 100 else f" (only {n} runs: a report)")
         both, either = (f(meets(v, op, target) for v in (low, high)) for f in (all, any))
         lines.append(f"| {what} | {case}: {FIGURES[case]} | {n} | {fmt(measure, value, n)} | "
@@ -240,7 +240,7 @@ def report() -> str:
         if case in runs:
             r = runs[case]
             n = len(r["flips"])
-            value, (low, high) = statistic(r, measure), bootstrap(r, measure, rng)
+            value, (low, high) = statistic(r, measure), bootstrap(r, measure)
             lines.append(f"| {case} | {what} | {n} | {fmt(measure, value, n)} | [{fmt(measure, low, n)}, {fmt(measure, high, n)}] |")
     lines += ["", "| case | `parlance simulate` options (+ `--runs 100 --seed 1218 --jobs 1`) | runs | CPU s (runs only) | confident steps |",
               "|---|---|---|---|---|"]
