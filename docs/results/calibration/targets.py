@@ -43,15 +43,15 @@ FIGURES = {"feedback": "Fig. 4 Gaussian / Fig. 5 ε-greedy (feedback, truthful)"
 # (case, measure, comparison, target, what)
 TARGETS = [
     ("feedback", "precision", ">=", 0.99, "precision at 0.9"),
-    ("feedback", "flips", "<=", 0, "flips in 100 runs x 300"),
+    ("feedback", "flips", "<=", 0, "flips over 300 answers"),
     ("guidance", "precision", ">=", 0.99, "precision at 0.9"),
-    ("guidance", "flips", "<=", 0, "flips in 100 runs x 300"),
+    ("guidance", "flips", "<=", 0, "flips over 300 answers"),
     ("words3", "precision", ">=", 0.99, "precision at 0.9"),
     ("words6", "precision", ">=", 0.99, "precision at 0.9"),
     ("mistakes10", "precision", ">=", 0.97, "precision at 0.9"),
-    ("mistakes10", "flips", "<=", 2, "flips in 100 runs x 300"),
+    ("mistakes10", "flips", "<=", 2, "flips over 300 answers"),
     ("mistakes20", "precision", ">=", 0.97, "precision at 0.9"),
-    ("mistakes20", "flips", "<=", 2, "flips in 100 runs x 300"),
+    ("mistakes20", "flips", "<=", 2, "flips over 300 answers"),
     ("words6", "q100", ">=", 0.95, "mean q(ξ*) after answer 100"),
     ("mistakes20", "median", "<=", 60, "median answers to q(ξ*) > 0.9"),
     ("feedback", "median", "<=", 34, "median answers to q(ξ*) > 0.9"),
@@ -60,7 +60,7 @@ TARGETS = [
 # reported beside the targets, not targets themselves
 REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("mistakes20", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
-            ("words3", "flips", "flips in 100 runs x 300"), ("words6", "flips", "flips in 100 runs x 300"),
+            ("words3", "flips", "flips over 300 answers"), ("words6", "flips", "flips over 300 answers"),
             ("buttons", "precision", "precision at 0.9"), ("buttons", "flips", "flips")]
 RUN_FIELDS = ["run", "start", "goal", "answers", "mistakes", "to_0.9", "q_true_100", "q_true_end",
               "confident_steps", "confident_right", "confident_wrong_steps", "confidently_wrong",
@@ -128,9 +128,16 @@ def to_csv(raw: pathlib.Path) -> None:
 
 # -- figures ----------------------------------------------------------------------------------
 
+FIRST: int | None = None  # --first N: runs 0..N-1 only (the figures of a shorter series, printed only)
+
+
+def rows_of(path: pathlib.Path) -> list[dict]:
+    with open(path) as f:
+        return [r for r in csv.DictReader(f) if FIRST is None or int(r["run"]) < FIRST]
+
+
 def read_runs(case: str) -> dict[str, np.ndarray]:
-    with open(OUT / f"{case}-runs.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = rows_of(OUT / f"{case}-runs.csv")
     col = lambda name, empty=np.nan: np.array([float(r[name]) if r[name] != "" else empty for r in rows])
     return {"to_0.9": col("to_0.9", np.inf), "q100": col("q_true_100"), "conf": col("confident_steps"),
             "conf_right": col("confident_right"), "wrong": col("confidently_wrong"),
@@ -178,8 +185,7 @@ def reliability_png(case: str, runs: int) -> list[tuple]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    with open(OUT / f"{case}-steps.csv") as f:
-        rows = list(csv.DictReader(f))
+    rows = rows_of(OUT / f"{case}-steps.csv")
     q = np.concatenate([np.array(r["q_top"].split(), dtype=float)[AFTER:] for r in rows])
     ok = np.concatenate([np.array([c == "1" for c in r["right"]])[AFTER:] for r in rows])
     bins = np.clip(np.searchsorted(EDGES, q, side="right") - 1, 0, len(EDGES) - 2)
@@ -201,7 +207,8 @@ def reliability_png(case: str, runs: int) -> list[tuple]:
     ax.title.set_fontsize(8)
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    fig.savefig(OUT / f"{case}-reliability.png")
+    if FIRST is None:
+        fig.savefig(OUT / f"{case}-reliability.png")
     plt.close(fig)
     return table
 
@@ -209,7 +216,7 @@ def reliability_png(case: str, runs: int) -> list[tuple]:
 def report() -> str:
     meta = json.loads((OUT / "cases.json").read_text())
     runs = {case: read_runs(case) for case in meta}
-    for case, m in meta.items():  # the CSVs give learner.calibration's figures of the exact q
+    for case, m in meta.items() if FIRST is None else ():  # the CSVs give learner.calibration's figures of the exact q
         r, exact = runs[case], m["exact"]
         assert (int(r["conf"].sum()), int(r["flips"].sum()), int(r["wrong"].sum())) == (
             exact["confident_steps"], exact["flips"], exact["confidently_wrong_runs"]), case
@@ -245,13 +252,13 @@ def report() -> str:
     lines += ["", "| case | `parlance simulate` options (+ `--runs 100 --seed 1218 --jobs 1`) | runs | CPU s (runs only) | confident steps |",
               "|---|---|---|---|---|"]
     for case, m in meta.items():
-        lines.append(f"| {case} | `{m['options']}` | {m['runs']} | {m['cpu_s']:.0f} | {int(runs[case]['conf'].sum())} |")
+        r = runs[case]
+        lines.append(f"| {case} | `{m['options']}` | {len(r['flips'])} | {r['cpu_s'].sum():.0f} | {int(r['conf'].sum())} |")
     lines += ["", "The runs confidently wrong at some step after answer 10 (per run in CASE-runs.csv: "
               "confident_wrong_steps, first_wrong, last_wrong):", ""]
     for case in meta:
-        with open(OUT / f"{case}-runs.csv") as f, open(OUT / f"{case}-steps.csv") as g:
-            wrong = [r for r in csv.DictReader(f) if r["confidently_wrong"] == "1"]
-            ends_wrong = {r["run"] for r in csv.DictReader(g) if r["right"][-1] == "0"}
+        wrong = [r for r in rows_of(OUT / f"{case}-runs.csv") if r["confidently_wrong"] == "1"]
+        ends_wrong = {r["run"] for r in rows_of(OUT / f"{case}-steps.csv") if r["right"][-1] == "0"}
         if wrong:
             steps = [int(r["confident_wrong_steps"]) for r in wrong]
             firsts = [int(r["first_wrong"]) for r in wrong]
@@ -263,12 +270,13 @@ def report() -> str:
             lines.append(f"* {case}: none")
     lines += ["", "Reliability diagrams (after answer 10; bin, steps, mean q, share right):", ""]
     for case, m in meta.items():
-        table = reliability_png(case, m["runs"])
+        table = reliability_png(case, len(runs[case]["flips"]))
         cells = "; ".join(f"[{lo:g},{hi:g}) {steps}: {mq:.3f} → {share:.3f}" for lo, hi, steps, mq, share in table if steps)
         lines += [f"* {case} ([png]({case}-reliability.png)): {cells}"]
     lines.append("")
     text = "\n".join(lines)
-    (OUT / "targets.md").write_text(text)
+    if FIRST is None:
+        (OUT / "targets.md").write_text(text)
     return text
 
 
@@ -276,7 +284,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--raw", type=pathlib.Path, default=None,
                         help="targets_run.py's output folder: rewrite the CSVs from its JSON lines first")
+    parser.add_argument("--first", type=int, default=None, metavar="N",
+                        help="the figures of runs 0..N-1 only, printed (targets.md and the diagrams stay)")
     args = parser.parse_args()
+    global FIRST
+    FIRST = args.first
     if args.raw is not None:
         to_csv(args.raw)
     print(report())
