@@ -171,7 +171,7 @@ def fmt(measure: str, value: float, n: int) -> str:
     if measure in ("precision", "q100"):
         return f"{value:.4f}"
     if measure in ("flips", "flips200", "wrong"):
-        return f"{value:g}/{n}"
+        return f"{value:g}/{n}" + ("" if n == 100 else f" ({value * 100 / n:.3g} a 100)")
     return f"{value:g}"
 
 
@@ -221,7 +221,7 @@ def report() -> str:
         assert (int(r["conf"].sum()), int(r["flips"].sum()), int(r["wrong"].sum())) == (
             exact["confident_steps"], exact["flips"], exact["confidently_wrong_runs"]), case
         assert exact["precision"] is None or abs(statistic(r, "precision") - exact["precision"]) < 1e-12, case
-    lines = ["# Issue 20's targets over 100 runs (fresh signals, default learner)", "",
+    lines = ["# Issue 20's targets over 100 runs or more (fresh signals, default learner)", "",
              "Made by `python docs/results/calibration/targets.py` from the CSVs beside this file; "
              "how they were run: [../README.md](../README.md), section \"Targets over 100 runs\". "
              f"Intervals: bootstrap 5-95 % over runs ({RESAMPLES} resamples, seed 1218). "
@@ -234,11 +234,13 @@ def report() -> str:
         r = runs[case]
         n = len(r["flips"])
         value, (low, high) = statistic(r, measure), bootstrap(r, measure)
-        tgt = f"{op} {target:g}" + ("" if n >= 100 else f" (only {n} runs: a report)")
-        both, either = (f(meets(v, op, target) for v in (low, high)) for f in (all, any))
+        tgt = f"{op} {target:g}" + (" a 100 runs" if measure == "flips" else "") + (
+            "" if n >= 100 else f" (only {n} runs: a report)")
+        per = 100 / n if measure == "flips" else 1  # the flips targets are counts in 100 runs
+        both, either = (f(meets(v * per, op, target) for v in (low, high)) for f in (all, any))
         lines.append(f"| {what} | {case}: {FIGURES[case]} | {n} | {fmt(measure, value, n)} | "
                      f"[{fmt(measure, low, n)}, {fmt(measure, high, n)}] | {tgt} | "
-                     f"{'met' if meets(value, op, target) else 'MISSED'} | {'inside' if both else 'straddles' if either else 'outside'} |")
+                     f"{'met' if meets(value * per, op, target) else 'MISSED'} | {'inside' if both else 'straddles' if either else 'outside'} |")
     lines += ["", "A count of 0 (or a share of 1) in every run resamples to 0 (1) only: its bootstrap interval is "
               "a point. What 0 flips in n runs bounds is the per-run rate: below 3/n at 95 % (the rule of three).",
               "", "Reported beside the targets:", "", "| case | measure | runs | figure | 5-95 % |", "|---|---|---|---|---|"]
