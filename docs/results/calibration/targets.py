@@ -270,6 +270,27 @@ def report() -> str:
                          f"first wrong answer median {np.median(firsts):g}")
         else:
             lines.append(f"* {case}: none")
+    lines += ["", "The flips: the answer at which the run was first confidently right and at which it first flipped, "
+              "the confidently wrong steps after the first right one, and whether its top task at the last answer is "
+              "the taught one (from CASE-steps.csv):", ""]
+    for case in meta:
+        flips = []
+        for r in rows_of(OUT / f"{case}-steps.csv"):
+            q, ok = np.array(r["q_top"].split(), dtype=float)[AFTER:], np.array([c == "1" for c in r["right"]])[AFTER:]
+            confident = q >= LEVEL
+            if (confident & ok).any():
+                first = int((confident & ok).argmax())
+                later = np.flatnonzero(confident & ~ok)
+                later = later[later > first]
+                if len(later):
+                    flips.append((first + AFTER + 1, later[0] + AFTER + 1, len(later), bool(ok[-1])))
+        if flips:
+            a_, b_, n_, e_ = zip(*flips)
+            lines.append(f"* {case}: {len(flips)} flips; first right at answer {np.median(a_):g}, flipped at "
+                         f"{np.median(b_):g} (medians); {sum(n <= 3 for n in n_)} wrong for at most 3 steps after "
+                         f"(median {np.median(n_):g}); {sum(e_)} end on the taught task")
+        else:
+            lines.append(f"* {case}: none")
     lines += ["", "Reliability diagrams (after answer 10; bin, steps, mean q, share right):", ""]
     for case, m in meta.items():
         table = reliability_png(case, len(runs[case]["flips"]))
