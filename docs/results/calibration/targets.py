@@ -251,7 +251,7 @@ def report() -> str:
             n = len(r["flips"])
             value, (low, high) = statistic(r, measure), bootstrap(r, measure)
             lines.append(f"| {case} | {what} | {n} | {fmt(measure, value, n)} | [{fmt(measure, low, n)}, {fmt(measure, high, n)}] |")
-    lines += ["", "| case | `parlance simulate` options (+ `--runs 100 --seed 1218 --jobs 1`) | runs | CPU s (runs only) | confident steps |",
+    lines += ["", "| case | `parlance simulate` options (+ `--runs RUNS --seed 1218 --jobs 1`) | runs | CPU s (runs only) | confident steps |",
               "|---|---|---|---|---|"]
     for case, m in meta.items():
         r = runs[case]
