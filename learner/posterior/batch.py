@@ -13,6 +13,7 @@ once; long sessions focus EM on the classes near the best (:mod:`.refresh`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,14 +29,29 @@ class EMScores:
     """One update's plug-in scores per class (C,): ``scores`` (without the steps whose signal
     is not learnt, and without the null's penalty), the null's score of the learnt signals,
     p(meaning | signal) under each class's final model and the weights it was fitted on
-    (both (C, M, n)), EM's active classes per iteration and the discriminative fits."""
+    (both (C, M, n)), EM's active classes per iteration and the discriminative fits. Focused EM
+    gives those two as ``deferred``, a function called the first time either is asked for."""
 
     scores: np.ndarray
     null: float
-    meanings: np.ndarray
-    weights: np.ndarray
+    _meanings: np.ndarray | None
+    _weights: np.ndarray | None
     em_iterations: list[int]
     fits: int | None = None
+    deferred: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None
+
+    @property
+    def meanings(self) -> np.ndarray:
+        return self._built()[0]
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self._built()[1]
+
+    def _built(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.deferred is not None:
+            (self._meanings, self._weights), self.deferred = self.deferred(), None
+        return self._meanings, self._weights
 
 
 class Starts:
@@ -152,9 +168,9 @@ class PluginEM:
             return EMScores(scores, null, meanings, weights, [])
         starts = self.starts.of(log_z)
         if focused:
-            scores, meanings, weights, iterations = self.focused.scores(data, data_at, log_z, weights,
-                                                                        log_other, em, starts)
-            return EMScores(scores, null, meanings, weights, iterations)
+            scores, deferred, iterations = self.focused.scores(data, data_at, log_z, weights,
+                                                               log_other, em, starts)
+            return EMScores(scores, null, None, None, iterations, deferred=deferred)
         scores, meanings, iterations, params = em(data, log_z, weights, starts)
         if self.focused is not None:
             self.focused.store(n, params, scores, meanings)

@@ -11,6 +11,8 @@ step counts, so the scores are a function of the steps alone: a replay gives the
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from parlance.learner.engines import gaussian
@@ -61,9 +63,11 @@ class FocusedEM:
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, em,
-               starts: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
-        """Full EM for the classes that matter, a lower bound for the others: the scores, the
-        p(meaning | signal) and the weights of every class, and EM's active classes per iteration.
+               starts: tuple) -> tuple[np.ndarray, Callable, list[int]]:
+        """Full EM for the classes that matter, a lower bound for the others: the scores, a
+        function giving the p(meaning | signal) and the weights of every class (built when asked:
+        two (C, M, n) arrays that the score itself does not need, nor a frame far below the best),
+        and EM's active classes per iteration.
 
         Every class keeps the parameters of the last refresh (every class's full EM at
         :func:`refresh_point`) and adds the later signals' evidence under them; that is a lower
@@ -95,7 +99,7 @@ class FocusedEM:
         if wide.all():  # full EM writes into the weights it starts from: a copy (the caller's are read-only)
             weights = weights.copy()
             scores, meanings, iterations, _ = em(data, log_z, weights, starts)
-            return scores, meanings, weights, iterations
+            return scores, lambda: (meanings, weights), iterations
         window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
                                        data.nu, data.n_meanings)
         added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
@@ -106,8 +110,14 @@ class FocusedEM:
         scores[focus], meanings_focus, iterations, _ = em(
             data, log_z[focus], w_focus,
             (from_z[focus], None if included is None else included[focus]))
-        meanings, weights = np.empty(log_z.shape), np.empty(log_z.shape)
-        meanings[focus], weights[focus] = meanings_focus, w_focus
-        bound = np.concatenate([meanings_r[rest], meanings_w[rest]], axis=2)  # the rest keep the bound
-        meanings[rest], weights[rest] = bound, bound
-        return scores, meanings, weights, iterations
+
+        shape = log_z.shape
+
+        def meanings_and_weights() -> tuple[np.ndarray, np.ndarray]:
+            meanings, weights = np.empty(shape), np.empty(shape)
+            meanings[focus], weights[focus] = meanings_focus, w_focus
+            bound = np.concatenate([meanings_r[rest], meanings_w[rest]], axis=2)  # the rest keep the bound
+            meanings[rest], weights[rest] = bound, bound
+            return meanings, weights
+
+        return scores, meanings_and_weights, iterations
