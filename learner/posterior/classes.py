@@ -48,7 +48,7 @@ class Classes:
     def __init__(self, n_hypotheses: int, n_meanings: int, n_codes: int):
         self.n_meanings, self.n_codes = n_meanings, n_codes
         self.class_of = np.zeros(n_hypotheses, dtype=np.int64)
-        self.codes = np.zeros((0, 1), dtype=np.int64)   # (steps, classes)
+        self._codes = np.zeros((16, 1), dtype=np.int64)  # (capacity >= steps, classes): :attr:`codes`
         self.tables: list[np.ndarray] = []       # per step: z of every code, times p(d | z)
         self.known_rows: list[np.ndarray] = []   # per step: p(d | z) (buttons, a frozen model)
         self.learnt_steps: list[int] = []        # steps whose signal the model learns from
@@ -64,7 +64,12 @@ class Classes:
 
     @property
     def n_classes(self) -> int:
-        return self.codes.shape[1]
+        return self._codes.shape[1]
+
+    @property
+    def codes(self) -> np.ndarray:
+        """(steps, classes): each class's code at every step (rows grow in place, by doubling)."""
+        return self._codes[: self.n_steps]
 
     @property
     def n_learnt(self) -> int:
@@ -81,8 +86,7 @@ class Classes:
     def add(self, table: np.ndarray, known_row: np.ndarray, codes: np.ndarray) -> np.ndarray:
         """Record one step (``codes``: every hypothesis's code) and return its z per class (C, M);
         then :meth:`learn` or :meth:`keep` says what its evidence is."""
-        self._split(codes)
-        z = table[self.codes[-1]]  # (classes, M)
+        z = table[self._split(codes)]  # (classes, M)
         self.possible &= z.sum(axis=1) > 0
         self.tables.append(table)
         self.known_rows.append(known_row)
@@ -110,17 +114,25 @@ class Classes:
         c = self.class_of[hypothesis]
         return np.stack([t[code] for t, code in zip(self.tables, self.codes[:, c])])
 
-    def _split(self, codes: np.ndarray) -> None:
+    def _split(self, codes: np.ndarray) -> np.ndarray:
+        """Split the classes by the new step's ``codes`` and record each class's code there
+        (returned): a new row of :attr:`codes`, written in place (no copy of the others)."""
         key = self.class_of * self.n_codes + codes
         uniq, inverse = np.unique(key, return_inverse=True)
         parent, code = uniq // self.n_codes, uniq % self.n_codes
         self.class_of = inverse.ravel()
         if len(parent) != self.n_classes or not np.array_equal(parent, np.arange(len(parent))):
-            self.codes = self.codes[:, parent]
+            kept = np.empty((len(self._codes), len(parent)), dtype=np.int64)
+            kept[: self.n_steps] = self.codes[:, parent]
+            self._codes = kept
             self.log_other = self.log_other[parent]
             self.learnt_buttons = self.learnt_buttons[parent]
             self.possible = self.possible[parent]
             self.log_z.take(parent)
             for take in self._followers:
                 take(parent)
-        self.codes = np.vstack([self.codes, code[None, :]])
+        row = self.n_steps
+        if row == len(self._codes):
+            self._codes = np.vstack([self._codes, np.zeros_like(self._codes)])
+        self._codes[row] = code
+        return code
