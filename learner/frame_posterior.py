@@ -64,6 +64,7 @@ import numpy as np
 
 from parlance.learner.frames import FRAMES, Frame
 from parlance.learner.posterior import FOCUS_NATS, TaskPosterior
+from parlance.learner.posterior.batch import SharedSignals
 
 FOREIGN_SHARE = 0.1  # a button of another frame, against a wrong button of one's own (above)
 
@@ -93,6 +94,9 @@ class FramePosterior:
             name: TaskPosterior(optimal, frame, null=null, null_prior=null_prior,
                                 button_error=button_error, **options)
             for name, frame in self.frames.items()}
+        shared = SharedSignals()  # the same steps: the same signals' data and null in every frame
+        for tp in self.by_frame.values():
+            tp._plugin.shared = shared
         self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
         self._cached = None
         self._focus = {name: tp.focus for name, tp in self.by_frame.items()  # each frame's own,

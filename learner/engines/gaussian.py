@@ -27,7 +27,8 @@ STARTS = ("z", "unambiguous")
 class GaussianData:
     """What every class's model is fitted on: the learnt signals ``X`` (n, D) and the reused
     session's labelled ones ``fixed`` ((n_f, D), (n_f, M)) or None, both relative to the origin,
-    and the shared prior (centre, covariance, strengths)."""
+    and the shared prior (centre, covariance, strengths); ``scatter`` is ``X.T @ X`` if the
+    caller has it (computed here otherwise: the same numbers)."""
 
     X: np.ndarray
     fixed: tuple[np.ndarray, np.ndarray] | None
@@ -36,6 +37,7 @@ class GaussianData:
     kappa: float
     nu: float
     n_meanings: int
+    scatter: np.ndarray | None = None
 
 
 def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +104,7 @@ def tied_engine(data: GaussianData):
     X, centre, kappa, nu = data.X, data.centre, data.kappa, data.nu
     n, d = X.shape
     M = data.n_meanings
-    T = X.T @ X
+    T = X.T @ X if data.scatter is None else data.scatter
     N_fixed, S_fixed, T_fixed = 0.0, 0.0, 0.0
     if data.fixed is not None:
         Xf, Wf = data.fixed
@@ -335,7 +337,7 @@ def null_score(data: GaussianData) -> float:
     and scored as a one-meaning instruction model with the same prior (penalised evidence)."""
     X = data.X
     n, d = X.shape
-    N, S, SS = float(n), X.sum(axis=0), X.T @ X
+    N, S, SS = float(n), X.sum(axis=0), X.T @ X if data.scatter is None else data.scatter
     if data.fixed is not None:
         Xf = data.fixed[0]
         N, S, SS = N + len(Xf), S + Xf.sum(axis=0), SS + Xf.T @ Xf

@@ -96,6 +96,27 @@ class Starts:
         return self.from_z[:, :, :n], None if self.included is None else self.included[:, :n]
 
 
+class SharedSignals:
+    """What posteriors that take the same steps (:class:`learner.frame_posterior.FramePosterior`'s
+    frames) compute alike from the learnt signals: their data relative to the origin, the prior
+    they give, their scatter, and the null's score. The same signals, origin and prior give the
+    same numbers, so the first posterior to ask at a signal count computes them for all."""
+
+    def __init__(self):
+        self._key = None             # (signal count, the last signal, the origin) of what is kept
+        self._kept: dict = {}
+
+    def get(self, X: np.ndarray, origin: np.ndarray, name, compute):
+        """``compute()``, once per signal count (and per ``name``) for these signals."""
+        key = self._key
+        if key is None or key[0] != len(X) or not (np.array_equal(key[1], X[-1])
+                                                    and np.array_equal(key[2], origin)):
+            self._key, self._kept = (len(X), X[-1].copy(), origin.copy()), {}
+        if name not in self._kept:
+            self._kept[name] = compute()
+        return self._kept[name]
+
+
 class PluginEM:
     """Configured once per posterior; :meth:`scores` is a function of the steps it is given
     (and of the refresh cache, itself a function of the steps)."""
@@ -108,6 +129,7 @@ class PluginEM:
         self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
         self.focused = None if focus is None else FocusedEM(focus, tied)
         self.starts = Starts(start == "unambiguous")
+        self.shared: SharedSignals | None = None   # set by a FramePosterior for its frames
 
     def take(self, parent: np.ndarray) -> None:
         self.starts.take(parent)
@@ -120,11 +142,28 @@ class PluginEM:
     def _data(self, X: np.ndarray, origin: np.ndarray, r: int) -> gaussian.GaussianData:
         """The first ``r`` learnt signals (and the reused ones) with the prior they give."""
         Xr = X[:r]
-        every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
-        prior_mean, prior_cov = gaussian_prior(every)
+
+        def signals():
+            every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
+            prior_mean, prior_cov = gaussian_prior(every)
+            Xo = Xr - origin
+            return Xo, prior_mean - origin, prior_cov, Xo.T @ Xo
+
+        shared = self.shared is not None and self.fixed is None and r == len(X)
+        Xo, centre, prior_cov, scatter = (self.shared.get(X, origin, "signals", signals) if shared
+                                          else signals())
         fixed = None if self.fixed is None else (self.fixed[0] - origin, self.fixed[1])
-        return gaussian.GaussianData(Xr - origin, fixed, prior_mean - origin, prior_cov,
-                                     self.kappa, self.nu, self.n_meanings)
+        return gaussian.GaussianData(Xo, fixed, centre, prior_cov, self.kappa, self.nu,
+                                     self.n_meanings, scatter)
+
+    def _null(self, data: gaussian.GaussianData, X: np.ndarray, origin: np.ndarray) -> float:
+        """The null's score of every learnt signal (the same for every frame: no meanings)."""
+        if not self.null:
+            return 0.0
+        if self.shared is None or self.fixed is not None:
+            return gaussian.null_score(data)
+        return self.shared.get(X, origin, ("null", data.kappa, data.nu),
+                               lambda: gaussian.null_score(data))
 
     def converged_meanings(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray,
                            max_iter: int = 100, tol: float = 1e-6) -> np.ndarray:
@@ -160,7 +199,7 @@ class PluginEM:
                                       starts=starts_)
 
         data = data_at(n)
-        null = gaussian.null_score(data) if self.null else 0.0
+        null = self._null(data, X, origin)
         if self.em == "none":
             every = X if self.fixed is None else np.vstack([self.fixed[0], X])
             mu, cov = stats.params(*gaussian_prior(every))
