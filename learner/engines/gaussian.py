@@ -91,6 +91,13 @@ def full_engine(data: GaussianData):
     return evaluate, refit, lambda mu, cov: (mu, cov)
 
 
+def mean_terms(mu: np.ndarray, precision: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Λ mu_j (c, M, D) and mu_j^T Λ mu_j / 2 (c, M, 1): what the tied engine's evaluation needs
+    of the parameters alone (kept by a caller that evaluates fixed parameters at every step)."""
+    b = mu @ precision
+    return b, 0.5 * (b * mu).sum(axis=2)[:, :, None]
+
+
 def tied_engine(data: GaussianData):
     """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
     needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
@@ -114,10 +121,10 @@ def tied_engine(data: GaussianData):
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
     shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
 
-    def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
-        b = mu @ precision                                       # (c, M, D): Λ mu_j
+    def evaluate(mu, precision, logdet, with_prior=True, means=None):  # (c, M, D), (c, D, D), (c,)
+        b, half = mean_terms(mu, precision) if means is None else means
         ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
-        ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
+        ll -= half
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
         shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
         if not with_prior:
@@ -183,38 +190,49 @@ def _evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray
     same values, done in place in ``log_joint`` (a temporary, overwritten): where every signal
     is possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each
     total >= 1, so the guards against impossible signals are skipped."""
+    log_evidence, weights = _evidence(log_joint)
+    return log_evidence, weights()
+
+
+def _evidence(log_joint: np.ndarray):
+    """:func:`_evidence_and_weights` in two parts: the log evidence now, and a function that
+    gives the weights (into ``log_joint``, which nothing else may write meanwhile) when asked."""
     if log_joint.shape[1] == 2:
         top = np.maximum(log_joint[:, 0], log_joint[:, 1])
-        if not np.isfinite(top).all():
-            return evidence_and_weights(log_joint)
-        return _evidence_and_weights_2(log_joint, top)
-    top = log_joint.max(axis=1, keepdims=True)
-    if not np.isfinite(top).all():
-        return evidence_and_weights(log_joint)
-    joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
-    total = joint.sum(axis=1, keepdims=True)
-    log_evidence = (np.log(total) + top)[:, 0, :]
-    return log_evidence, np.divide(joint, total, out=joint)
+        if np.isfinite(top).all():
+            return _evidence_2(log_joint, top)
+    else:
+        top = log_joint.max(axis=1, keepdims=True)
+        if np.isfinite(top).all():
+            joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
+            total = joint.sum(axis=1, keepdims=True)
+            log_evidence = (np.log(total) + top)[:, 0, :]
+            return log_evidence, lambda: np.divide(joint, total, out=joint)
+    log_evidence, weights = evidence_and_weights(log_joint)
+    return log_evidence, lambda: weights
 
 
-def _evidence_and_weights_2(log_joint: np.ndarray, top: np.ndarray):
+def _evidence_2(log_joint: np.ndarray, top: np.ndarray):
     """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
     (the totals 1 + e, their logs and the weights 1 / total and e / total are those of
     :func:`_evidence_and_weights`, bit for bit)."""
     a0, a1 = log_joint[:, 0], log_joint[:, 1]
-    first = a0 >= a1
     e = np.minimum(a0, a1)
     e = np.exp(np.subtract(e, top, out=e), out=e)
     total = e + 1.0
-    best, other = np.divide(1.0, total), np.divide(e, total, out=e)
-    log_evidence = np.log(total, out=total)
+    log_evidence = np.log(total)
     log_evidence += top
-    weights = log_joint   # overwritten: a0 and a1 are read by first and e already
-    w0, w1 = weights[:, 0], weights[:, 1]
-    np.copyto(w0, other)
-    np.copyto(w0, best, where=first)
-    np.copyto(w1, best)
-    np.copyto(w1, other, where=first)
+
+    def weights():
+        first = a0 >= a1
+        best, other = np.divide(1.0, total), np.divide(e, total, out=e)
+        w0, w1 = log_joint[:, 0], log_joint[:, 1]   # overwritten: a0 and a1 are read by first
+        np.copyto(w0, other)
+        np.copyto(w0, best, where=first)
+        np.copyto(w1, best)
+        np.copyto(w1, other, where=first)
+        return log_joint
+
     return log_evidence, weights
 
 
@@ -310,15 +328,18 @@ def _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active
     return score, meanings, iterations, params
 
 
-def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
-                  tied: bool) -> tuple[np.ndarray, np.ndarray]:
+def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray, tied: bool,
+                  means: tuple | None = None):
     """What the signals ``data.X`` add to each class's evidence under fixed parameters (no
-    refit, no prior: the prior was counted where the parameters were fitted), and their
-    p(meaning | signal) (c, M, w). With the parameters fitted on the earlier signals, the
-    evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
+    refit, no prior: the prior was counted where the parameters were fitted), and a function
+    giving their p(meaning | signal) (c, M, w) when asked. With the parameters fitted on the
+    earlier signals, the evidence up to now is a lower bound of what EM would reach (EM could
+    only raise it). ``means``: :func:`mean_terms` of the (tied) parameters, if the caller keeps
+    them."""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
-    ll, shared = evaluate(*params, with_prior=False)
-    log_evidence, meanings = _evidence_and_weights(np.add(ll, log_z, out=ll))
+    ll, shared = evaluate(*params, with_prior=False) if means is None else evaluate(
+        *params, with_prior=False, means=means)
+    log_evidence, meanings = _evidence(np.add(ll, log_z, out=ll))
     return log_evidence.sum(axis=1) + shared, meanings
 
 

@@ -46,11 +46,14 @@ class FocusedEM:
     def __init__(self, focus: float, tied: bool):
         self.focus, self.tied = focus, tied
         self._refreshed = None   # (n, params, scores, meanings) of the last full EM at a refresh
+        self._means = None       # gaussian.mean_terms of its parameters (tied), once it is asked
 
     def take(self, parent: np.ndarray) -> None:
         if self._refreshed is not None:
             n, params, scores, meanings = self._refreshed
             self._refreshed = (n, tuple(p[parent] for p in params), scores[parent], meanings[parent])
+        if self._means is not None:
+            self._means = tuple(t[parent] for t in self._means)
 
     def due(self, n: int) -> bool:
         """Whether ``n`` learnt signals are past a refresh, so that focus applies."""
@@ -59,7 +62,7 @@ class FocusedEM:
     def store(self, n: int, params: tuple, scores: np.ndarray, meanings: np.ndarray) -> None:
         """Full EM ran on all ``n`` signals: at a refresh point, that is the refresh."""
         if n >= FOCUS_FROM:
-            self._refreshed = (n, params, scores.copy(), meanings.copy())
+            self._refreshed, self._means = (n, params, scores.copy(), meanings.copy()), None
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, em,
@@ -93,7 +96,7 @@ class FocusedEM:
             scores_r, meanings_r, _, params_r = em(
                 data_at(r), log_z[:, :, :r], weights[:, :, :r].copy(),
                 (from_z[:, :, :r], None if included is None else included[:, :r]))
-            self._refreshed = (r, params_r, scores_r, meanings_r)
+            self._refreshed, self._means = (r, params_r, scores_r, meanings_r), None
         _, params_r, scores_r, meanings_r = self._refreshed
         wide = near_best(log_other + scores_r, 2 * self.focus)
         if wide.all():  # full EM writes into the weights it starts from: a copy (the caller's are read-only)
@@ -102,7 +105,10 @@ class FocusedEM:
             return scores, lambda: (meanings, weights), iterations
         window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
                                        data.nu, data.n_meanings)
-        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
+        if self.tied and self._means is None:  # the same at every step until the next refresh
+            self._means = gaussian.mean_terms(*params_r[:2])
+        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied,
+                                                   self._means)
         scores = scores_r + added
         focused = near_best(log_other + scores, self.focus) | wide
         focus, rest = np.flatnonzero(focused), np.flatnonzero(~focused)
@@ -116,7 +122,7 @@ class FocusedEM:
         def meanings_and_weights() -> tuple[np.ndarray, np.ndarray]:
             meanings, weights = np.empty(shape), np.empty(shape)
             meanings[focus], weights[focus] = meanings_focus, w_focus
-            bound = np.concatenate([meanings_r[rest], meanings_w[rest]], axis=2)  # the rest keep the bound
+            bound = np.concatenate([meanings_r[rest], meanings_w()[rest]], axis=2)  # the rest keep the bound
             meanings[rest], weights[rest] = bound, bound
             return meanings, weights
 
