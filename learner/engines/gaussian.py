@@ -121,9 +121,10 @@ def tied_engine(data: GaussianData):
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
     shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
 
-    def evaluate(mu, precision, logdet, with_prior=True, means=None):  # (c, M, D), (c, D, D), (c,)
+    def evaluate(mu, precision, logdet, with_prior=True, means=None, first=0):  # (c, M, D), (c, D, D), (c,)
+        """``first``: ll of the signals from that one on only (the shared part is of them all)."""
         b, half = mean_terms(mu, precision) if means is None else means
-        ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
+        ll = (b.reshape(-1, d) @ X[first:].T).reshape(len(mu), M, n - first)
         ll -= half
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
         shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
@@ -329,18 +330,36 @@ def _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active
 
 
 def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray, tied: bool,
-                  means: tuple | None = None):
+                  means: tuple | None = None, kept: np.ndarray | None = None):
     """What the signals ``data.X`` add to each class's evidence under fixed parameters (no
-    refit, no prior: the prior was counted where the parameters were fitted), and a function
-    giving their p(meaning | signal) (c, M, w) when asked. With the parameters fitted on the
-    earlier signals, the evidence up to now is a lower bound of what EM would reach (EM could
-    only raise it). ``means``: :func:`mean_terms` of the (tied) parameters, if the caller keeps
-    them."""
+    refit, no prior: the prior was counted where the parameters were fitted), a function
+    giving their p(meaning | signal) (c, M, w) when asked, and each signal's log evidence
+    (c, w) to keep (None with one signal or untied covariances). With the parameters fitted on
+    the earlier signals, the evidence up to now is a lower bound of what EM would reach (EM
+    could only raise it).
+
+    A caller that scores the same parameters as signals arrive keeps ``means``
+    (:func:`mean_terms`) and ``kept``, the per-signal log evidence of the first signals from
+    an earlier call: only the later ones are evaluated, by the same operations, so the sum is
+    the same bit for bit. (BLAS gives a column of a product the same whatever the number of
+    columns, but a one-column product goes another way: at least two are evaluated, and the
+    one signal of a window of one is not kept; tests/learner/test_engine_speed.py.)"""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
-    ll, shared = evaluate(*params, with_prior=False) if means is None else evaluate(
-        *params, with_prior=False, means=means)
-    log_evidence, meanings = _evidence(np.add(ll, log_z, out=ll))
-    return log_evidence.sum(axis=1) + shared, meanings
+    w = len(data.X)
+    if not tied:
+        ll, shared = evaluate(*params, with_prior=False)
+        log_evidence, meanings = _evidence(np.add(ll, log_z, out=ll))
+        return log_evidence.sum(axis=1) + shared, meanings, None
+    first = 0 if kept is None or w < 2 else min(kept.shape[1], w - 2)
+    ll, shared = evaluate(*params, with_prior=False, means=means, first=first)
+    log_evidence, meanings = _evidence(np.add(ll, log_z[:, :, first:], out=ll))
+    if first:  # the weights of every signal, when asked, by the whole window's evaluation
+        log_evidence = np.concatenate([kept[:, :first], log_evidence], axis=1)
+
+        def meanings():
+            return window_scores(data, params, log_z, tied, means)[1]()
+
+    return log_evidence.sum(axis=1) + shared, meanings, log_evidence if w >= 2 else None
 
 
 def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,

@@ -47,6 +47,7 @@ class FocusedEM:
         self.focus, self.tied = focus, tied
         self._refreshed = None   # (n, params, scores, meanings) of the last full EM at a refresh
         self._means = None       # gaussian.mean_terms of its parameters (tied), once it is asked
+        self._kept = None        # the per-signal log evidence of the signals since, under them
 
     def take(self, parent: np.ndarray) -> None:
         if self._refreshed is not None:
@@ -54,6 +55,8 @@ class FocusedEM:
             self._refreshed = (n, tuple(p[parent] for p in params), scores[parent], meanings[parent])
         if self._means is not None:
             self._means = tuple(t[parent] for t in self._means)
+        if self._kept is not None:
+            self._kept = self._kept[parent]
 
     def due(self, n: int) -> bool:
         """Whether ``n`` learnt signals are past a refresh, so that focus applies."""
@@ -62,7 +65,7 @@ class FocusedEM:
     def store(self, n: int, params: tuple, scores: np.ndarray, meanings: np.ndarray) -> None:
         """Full EM ran on all ``n`` signals: at a refresh point, that is the refresh."""
         if n >= FOCUS_FROM:
-            self._refreshed, self._means = (n, params, scores.copy(), meanings.copy()), None
+            self._refreshed, self._means, self._kept = (n, params, scores.copy(), meanings.copy()), None, None
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, em,
@@ -96,7 +99,7 @@ class FocusedEM:
             scores_r, meanings_r, _, params_r = em(
                 data_at(r), log_z[:, :, :r], weights[:, :, :r].copy(),
                 (from_z[:, :, :r], None if included is None else included[:, :r]))
-            self._refreshed, self._means = (r, params_r, scores_r, meanings_r), None
+            self._refreshed, self._means, self._kept = (r, params_r, scores_r, meanings_r), None, None
         _, params_r, scores_r, meanings_r = self._refreshed
         wide = near_best(log_other + scores_r, 2 * self.focus)
         if wide.all():  # full EM writes into the weights it starts from: a copy (the caller's are read-only)
@@ -107,8 +110,8 @@ class FocusedEM:
                                        data.nu, data.n_meanings)
         if self.tied and self._means is None:  # the same at every step until the next refresh
             self._means = gaussian.mean_terms(*params_r[:2])
-        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied,
-                                                   self._means)
+        added, meanings_w, self._kept = gaussian.window_scores(window, params_r, log_z[:, :, r:],
+                                                               self.tied, self._means, self._kept)
         scores = scores_r + added
         focused = near_best(log_other + scores, self.focus) | wide
         focus, rest = np.flatnonzero(focused), np.flatnonzero(~focused)

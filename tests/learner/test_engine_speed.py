@@ -83,3 +83,34 @@ def test_the_kept_starts_are_those_of_the_whole_history_after_splits(frame):
         assert same_bits(from_z, gaussian.start_weights(log_z))
         assert np.array_equal(included, gaussian.start_included(log_z))
         state = nxt
+
+
+@pytest.mark.parametrize("meanings", [2, 4])
+def test_a_window_scored_signal_by_signal_is_the_whole_window_s(meanings):
+    """Focused EM keeps each window signal's log evidence under the refresh's parameters and
+    evaluates only the new ones (gaussian.window_scores's ``kept``): the window's score and,
+    when asked, its weights must be those of evaluating the whole window, across class splits
+    and impossible meanings, from a window of one signal on."""
+    rng = np.random.default_rng(meanings)
+    c, d, n = 60, 20, 70
+    mu = rng.normal(size=(c, meanings, d))
+    A = rng.normal(size=(c, d, d)) * 0.3
+    precision = A @ A.transpose(0, 2, 1) + np.eye(d)
+    params = [mu, precision, -np.linalg.slogdet(precision)[1]]
+    X = rng.normal(size=(n, d)) * 2
+    log_z = np.log(rng.dirichlet(np.ones(meanings), size=(c, n)).transpose(0, 2, 1))
+    log_z[rng.random(log_z.shape) < 0.02] = -np.inf
+    means, kept = gaussian.mean_terms(mu, precision), None
+    for w in range(1, n + 1):
+        if w % 17 == 0:  # the classes split: every per-class array is reindexed by the parent
+            parent = np.sort(rng.integers(0, len(params[0]), size=len(params[0]) + 5))
+            params, log_z = [p[parent] for p in params], log_z[parent]
+            means, kept = tuple(t[parent] for t in means), None if kept is None else kept[parent]
+        window = gaussian.GaussianData(X[:w], None, np.zeros(d), np.eye(d), 1.0, 22.0, meanings)
+        got, got_weights, kept = gaussian.window_scores(window, tuple(params), log_z[:, :, :w], True,
+                                                        means, kept)
+        expected, expected_weights, _ = gaussian.window_scores(window, tuple(params),
+                                                               log_z[:, :, :w], True)
+        assert same_bits(got, expected)
+        if w % 5 == 0:
+            assert same_bits(got_weights(), expected_weights())
