@@ -27,7 +27,8 @@ STARTS = ("z", "unambiguous")
 class GaussianData:
     """What every class's model is fitted on: the learnt signals ``X`` (n, D) and the reused
     session's labelled ones ``fixed`` ((n_f, D), (n_f, M)) or None, both relative to the origin,
-    and the shared prior (centre, covariance, strengths)."""
+    and the shared prior (centre, covariance, strengths); ``scatter`` is ``X.T @ X`` if the
+    caller has it (computed here otherwise: the same numbers)."""
 
     X: np.ndarray
     fixed: tuple[np.ndarray, np.ndarray] | None
@@ -36,6 +37,7 @@ class GaussianData:
     kappa: float
     nu: float
     n_meanings: int
+    scatter: np.ndarray | None = None
 
 
 def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,6 +91,13 @@ def full_engine(data: GaussianData):
     return evaluate, refit, lambda mu, cov: (mu, cov)
 
 
+def mean_terms(mu: np.ndarray, precision: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Λ mu_j (c, M, D) and mu_j^T Λ mu_j / 2 (c, M, 1): what the tied engine's evaluation needs
+    of the parameters alone (kept by a caller that evaluates fixed parameters at every step)."""
+    b = mu @ precision
+    return b, 0.5 * (b * mu).sum(axis=2)[:, :, None]
+
+
 def tied_engine(data: GaussianData):
     """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
     needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
@@ -102,7 +111,7 @@ def tied_engine(data: GaussianData):
     X, centre, kappa, nu = data.X, data.centre, data.kappa, data.nu
     n, d = X.shape
     M = data.n_meanings
-    T = X.T @ X
+    T = X.T @ X if data.scatter is None else data.scatter
     N_fixed, S_fixed, T_fixed = 0.0, 0.0, 0.0
     if data.fixed is not None:
         Xf, Wf = data.fixed
@@ -112,10 +121,11 @@ def tied_engine(data: GaussianData):
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
     shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
 
-    def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
-        b = mu @ precision                                       # (c, M, D): Λ mu_j
-        ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
-        ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
+    def evaluate(mu, precision, logdet, with_prior=True, means=None, first=0):  # (c, M, D), (c, D, D), (c,)
+        """``first``: ll of the signals from that one on only (the shared part is of them all)."""
+        b, half = mean_terms(mu, precision) if means is None else means
+        ll = (b.reshape(-1, d) @ X[first:].T).reshape(len(mu), M, n - first)
+        ll -= half
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
         shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
         if not with_prior:
@@ -181,38 +191,49 @@ def _evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray
     same values, done in place in ``log_joint`` (a temporary, overwritten): where every signal
     is possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each
     total >= 1, so the guards against impossible signals are skipped."""
+    log_evidence, weights = _evidence(log_joint)
+    return log_evidence, weights()
+
+
+def _evidence(log_joint: np.ndarray):
+    """:func:`_evidence_and_weights` in two parts: the log evidence now, and a function that
+    gives the weights (into ``log_joint``, which nothing else may write meanwhile) when asked."""
     if log_joint.shape[1] == 2:
         top = np.maximum(log_joint[:, 0], log_joint[:, 1])
-        if not np.isfinite(top).all():
-            return evidence_and_weights(log_joint)
-        return _evidence_and_weights_2(log_joint, top)
-    top = log_joint.max(axis=1, keepdims=True)
-    if not np.isfinite(top).all():
-        return evidence_and_weights(log_joint)
-    joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
-    total = joint.sum(axis=1, keepdims=True)
-    log_evidence = (np.log(total) + top)[:, 0, :]
-    return log_evidence, np.divide(joint, total, out=joint)
+        if np.isfinite(top).all():
+            return _evidence_2(log_joint, top)
+    else:
+        top = log_joint.max(axis=1, keepdims=True)
+        if np.isfinite(top).all():
+            joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
+            total = joint.sum(axis=1, keepdims=True)
+            log_evidence = (np.log(total) + top)[:, 0, :]
+            return log_evidence, lambda: np.divide(joint, total, out=joint)
+    log_evidence, weights = evidence_and_weights(log_joint)
+    return log_evidence, lambda: weights
 
 
-def _evidence_and_weights_2(log_joint: np.ndarray, top: np.ndarray):
+def _evidence_2(log_joint: np.ndarray, top: np.ndarray):
     """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
     (the totals 1 + e, their logs and the weights 1 / total and e / total are those of
     :func:`_evidence_and_weights`, bit for bit)."""
     a0, a1 = log_joint[:, 0], log_joint[:, 1]
-    first = a0 >= a1
     e = np.minimum(a0, a1)
     e = np.exp(np.subtract(e, top, out=e), out=e)
     total = e + 1.0
-    best, other = np.divide(1.0, total), np.divide(e, total, out=e)
-    log_evidence = np.log(total, out=total)
+    log_evidence = np.log(total)
     log_evidence += top
-    weights = log_joint   # overwritten: a0 and a1 are read by first and e already
-    w0, w1 = weights[:, 0], weights[:, 1]
-    np.copyto(w0, other)
-    np.copyto(w0, best, where=first)
-    np.copyto(w1, best)
-    np.copyto(w1, other, where=first)
+
+    def weights():
+        first = a0 >= a1
+        best, other = np.divide(1.0, total), np.divide(e, total, out=e)
+        w0, w1 = log_joint[:, 0], log_joint[:, 1]   # overwritten: a0 and a1 are read by first
+        np.copyto(w0, other)
+        np.copyto(w0, best, where=first)
+        np.copyto(w1, best)
+        np.copyto(w1, other, where=first)
+        return log_joint
+
     return log_evidence, weights
 
 
@@ -308,16 +329,37 @@ def _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active
     return score, meanings, iterations, params
 
 
-def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
-                  tied: bool) -> tuple[np.ndarray, np.ndarray]:
+def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray, tied: bool,
+                  means: tuple | None = None, kept: np.ndarray | None = None):
     """What the signals ``data.X`` add to each class's evidence under fixed parameters (no
-    refit, no prior: the prior was counted where the parameters were fitted), and their
-    p(meaning | signal) (c, M, w). With the parameters fitted on the earlier signals, the
-    evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
+    refit, no prior: the prior was counted where the parameters were fitted), a function
+    giving their p(meaning | signal) (c, M, w) when asked, and each signal's log evidence
+    (c, w) to keep (None with one signal or untied covariances). With the parameters fitted on
+    the earlier signals, the evidence up to now is a lower bound of what EM would reach (EM
+    could only raise it).
+
+    A caller that scores the same parameters as signals arrive keeps ``means``
+    (:func:`mean_terms`) and ``kept``, the per-signal log evidence of the first signals from
+    an earlier call: only the later ones are evaluated, by the same operations, so the sum is
+    the same bit for bit. (BLAS gives a column of a product the same whatever the number of
+    columns, but a one-column product goes another way: at least two are evaluated, and the
+    one signal of a window of one is not kept; tests/learner/test_engine_speed.py.)"""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
-    ll, shared = evaluate(*params, with_prior=False)
-    log_evidence, meanings = _evidence_and_weights(np.add(ll, log_z, out=ll))
-    return log_evidence.sum(axis=1) + shared, meanings
+    w = len(data.X)
+    if not tied:
+        ll, shared = evaluate(*params, with_prior=False)
+        log_evidence, meanings = _evidence(np.add(ll, log_z, out=ll))
+        return log_evidence.sum(axis=1) + shared, meanings, None
+    first = 0 if kept is None or w < 2 else min(kept.shape[1], w - 2)
+    ll, shared = evaluate(*params, with_prior=False, means=means, first=first)
+    log_evidence, meanings = _evidence(np.add(ll, log_z[:, :, first:], out=ll))
+    if first:  # the weights of every signal, when asked, by the whole window's evaluation
+        log_evidence = np.concatenate([kept[:, :first], log_evidence], axis=1)
+
+        def meanings():
+            return window_scores(data, params, log_z, tied, means)[1]()
+
+    return log_evidence.sum(axis=1) + shared, meanings, log_evidence if w >= 2 else None
 
 
 def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,
@@ -335,7 +377,7 @@ def null_score(data: GaussianData) -> float:
     and scored as a one-meaning instruction model with the same prior (penalised evidence)."""
     X = data.X
     n, d = X.shape
-    N, S, SS = float(n), X.sum(axis=0), X.T @ X
+    N, S, SS = float(n), X.sum(axis=0), X.T @ X if data.scatter is None else data.scatter
     if data.fixed is not None:
         Xf = data.fixed[0]
         N, S, SS = N + len(Xf), S + Xf.sum(axis=0), SS + Xf.T @ Xf

@@ -11,6 +11,8 @@ step counts, so the scores are a function of the steps alone: a replay gives the
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from parlance.learner.engines import gaussian
@@ -44,11 +46,17 @@ class FocusedEM:
     def __init__(self, focus: float, tied: bool):
         self.focus, self.tied = focus, tied
         self._refreshed = None   # (n, params, scores, meanings) of the last full EM at a refresh
+        self._means = None       # gaussian.mean_terms of its parameters (tied), once it is asked
+        self._kept = None        # the per-signal log evidence of the signals since, under them
 
     def take(self, parent: np.ndarray) -> None:
         if self._refreshed is not None:
             n, params, scores, meanings = self._refreshed
             self._refreshed = (n, tuple(p[parent] for p in params), scores[parent], meanings[parent])
+        if self._means is not None:
+            self._means = tuple(t[parent] for t in self._means)
+        if self._kept is not None:
+            self._kept = self._kept[parent]
 
     def due(self, n: int) -> bool:
         """Whether ``n`` learnt signals are past a refresh, so that focus applies."""
@@ -57,13 +65,15 @@ class FocusedEM:
     def store(self, n: int, params: tuple, scores: np.ndarray, meanings: np.ndarray) -> None:
         """Full EM ran on all ``n`` signals: at a refresh point, that is the refresh."""
         if n >= FOCUS_FROM:
-            self._refreshed = (n, params, scores.copy(), meanings.copy())
+            self._refreshed, self._means, self._kept = (n, params, scores.copy(), meanings.copy()), None, None
 
     def scores(self, data: gaussian.GaussianData, data_at, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, em,
-               starts: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
-        """Full EM for the classes that matter, a lower bound for the others: the scores, the
-        p(meaning | signal) and the weights of every class, and EM's active classes per iteration.
+               starts: tuple) -> tuple[np.ndarray, Callable, list[int]]:
+        """Full EM for the classes that matter, a lower bound for the others: the scores, a
+        function giving the p(meaning | signal) and the weights of every class (built when asked:
+        two (C, M, n) arrays that the score itself does not need, nor a frame far below the best),
+        and EM's active classes per iteration.
 
         Every class keeps the parameters of the last refresh (every class's full EM at
         :func:`refresh_point`) and adds the later signals' evidence under them; that is a lower
@@ -89,16 +99,19 @@ class FocusedEM:
             scores_r, meanings_r, _, params_r = em(
                 data_at(r), log_z[:, :, :r], weights[:, :, :r].copy(),
                 (from_z[:, :, :r], None if included is None else included[:, :r]))
-            self._refreshed = (r, params_r, scores_r, meanings_r)
+            self._refreshed, self._means, self._kept = (r, params_r, scores_r, meanings_r), None, None
         _, params_r, scores_r, meanings_r = self._refreshed
         wide = near_best(log_other + scores_r, 2 * self.focus)
         if wide.all():  # full EM writes into the weights it starts from: a copy (the caller's are read-only)
             weights = weights.copy()
             scores, meanings, iterations, _ = em(data, log_z, weights, starts)
-            return scores, meanings, weights, iterations
+            return scores, lambda: (meanings, weights), iterations
         window = gaussian.GaussianData(data.X[r:], None, data.centre, data.prior_cov, data.kappa,
                                        data.nu, data.n_meanings)
-        added, meanings_w = gaussian.window_scores(window, params_r, log_z[:, :, r:], self.tied)
+        if self.tied and self._means is None:  # the same at every step until the next refresh
+            self._means = gaussian.mean_terms(*params_r[:2])
+        added, meanings_w, self._kept = gaussian.window_scores(window, params_r, log_z[:, :, r:],
+                                                               self.tied, self._means, self._kept)
         scores = scores_r + added
         focused = near_best(log_other + scores, self.focus) | wide
         focus, rest = np.flatnonzero(focused), np.flatnonzero(~focused)
@@ -106,8 +119,14 @@ class FocusedEM:
         scores[focus], meanings_focus, iterations, _ = em(
             data, log_z[focus], w_focus,
             (from_z[focus], None if included is None else included[focus]))
-        meanings, weights = np.empty(log_z.shape), np.empty(log_z.shape)
-        meanings[focus], weights[focus] = meanings_focus, w_focus
-        bound = np.concatenate([meanings_r[rest], meanings_w[rest]], axis=2)  # the rest keep the bound
-        meanings[rest], weights[rest] = bound, bound
-        return scores, meanings, weights, iterations
+
+        shape = log_z.shape
+
+        def meanings_and_weights() -> tuple[np.ndarray, np.ndarray]:
+            meanings, weights = np.empty(shape), np.empty(shape)
+            meanings[focus], weights[focus] = meanings_focus, w_focus
+            bound = np.concatenate([meanings_r[rest], meanings_w()[rest]], axis=2)  # the rest keep the bound
+            meanings[rest], weights[rest] = bound, bound
+            return meanings, weights
+
+        return scores, meanings_and_weights, iterations
