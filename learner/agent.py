@@ -52,10 +52,7 @@ class LearnerConfig:
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
 
-    def __post_init__(self):
-        # A known frame: the paper's batch score after full EM. The frame inferred: the prequential
-        # score, which needs no penalty, so that a four-meaning model meets a two-meaning one
-        # fairly (docs/results/frame/auto; AUTO_SCORE).
+    def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
