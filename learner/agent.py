@@ -51,6 +51,7 @@ class LearnerConfig:
     learn_reliability: bool = False    # the score learns alpha and button_error per session (their priors' means)
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
+    frame_switch: float = 0.0          # frame auto: per answer, the prior chance the teacher changes frame (fixed share)
 
     def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
@@ -93,7 +94,7 @@ class Learner:
             reliability_strength=config.reliability_strength, evidence=config.evidence)
         self.frames: FramePosterior | None = None  # with the frame inferred: every frame's belief
         if config.frame == AUTO:
-            self.frames = FramePosterior(self.optimal, FRAMES, **options)
+            self.frames = FramePosterior(self.optimal, FRAMES, switch_rate=config.frame_switch, **options)
             self.posterior_ = self.frames.frame_posterior()
         else:
             self.posterior_ = TaskPosterior(self.optimal, get_frame(config.frame), known=known,

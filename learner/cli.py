@@ -37,6 +37,9 @@ def register(sub, bench) -> None:
     p.add_argument("--evidence", choices=("schwarz", "bayes"), default="schwarz",
                    help="how a hypothesis's Gaussian pays for its parameters: the Schwarz penalty, or "
                         "integrated out (learner.posterior.bayes)")
+    p.add_argument("--frame-switch", type=float, default=0.0, metavar="RATE",
+                   help="with --frame auto: the prior chance per answer that the teacher changes how "
+                        "they teach (fixed share over frames; needs the prequential score)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
@@ -96,7 +99,8 @@ def _simulate(args) -> int:
                                   score=args.score, alpha=args.alpha,
                                   action_selection=args.action_selection,
                                   stall_guard=not args.no_stall_guard,
-                                  learn_reliability=args.learn_reliability, evidence=args.evidence),
+                                  learn_reliability=args.learn_reliability, evidence=args.evidence,
+                                  frame_switch=args.frame_switch),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

@@ -85,9 +85,14 @@ class FramePosterior:
 
     def __init__(self, optimal: np.ndarray, frames: dict[str, Frame] = FRAMES, *,
                  null: bool = True, null_prior: float = 0.5, button_error: float = 0.1,
-                 focus_across_frames: bool = True, **options):
+                 focus_across_frames: bool = True, switch_rate: float = 0.0, **options):
         if not frames:
             raise ValueError("at least one frame is needed")
+        if not 0.0 <= switch_rate < 1.0:
+            raise ValueError(f"switch_rate must be in [0, 1), got {switch_rate}")
+        if switch_rate and options.get("score") != "prequential":
+            raise ValueError("a teacher who may switch frames needs score='prequential' "
+                             "(its terms are per answer; the batch score refits them all)")
         self.frames = dict(frames)
         self.null, self.null_prior, self.button_error = null, float(null_prior), float(button_error)
         self.by_frame: dict[str, TaskPosterior] = {
@@ -102,6 +107,9 @@ class FramePosterior:
         self._focus = {name: tp.focus for name, tp in self.by_frame.items()  # each frame's own,
                        if focus_across_frames and tp.focus is not None}      # narrowed each step
         self._last_scores: dict | None = None  # log_scores() of the last step
+        self.switch_rate = float(switch_rate)
+        self._shared: dict[str, np.ndarray] | None = None  # fixed share's log weights (below)
+        self._raw: dict[str, np.ndarray] | None = None     # each frame's own score at the last step
 
     # -- bookkeeping ----------------------------------------------------------------------------
 
@@ -166,6 +174,8 @@ class FramePosterior:
         if owner is not None:
             for name in self.frames:
                 self._foreign[name] += name != owner
+        if self.switch_rate:
+            self._share()
         if self._focus:
             gaps = self._gaps()
             for name, nats in self._focus.items():
@@ -182,6 +192,36 @@ class FramePosterior:
         top = max(best.values())
         return {name: float(top - b) if np.isfinite(b) else np.inf for name, b in best.items()}
 
+    # -- a teacher who may switch frames ---------------------------------------------------------
+
+    def _own_scores(self) -> dict[str, np.ndarray]:
+        """Per frame, log p(steps | xi_k, f, mean something) for every task, buttons of other
+        frames included: what each frame's experts alone say."""
+        with np.errstate(divide="ignore"):
+            slip = np.log(FOREIGN_SHARE * self.button_error)
+        return {name: tp.log_likelihood() + (self._foreign[name] * slip if self._foreign[name] else 0.0)
+                for name, tp in self.by_frame.items()}
+
+    def _share(self) -> None:
+        """Fixed share (Herbster and Warmuth 1998) over each task's frames: before an answer is
+        scored, a share ``switch_rate`` of the task's mass moves evenly over its frames, so a
+        teacher who changes how they teach pays log(1 / switch_rate) once instead of every answer
+        the old frame's words no longer explain. The prequential score makes it exact: a frame's
+        score grows by one term per answer (its prediction of that answer), never revised."""
+        raw = self._own_scores()
+        if self._shared is None:
+            self._shared, self._raw = raw, raw
+            return
+        names, F, g = list(raw), len(raw), self.switch_rate
+        with np.errstate(divide="ignore", invalid="ignore"):
+            total = np.logaddexp.reduce([self._shared[f] for f in names], axis=0)
+            shared = {}
+            for f in names:
+                gain = np.where(np.isneginf(raw[f]), -np.inf, raw[f] - self._raw[f])
+                kept = np.logaddexp(np.log1p(-g) + self._shared[f], np.log(g / F) + total)
+                shared[f] = kept + gain
+        self._shared, self._raw = shared, raw
+
     # -- scores ---------------------------------------------------------------------------------
 
     def log_scores(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -194,7 +234,10 @@ class FramePosterior:
         for name, tp in self.by_frame.items():
             foreign = self._foreign[name] * slip if self._foreign[name] else 0.0
             base = foreign - np.log(K * F)
-            meaningful = tp.log_likelihood() + base
+            if self._shared is not None:  # a teacher who may switch: the shared weights
+                meaningful = self._shared[name] - np.log(K * F)
+            else:
+                meaningful = tp.log_likelihood() + base
             if not self.null or not tp.n_learnt:  # no null (or nothing to be null about yet)
                 out[name] = (meaningful, np.full(K, -np.inf))
             else:

@@ -132,7 +132,8 @@ def test_words_that_all_sound_the_same_tell_no_task(frame):
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 24: with identical words the "
                    "prequential score's 'mean something' hypotheses can outscore the null for a while: "
                    "here q(guidance) is 0.92 at answer 10 (a feedback teacher); in 20 runs x 200, 3 "
-                   "feedback-teacher runs pass 0.9 in some frame (docs/results/frame/auto)")
+                   "feedback-teacher runs pass 0.9 in some frame (docs/results/frame/auto); a fair test may at "
+                   "null_prior 0.5 (Ville: up to 1/8 of a frame's runs; ours 4 %: docs/results/frame/auto/ville)")
 def test_words_that_all_sound_the_same_tell_no_frame():
     """Seed 1 of the feedback case above, to answer 12."""
     result = run(RunConfig(LearnerConfig(frame="auto"), iterations=12, teacher_frame="feedback"),
@@ -208,6 +209,35 @@ def test_focus_across_frames_gives_the_belief_of_full_em_in_every_frame(optimal)
     assert work(across) < work(own) / 10
     np.testing.assert_allclose(across.posterior(), plain.posterior(), atol=1e-7)
     assert across.frame_probabilities()["feedback"] == pytest.approx(plain.frame_probabilities()["feedback"], abs=1e-9)
+
+
+def test_a_switch_rate_near_zero_scores_as_no_share():
+    """Fixed share mixes each frame's per-answer terms; the prequential score never revises a
+    term, so with a rate of 1e-12 the belief is that of the frames' own scores."""
+    steps = _taught_history(40, "guidance")
+    plain, shared = Learner(LearnerConfig(frame="auto")), Learner(LearnerConfig(frame="auto", frame_switch=1e-12))
+    for step in steps:
+        plain.observe(*step)
+        shared.observe(*step)
+    np.testing.assert_allclose(shared.posterior(), plain.posterior(), rtol=1e-9, atol=1e-12)
+    assert shared.frame_probabilities()["guidance"] == pytest.approx(plain.frame_probabilities()["guidance"], abs=1e-9)
+
+
+def test_a_switch_rate_needs_the_prequential_score(optimal):
+    with pytest.raises(ValueError, match="prequential"):
+        FramePosterior(optimal, switch_rate=0.01, score="batch")
+    with pytest.raises(ValueError, match="switch_rate"):
+        FramePosterior(optimal, switch_rate=1.0, score="prequential")
+
+
+def test_with_a_switch_rate_the_robot_follows_a_teacher_who_changes_frame():
+    """Feedback for 30 answers, then guidance with other words: without fixed share the
+    guidance hypotheses carry their 30 mispredicted answers for ever."""
+    config = lambda rate: RunConfig(LearnerConfig(frame="auto", frame_switch=rate), iterations=90,
+                                    teacher_frame="feedback:30,guidance")
+    stays, follows = (run(config(rate), SEPARATED, np.random.default_rng(1)) for rate in (0.0, 0.01))
+    assert stays.q_frames["guidance"][-1] < 0.01
+    assert follows.q_frames["guidance"][-1] > 0.9
 
 
 @pytest.mark.slow
