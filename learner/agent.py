@@ -26,6 +26,13 @@ a meaning's means D/2 log n however few signals it explains, so a guidance teach
 named one action (three of four meanings with 1-7 signals) was read as a feedback teacher and a
 wrong task held q >= 0.9 at 3.4 % of the steps (docs/results/frame/evidence). The prequential score
 charges a meaning only for the signals it fails to predict."""
+FRAME_SWITCH = 0.001
+"""The frame inferred: the prior chance per answer that the teacher changes how they teach (fixed
+share, learner.frame_posterior). A teacher who switched from feedback to guidance after 40
+answers was read in the first frame to the end in 82 of 100 runs; on the same stored steps this
+rate took q(taught task) at answer 150 from 0.56 to 0.84 and left teachers who keep one frame
+where they were, q(frame) >= 0.998 at the end (docs/results/frame/auto/share). Larger rates cap
+q(frame) lower (0.98 at 0.01), below the 0.99 at which the app settles the frame."""
 
 
 @dataclass(frozen=True)
@@ -51,12 +58,15 @@ class LearnerConfig:
     learn_reliability: bool = False    # the score learns alpha and button_error per session (their priors' means)
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
-    frame_switch: float = 0.0          # frame auto: per answer, the prior chance the teacher changes frame (fixed share)
+    frame_switch: float | None = None  # frame auto: per answer, the prior chance the teacher changes frame; None: FRAME_SWITCH
 
     def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
+        if self.frame_switch is None:  # fixed share needs the prequential score's per-answer terms
+            shared = self.frame == AUTO and self.score == "prequential"
+            object.__setattr__(self, "frame_switch", FRAME_SWITCH if shared else 0.0)
 
     def to_dict(self) -> dict:
         return asdict(self)

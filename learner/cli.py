@@ -37,9 +37,10 @@ def register(sub, bench) -> None:
     p.add_argument("--evidence", choices=("schwarz", "bayes"), default="schwarz",
                    help="how a hypothesis's Gaussian pays for its parameters: the Schwarz penalty, or "
                         "integrated out (learner.posterior.bayes)")
-    p.add_argument("--frame-switch", type=float, default=0.0, metavar="RATE",
+    p.add_argument("--frame-switch", type=float, default=None, metavar="RATE",
                    help="with --frame auto: the prior chance per answer that the teacher changes how "
-                        "they teach (fixed share over frames; needs the prequential score)")
+                        "they teach (fixed share over frames; needs the prequential score; default "
+                        "learner.agent.FRAME_SWITCH, 0 with another score)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)

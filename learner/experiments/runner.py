@@ -50,7 +50,8 @@ configuration that does not use it as they were (each new field used to change t
 
 def config_key(config: RunConfig) -> str:
     """What a run depends on, besides the seed and its index: the configuration, less its length."""
-    learner, defaults = config.learner, type(config.learner)()
+    learner = config.learner
+    defaults = type(learner)(frame=learner.frame, score=learner.score)  # the frame's own defaults
     text = repr(replace(config, iterations=0))
     late = []
     for name in LATE_OPTIONS:

@@ -113,7 +113,7 @@ def test_a_teacher_whose_frame_is_not_told_is_understood(frame):
     assert first_above(result.q_frame, 0.99) <= 60
     assert result.best_goal == result.goal and result.final_confidence > 0.9
     other = next(f for f in FRAMES if f != frame)
-    assert result.q_frames[other][-1] < 1e-3
+    assert result.q_frames[other][-1] < 0.01  # fixed share keeps it near FRAME_SWITCH, not at 0
 
 
 @pytest.mark.slow
@@ -215,7 +215,8 @@ def test_a_switch_rate_near_zero_scores_as_no_share():
     """Fixed share mixes each frame's per-answer terms; the prequential score never revises a
     term, so with a rate of 1e-12 the belief is that of the frames' own scores."""
     steps = _taught_history(40, "guidance")
-    plain, shared = Learner(LearnerConfig(frame="auto")), Learner(LearnerConfig(frame="auto", frame_switch=1e-12))
+    plain = Learner(LearnerConfig(frame="auto", frame_switch=0.0))
+    shared = Learner(LearnerConfig(frame="auto", frame_switch=1e-12))
     for step in steps:
         plain.observe(*step)
         shared.observe(*step)
@@ -243,11 +244,7 @@ def test_with_a_switch_rate_the_robot_follows_a_teacher_who_changes_frame():
 @pytest.mark.slow
 @pytest.mark.parametrize("r, goal", [
     (1, 422),  # under the batch score (before 839fcf0) it ended on task 138 with q = 1.0
-    pytest.param(6, 71, marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError, reason="issue 24: a teacher who changes frame is no "
-        "hypothesis (each is one frame throughout): 82 of 100 fresh-signal runs still read the "
-        "teacher in the first frame at the end and 10 end confidently wrong "
-        "(docs/results/frame/auto/switch.csv); this one ends on task 406 at q = 0.9996")),
+    (6, 71),   # before fixed share over frames (FRAME_SWITCH) it ended on task 406 at q = 0.9996
 ])
 def test_a_teacher_who_changes_frame_never_leaves_the_robot_confidently_wrong(r, goal):
     """Run r of `parlance simulate --frame auto --teacher-frame feedback:40,guidance --runs 20
