@@ -26,6 +26,12 @@ a meaning's means D/2 log n however few signals it explains, so a guidance teach
 named one action (three of four meanings with 1-7 signals) was read as a feedback teacher and a
 wrong task held q >= 0.9 at 3.4 % of the steps (docs/results/frame/evidence). The prequential score
 charges a meaning only for the signals it fails to predict."""
+KNOWN_SELECTION = "uncertainty"
+"""While every answer so far is a known button (or the words are ignored) the robot
+has no word to learn, so ε-greedy's exploration, which is for the words, only costs answers: it
+asks where the answer tells it most (``uncertainty``) until it hears the first word. Buttons
+only, 200 runs (docs/results/calibration/targets): 26 answers to q > 0.9 against ε-greedy's 30.
+A teacher who speaks from the first answer gets ε-greedy's moves exactly as before."""
 FRAME_SWITCH = 0.001
 """The frame inferred: the prior chance per answer that the teacher changes how they teach (fixed
 share, learner.frame_posterior). A teacher who switched from feedback to guidance after 40
@@ -59,6 +65,7 @@ class LearnerConfig:
     reliability_strength: float = 10.0 # pseudo-answers of the teacher's reliability's Beta priors
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
     frame_switch: float | None = None  # frame auto: per answer, the prior chance the teacher changes frame; None: FRAME_SWITCH
+    known_selection: str | None = KNOWN_SELECTION  # with "egreedy": the strategy until a word is heard; None: ε-greedy throughout
 
     def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
@@ -86,6 +93,10 @@ class Learner:
         else:
             get_frame(config.frame)  # fail early on an unknown name
         self._guarded = guarded(self._strategy, config.action_selection) if config.stall_guard else None
+        self._known = None  # KNOWN_SELECTION's strategy, guarded as the configured one is
+        if config.known_selection is not None and config.action_selection == "egreedy":
+            known = get_strategy(config.known_selection)
+            self._known = (known, guarded(known, config.known_selection) if config.stall_guard else None)
         self.trace_: list[float] = []  # the top task's mass after every step: the stall guard's record
         if reused is not None and reused.frame != config.frame:
             raise ValueError(f"a model learnt in the {reused.frame} frame cannot be reused in the {config.frame} frame")
@@ -199,11 +210,14 @@ class Learner:
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
         """By the belief over tasks (frame-mixed when the frame is inferred); active teaching
         reads the words as the most likely frame's instruction model reads them."""
-        if self._guarded is not None:
-            return self._guarded(self.posterior(), self.optimal, state, rng, self.config.epsilon,
-                                 self.posterior_, self.trace_, self.unknown_probability())
-        return self._strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
-                              belief=self.posterior_)
+        strategy, guard = self._strategy, self._guarded
+        if self._known is not None and self.n_steps and not self.posterior_.observed:
+            strategy, guard = self._known  # no word heard yet: none to learn (KNOWN_SELECTION)
+        if guard is not None:
+            return guard(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+                         self.posterior_, self.trace_, self.unknown_probability())
+        return strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+                        belief=self.posterior_)
 
     def step_meanings(self, goal: int | None = None) -> np.ndarray:
         """p(meaning | step), (steps, meanings): what the robot believes each answer meant, the

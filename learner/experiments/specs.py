@@ -126,7 +126,10 @@ def _active() -> Experiment:
     and the 6-word case of Table I."""
     cases = (("feedback words", {}), ("guidance words", {"frame": "guidance"}),
              ("buttons only", {"buttons": 1.0, "use_words": False}))
-    curves = tuple(Curve(f"{case}, {STRATEGY_LABELS[s]}", _cfg(100, action_selection=s, **options), panel=p)
+    def strategy(s: str, options: dict) -> dict:  # buttons only: ε-greedy itself, not KNOWN_SELECTION
+        return {"action_selection": s, **({"known_selection": None} if s == "egreedy" and "buttons" in options else {})}
+
+    curves = tuple(Curve(f"{case}, {STRATEGY_LABELS[s]}", _cfg(100, **options, **strategy(s, options)), panel=p)
                    for p, (case, options) in enumerate(cases) for s in STRATEGY_LABELS)
     curves += tuple(Curve(f"feedback, 6 words, {STRATEGY_LABELS[s]}", _cfg(100, words=6, action_selection=s),
                           panel=3) for s in ("egreedy", "uncertainty"))

@@ -69,3 +69,31 @@ def test_epsilon_greedy_explores_at_rate_epsilon():
 def test_unknown_strategy_is_refused():
     with pytest.raises(ValueError, match="action selection"):
         Learner(LearnerConfig(action_selection="curious"))
+
+
+def _choices(learner, states, seed):
+    rng = np.random.default_rng(seed)
+    return [learner.choose_action(s, rng) for s in states]
+
+
+def test_until_a_word_is_heard_the_robot_asks_where_the_answer_tells_most():
+    """KNOWN_SELECTION: buttons only, nothing of the words to explore for; a word, and ε-greedy
+    again, move for move."""
+    world = Learner().world
+    default, unc, eg = (Learner(LearnerConfig(**kw)) for kw in (
+        {}, {"action_selection": "uncertainty"}, {"known_selection": None}))
+    rng = np.random.default_rng(4)
+    state = 0
+    for _ in range(12):  # a goal-0 teacher pressing "correct"/"wrong"
+        action = int(rng.integers(4))
+        nxt = int(world.next_state[state, action])
+        button = "correct" if action in np.flatnonzero(default.optimal[0, state]) else "wrong"
+        for learner in (default, unc, eg):
+            learner.observe(state, action, nxt, button=button)
+        state = nxt
+    states = list(range(0, 600, 7))
+    assert _choices(default, states, 1) == _choices(unc, states, 1) != _choices(eg, states, 1)
+    signal = np.zeros(20)
+    for learner in (default, eg):
+        learner.observe(state, 0, int(world.next_state[state, 0]), signal=signal)
+    assert _choices(default, states, 2) == _choices(eg, states, 2)
