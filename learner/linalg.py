@@ -7,6 +7,8 @@ import numpy as np
 
 def precision_logdet(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse and log-determinant of a stack of SPD matrices (..., D, D), via Cholesky."""
+    if cov.ndim == 2:
+        return _precision_logdet_one(cov)
     shape = cov.shape
     d = shape[-1]
     L = np.linalg.cholesky(cov.reshape(-1, d, d))
@@ -19,6 +21,23 @@ def precision_logdet(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         inv[:, k, :] = row / diag[:, k, None]
     precision = np.matmul(inv.transpose(0, 2, 1), inv)
     return precision.reshape(shape), logdet.reshape(shape[:-2])
+
+
+def _precision_logdet_one(cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One matrix (a step's shared B of the tied engine, the null's covariance): the stack's
+    operations on the same values without the stack's views, in half the time (the same
+    numbers bit for bit, tests/learner/test_engine_speed.py)."""
+    d = cov.shape[-1]
+    L = np.linalg.cholesky(cov)
+    diag = np.diagonal(L)
+    logdet = 2.0 * np.log(diag).sum()
+    inv = np.zeros_like(L)
+    inv[0, 0] = 1.0 / diag[0]
+    for k in range(1, d):
+        row = -(L[k, :k] @ inv[:k])
+        row[k] += 1.0
+        np.divide(row, diag[k], out=inv[k])
+    return inv.T @ inv, logdet
 
 
 def quadratic_features(X: np.ndarray) -> np.ndarray:

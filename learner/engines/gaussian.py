@@ -17,10 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from parlance.learner import linalg
+from parlance.learner.engines import gaussian_em
 from parlance.learner.engines.common import evidence_and_weights, logsumexp_meanings, unambiguous
 from parlance.learner.models.gaussian import gaussian_log_prior, gaussian_params
 
 STARTS = ("z", "unambiguous")
+DEFER_FROM = 48   # classes from which EM's scores wait (:mod:`.gaussian_em`)
 
 
 @dataclass(frozen=True)
@@ -110,26 +112,58 @@ def tied_engine(data: GaussianData):
     # What every class's pooled scatter starts from, the prior's and the fixed signals' (D, D):
     # a class's covariance is (B - sum_j w_j mu_j mu_j^T) / s with w_j = N_j + kappa, s = nu + sum N.
     B_prior = nu * data.prior_cov + T_fixed + M * kappa * np.outer(centre, centre)
+    kappa_centre, d_log_2pi = kappa * centre, d * np.log(2 * np.pi)
     shared_b: list = []   # B^-1 and log|B|, computed at the first refit (an evaluation needs neither)
 
-    def evaluate(mu, precision, logdet, with_prior=True):        # (c, M, D), (c, D, D), (c,)
+    psi = data.prior_cov
+    psi_sizes: list = []   # Psi's least eigenvalue and norm, for the first deferred evaluation
+
+    def evaluate(mu, precision, logdet, with_prior=True, deferred=False):  # (c, M, D), (c, D, D), (c,)
+        """(ll, extra) as the module says; ``deferred``: (ll, extra as (estimate, magnitude,
+        exact(rows))) for :func:`.gaussian_em.deferred`."""
         b = mu @ precision                                       # (c, M, D): Λ mu_j
         ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
         ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
-        shared = -0.5 * (trace + n * (logdet + d * np.log(2 * np.pi)))
+        shared = -0.5 * (trace + n * (logdet + d_log_2pi))
         if not with_prior:
             return ll, shared
-        return ll, shared + gaussian_log_prior(mu, precision[:, None], logdet[:, None], centre,
-                                               data.prior_cov, kappa, nu, True)
+        exact = lambda rows: shared[rows] + gaussian_log_prior(
+            mu[rows], precision[rows][:, None], logdet[rows][:, None], centre, psi, kappa, nu, True)
+        if deferred and not psi_sizes:
+            psi_sizes.extend((np.linalg.eigvalsh(psi)[0], np.sqrt((psi * psi).sum())))
+        if not deferred or not psi_sizes[0] > 0:
+            return ll, exact(slice(None))
+        return ll, (*_prior_estimate(mu, precision, logdet, b, shared), exact)
+
+    def _prior_estimate(mu, precision, logdet, b, shared):
+        """shared + the prior by cheaper products, (mu - m0)^T Λ as b - m0^T Λ and tr(Λ Psi)
+        as one product, and a magnitude: it and the exact prior are within (2D + 4) eps of
+        kappa / 2 tr(Λ) sum_j (|mu_j| + |m0|)^2 and (D^2 + 9) eps of nu / 2 tr(Λ) |Psi| of
+        the true value, where tr(Λ) <= tr(Λ Psi) / (Psi's least eigenvalue)."""
+        r = mu - centre
+        means = (b - (centre @ precision)[:, None, :]) * r       # (mu_j - m0)^T Λ, times mu_j - m0
+        means = -0.5 * kappa * means.sum(axis=(1, 2))
+        tr_psi = precision.reshape(len(mu), -1) @ psi.ravel()
+        covariances = -0.5 * nu * (logdet + tr_psi)
+        size = (np.abs(mu).max() + np.abs(centre).max()) ** 2 * d * M
+        psi_least, psi_norm = psi_sizes
+        tr_precision = np.abs(tr_psi) * (1.0 / psi_least)
+        magnitude = tr_precision * ((2 * d + 4) * 0.5 * kappa * size + 409 * 0.5 * nu * psi_norm)
+        magnitude += np.abs(shared) + np.abs(means) + np.abs(covariances)
+        return shared + (means + covariances), magnitude
 
     def refit(W, included=None):
         """Precision and log-determinant by Woodbury and the determinant lemma: the
         covariance is B, shared, less a rank-M part, so only M x M matrices are inverted."""
-        N = W.sum(axis=2) + N_fixed                              # (c, M)
-        S = (W.reshape(-1, n) @ X).reshape(len(W), M, d) + S_fixed
+        N = W.sum(axis=2)                                        # (c, M)
+        S = (W.reshape(-1, n) @ X).reshape(len(W), M, d)
+        if data.fixed is not None:
+            N += N_fixed
+            S += S_fixed
         w = N + kappa
-        mu = (S + kappa * centre) / w[:, :, None]
+        S += kappa_centre
+        mu = np.divide(S, w[:, :, None], out=S)
         if included is None:
             if not shared_b:
                 shared_b.extend(linalg.precision_logdet(B_prior + T))
@@ -145,7 +179,7 @@ def tied_engine(data: GaussianData):
             V = (mu.reshape(-1, d) @ inv).reshape(mu.shape)      # (c, M, D): B^-1 mu_j
         else:
             V = mu @ inv
-        K = -(V @ mu.transpose(0, 2, 1))                         # diag(1/w) - mu B^-1 mu^T
+        K = np.negative(V @ mu.transpose(0, 2, 1))               # diag(1/w) - mu B^-1 mu^T
         K.reshape(len(K), M * M)[:, :: M + 1] += 1.0 / w         # its diagonal
         s = nu + N.sum(axis=1)                                   # (c,)
         solved, logdet_k = solve_and_logdet(K, V)
@@ -176,44 +210,60 @@ def start_included(log_z: np.ndarray) -> np.ndarray:
     return unambiguous(np.exp(log_z), axis=1)
 
 
-def _evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`learner.engines.common.evidence_and_weights` with the same operations on the
-    same values, done in place in ``log_joint`` (a temporary, overwritten): where every signal
-    is possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each
-    total >= 1, so the guards against impossible signals are skipped."""
+def _evidence_and_weights(log_joint: np.ndarray, exact: bool = True):
+    """(each class's log evidence summed over its signals (c,), its weights, None): those of
+    :func:`learner.engines.common.evidence_and_weights` by the same operations on the same
+    values, done in place in ``log_joint`` (a temporary, overwritten). Where every signal is
+    possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each total
+    >= 1, so the guards against impossible signals are skipped (a best meaning that is not
+    finite leaves its class's sum not finite: the shared function then does it all again).
+    ``exact=False`` leaves the logarithms out where it can: (None, the weights, what
+    :func:`.gaussian_em.deferred` needs)."""
     if log_joint.shape[1] == 2:
-        top = np.maximum(log_joint[:, 0], log_joint[:, 1])
-        if not np.isfinite(top).all():
-            return evidence_and_weights(log_joint)
-        return _evidence_and_weights_2(log_joint, top)
+        return _evidence_and_weights_2(log_joint, exact)
     top = log_joint.max(axis=1, keepdims=True)
     if not np.isfinite(top).all():
-        return evidence_and_weights(log_joint)
+        return _shared(log_joint)
     joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
     total = joint.sum(axis=1, keepdims=True)
-    log_evidence = (np.log(total) + top)[:, 0, :]
-    return log_evidence, np.divide(joint, total, out=joint)
+    if exact:
+        log_evidence = (np.log(total) + top)[:, 0, :]
+        return log_evidence.sum(axis=1), np.divide(joint, total, out=joint), None
+    weights = np.divide(joint, total, out=joint)
+    return None, weights, (top[:, 0].sum(axis=1), np.abs(top[:, 0]).sum(axis=1), top, total)
 
 
-def _evidence_and_weights_2(log_joint: np.ndarray, top: np.ndarray):
+def _shared(log_joint: np.ndarray):
+    log_evidence, weights = evidence_and_weights(log_joint)
+    return log_evidence.sum(axis=1), weights, None
+
+
+def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
     """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
-    (the totals 1 + e, their logs and the weights 1 / total and e / total are those of
-    :func:`_evidence_and_weights`, bit for bit)."""
+    (the totals 1 + e, their logs and the weights 1 / total and e / total are the shared
+    function's, bit for bit)."""
     a0, a1 = log_joint[:, 0], log_joint[:, 1]
-    first = a0 >= a1
+    top = np.maximum(a0, a1)
     e = np.minimum(a0, a1)
-    e = np.exp(np.subtract(e, top, out=e), out=e)
+    with np.errstate(invalid="ignore"):   # inf - inf where a signal is impossible: redone below
+        e = np.exp(np.subtract(e, top, out=e), out=e)
     total = e + 1.0
-    best, other = np.divide(1.0, total), np.divide(e, total, out=e)
-    log_evidence = np.log(total, out=total)
-    log_evidence += top
-    weights = log_joint   # overwritten: a0 and a1 are read by first and e already
-    w0, w1 = weights[:, 0], weights[:, 1]
-    np.copyto(w0, other)
-    np.copyto(w0, best, where=first)
-    np.copyto(w1, best)
-    np.copyto(w1, other, where=first)
-    return log_evidence, weights
+    if exact:
+        log_evidence = np.log(total)
+        log_evidence += top
+        sums = log_evidence.sum(axis=1)
+    else:
+        sums = top.sum(axis=1)
+    if not np.isfinite(sums).all():
+        return _shared(log_joint)
+    first = a0 >= a1
+    other = np.divide(e, total, out=e)
+    best = np.divide(1.0, total, out=total if exact else None)
+    log_joint[:, 0] = np.where(first, best, other)   # a0 and a1 are read by first already
+    log_joint[:, 1] = np.where(first, other, best)
+    if exact:
+        return sums, log_joint, None
+    return None, log_joint, (sums, np.abs(top, out=e).sum(axis=1), top, total)
 
 
 def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tied: bool,
@@ -230,82 +280,59 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
     other steps taught (a class with no such step starts from the prior). With ``warm`` the
     previous weights are tried too, and the better start kept. ``starts`` is
     (:func:`start_weights`, :func:`start_included` or None) of ``log_z`` if the caller keeps
-    them (read, never written).
+    them (read, never written). The iterations are :mod:`.gaussian_em`'s.
     """
     if start not in STARTS:
         raise ValueError(f"unknown EM start '{start}': use {' or '.join(STARTS)}")
     evaluate, refit, _ = (tied_engine if tied else full_engine)(data)
+    # the tied engine's scores may wait (not to compare starts; for a few classes it costs more)
+    deferrable = tied and not warm and len(log_z) >= DEFER_FROM
+    M, d = data.n_meanings, data.X.shape[1]
 
-    def fit_and_score(W, lz, included=None):  # M-step on W; the next E-step's weights; the score
+    def fit_and_score(W, lz, final=True, included=None):  # M-step on W; the next weights; the score
         params = refit(W) if included is None else refit(W, included)
-        ll, log_prior = evaluate(*params)
-        log_evidence, weights_next = _evidence_and_weights(np.add(ll, lz, out=ll))
-        return weights_next, log_evidence.sum(axis=1) + log_prior, params
+        if final or not deferrable:
+            ll, log_prior = evaluate(*params)
+            evidence, weights_next, _ = _evidence_and_weights(np.add(ll, lz, out=ll))
+            return weights_next, gaussian_em.Score(evidence + log_prior), params
+        ll, log_prior = evaluate(*params, deferred=True)
+        evidence, weights_next, parts = _evidence_and_weights(np.add(ll, lz, out=ll), exact=False)
+        if parts is None:   # a signal impossible somewhere: the exact score
+            return weights_next, gaussian_em.Score(evidence + log_prior[2](slice(None))), params
+        return weights_next, gaussian_em.deferred(*parts, log_prior, M), params
 
     from_z, included = (None, None) if starts is None else starts
     if from_z is None:
         from_z = start_weights(log_z)
     elif warm:
         from_z = from_z.copy()
+    final = max_iter == 0
     if start == "unambiguous":
         if included is None:
             included = start_included(log_z)                     # (c, n)
         initial = from_z * included[:, None, :]
         if tied:
-            nxt, score, params = fit_and_score(initial, log_z, included)
+            nxt, score, params = fit_and_score(initial, log_z, final, included)
         else:  # the quadratic features take the subset through the weights alone
-            nxt, score, params = fit_and_score(initial, log_z)
+            nxt, score, params = fit_and_score(initial, log_z, final)
     else:
-        nxt, score, params = fit_and_score(from_z, log_z)
-    if warm:
+        nxt, score, params = fit_and_score(from_z, log_z, final)
+    if warm:   # exact scores (not deferrable)
         nxt_w, score_w, params_w = fit_and_score(weights, log_z)
-        better = score_w > score
-        nxt[better], score[better] = nxt_w[better], score_w[better]
+        better = score_w.estimate > score.estimate
+        nxt[better], score.estimate[better] = nxt_w[better], score_w.estimate[better]
         for p, p_w in zip(params, params_w):
             p[better] = p_w[better]
         from_z[better] = weights[better]
     weights[:] = from_z
-    active = np.flatnonzero(np.isfinite(score))
-    if len(active) == len(score):   # every class iterates until one converges: no indexing
-        return _em_every(fit_and_score, log_z, weights, nxt, score, params, tol, max_iter)
+    score = score.settled()
+    active = np.flatnonzero(np.isfinite(score.estimate))
+    if len(active) == len(score.estimate):   # every class iterates until one converges: no indexing
+        return gaussian_em.every(fit_and_score, log_z, weights, nxt, score, params, tol, max_iter)
     meanings = nxt.copy()                      # p(meaning | signal) under the model as it stands
-    nxt = nxt[active]
-    return _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active, tol,
-                    max_iter, [])
-
-
-def _em_every(fit_and_score, log_z, weights, nxt, score, params, tol, max_iter):
-    """The EM iterations while every class is active (the arrays are whole, not indexed)."""
-    iterations = []
-    for k in range(max_iter):
-        iterations.append(len(score))
-        weights[:] = nxt                                                      # E-step
-        nxt, new, params = fit_and_score(nxt, log_z)                          # M-step
-        keep = np.abs(new - score) >= tol
-        score = new
-        if not keep.all():
-            active = np.flatnonzero(keep)
-            return _em_some(fit_and_score, log_z, weights, nxt, nxt[active], score, params,
-                            active, tol, max_iter - k - 1, iterations)
-    return score, nxt, iterations, params
-
-
-def _em_some(fit_and_score, log_z, weights, meanings, nxt, score, params, active, tol, max_iter,
-             iterations):
-    """The EM iterations of the ``active`` classes (``nxt`` their next weights)."""
-    for _ in range(max_iter):
-        if not len(active):
-            break
-        iterations.append(len(active))
-        weights[active] = nxt                                                 # E-step
-        nxt, new, fitted = fit_and_score(nxt, log_z[active])                  # M-step
-        meanings[active] = nxt
-        for p, p_new in zip(params, fitted):
-            p[active] = p_new
-        keep = np.abs(new - score[active]) >= tol
-        score[active] = new
-        active, nxt = active[keep], nxt[keep]
-    return score, meanings, iterations, params
+    return gaussian_em.some(fit_and_score, log_z, weights, meanings, nxt[active],
+                            score.estimate.copy(), score.take(active), params, active, tol,
+                            max_iter, [])
 
 
 def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
@@ -316,8 +343,8 @@ def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
     evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
     ll, shared = evaluate(*params, with_prior=False)
-    log_evidence, meanings = _evidence_and_weights(np.add(ll, log_z, out=ll))
-    return log_evidence.sum(axis=1) + shared, meanings
+    evidence, meanings, _ = _evidence_and_weights(np.add(ll, log_z, out=ll))
+    return evidence + shared, meanings
 
 
 def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,

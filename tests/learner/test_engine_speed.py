@@ -4,8 +4,10 @@
 import numpy as np
 import pytest
 
-from parlance.learner.engines import gaussian
+from parlance.learner import linalg
+from parlance.learner.engines import gaussian, gaussian_em
 from parlance.learner.engines.common import evidence_and_weights
+from parlance.learner.bench import teaching_history
 from parlance.learner.frames import FEEDBACK, GUIDANCE
 from parlance.learner.planning import optimal_actions
 from parlance.learner.posterior import TaskPosterior
@@ -53,14 +55,89 @@ def test_evidence_and_weights_in_place_are_the_shared_function_s(meanings):
     log_joint = rng.normal(size=(50, meanings, 40)) * np.exp(rng.normal(size=(50, 1, 40)) * 2)
     log_joint[:, 0, :5] = log_joint[:, 1, :5]         # ties
     log_joint[rng.random(log_joint.shape) < 0.1] = -np.inf  # impossible meanings
-    for lj in (log_joint, np.where(np.isfinite(log_joint), log_joint, 0.0)):
-        expected = evidence_and_weights(lj.copy())
-        got = gaussian._evidence_and_weights(lj.copy())
-        assert same_bits(got[0], expected[0]) and same_bits(got[1], expected[1])
     lj = log_joint.copy()
     lj[3, :, 7] = -np.inf                               # a signal impossible for a class
-    expected, got = evidence_and_weights(lj.copy()), gaussian._evidence_and_weights(lj.copy())
-    assert same_bits(got[0], expected[0]) and same_bits(got[1], expected[1])
+    for lj in (log_joint, np.where(np.isfinite(log_joint), log_joint, 0.0), lj):
+        evidence, weights = evidence_and_weights(lj.copy())
+        got = gaussian._evidence_and_weights(lj.copy())
+        assert same_bits(got[0], evidence.sum(axis=1)) and same_bits(got[1], weights)
+        # without the logarithms: the same weights, and what the exact evidence is made of
+        _, w, parts = gaussian._evidence_and_weights(lj.copy(), exact=False)
+        assert same_bits(w, weights)
+        if parts is not None:
+            top, total = parts[2], parts[3]
+            exact = (np.log(total) + top).reshape(len(lj), -1).sum(axis=1)
+            assert same_bits(exact, evidence.sum(axis=1))
+
+
+def test_one_matrix_s_precision_is_the_stack_s():
+    rng = np.random.default_rng(5)
+    for d in [1, 2, 3, 7, 20, 20, 20, 24]:
+        A = rng.normal(size=(d + 3, d)) * np.exp(rng.normal(size=d) * 2)
+        cov = A.T @ A + 1e-3 * np.eye(d)
+        precision, logdet = linalg.precision_logdet(cov)
+        stacked, logdets = linalg.precision_logdet(cov[None])
+        assert same_bits(precision, stacked[0]) and same_bits(logdet, logdets[0])
+
+
+def _em_inputs(frame, n, seed, start="z"):
+    """What the posterior hands the engine after ``n`` steps of the bench's seeded history
+    (~200 classes)."""
+    steps, _ = teaching_history(n, seed=seed, frame=frame)
+    posterior = TaskPosterior(optimal_actions(default_world()), frame, start=start)
+    for step in steps:
+        posterior.add_step(*step)
+    plugin = posterior._plugin
+    data = plugin._data(posterior.signals, posterior._origin, posterior.n_learnt)
+    log_z = posterior._classes.log_z.view
+    return data, log_z, posterior._weights.view, plugin.starts.of(log_z)
+
+
+def _exact_everywhere(*args, **kwargs):
+    """Each fit's exact score: EM as it was before its scores could wait."""
+    score = deferred_score(*args, **kwargs)
+    return gaussian_em.Score(score.exact(np.arange(len(score.estimate))))
+
+
+deferred_score = gaussian_em.deferred
+
+
+@pytest.mark.parametrize("frame, start, tol, max_iter", [
+    (FEEDBACK, "z", 1e-3, 5), (GUIDANCE, "unambiguous", 1e-3, 5), (FEEDBACK, "z", 1e-6, 100),
+    (GUIDANCE, "z", 1e-6, 100)], ids=["feedback", "guidance", "feedback-converged", "guidance-converged"])
+@pytest.mark.parametrize("slack", [1.0, 1e7], ids=["bound", "loose-bound"])
+def test_scores_that_wait_decide_what_exact_scores_decide(frame, start, tol, max_iter, slack, monkeypatch):
+    """A fit's score is estimated, and computed exactly only where it is returned or could
+    decide whether EM goes on: every returned number must be the exact scores' (with a bound
+    ten million times too wide, most decisions go to the exact scores, of both fits)."""
+    data, log_z, weights, starts = _em_inputs(frame, 30, 1, start)
+    run = lambda: gaussian.em_scores(data, log_z, w := weights.copy(), tied=True, start=start,
+                                     tol=tol, max_iter=max_iter, starts=starts) + (w,)
+
+    def loose(*args, **kwargs):
+        score = deferred_score(*args, **kwargs)
+        score.bound *= slack
+        return score
+
+    monkeypatch.setattr(gaussian_em, "deferred", loose)
+    got = run()
+    monkeypatch.setattr(gaussian_em, "deferred", _exact_everywhere)
+    expected = run()
+    assert got[2] == expected[2] and len(set(expected[2])) > 1   # some classes stopped early
+    for a, b in zip((got[0], got[1], got[4], *got[3]), (expected[0], expected[1], expected[4], *expected[3])):
+        assert same_bits(a, b)
+
+
+def test_an_estimated_score_is_within_its_bound():
+    data, log_z, weights, starts = _em_inputs(FEEDBACK, 60, 12)
+    evaluate, refit, _ = gaussian.tied_engine(data)
+    W = starts[0]
+    for _ in range(4):
+        ll, prior = evaluate(*refit(W), deferred=True)
+        _, W, parts = gaussian._evidence_and_weights(ll + log_z, exact=False)
+        score = gaussian_em.deferred(*parts, prior, 2)
+        exact = score.exact(np.arange(len(score.estimate)))
+        assert np.all(np.abs(exact - score.estimate) <= score.bound / 1e3)
 
 
 @pytest.mark.parametrize("frame", [FEEDBACK, GUIDANCE], ids=lambda f: f.name)
