@@ -127,22 +127,33 @@ def every(fit, log_z, weights, nxt, score: Score, params, tol, max_iter):
 def some(fit, log_z, weights, meanings, nxt, values, score: Score, params, active, tol,
          max_iter, iterations):
     """The EM iterations of the ``active`` classes (``nxt`` their next weights, ``score``
-    their last scores)."""
+    their last scores). A class's weights, meanings and parameters are written once, from
+    its last fit (when it stops, or at the last iteration)."""
+    lz = log_z[active]
     for k in range(max_iter):
         if not len(active):
             break
         iterations.append(len(active))
-        weights[active] = nxt                                                  # E-step
+        fitted_on = nxt                                                        # E-step
         final = k == max_iter - 1
-        nxt, new, fitted = fit(nxt, log_z[active], final)                      # M-step
-        if not final:  # before params change: the last scores' exact values may read them
-            keep, values[active] = decide(new, score, tol)
-        else:
-            values[active] = new.estimate
-        meanings[active] = nxt
-        for p, p_new in zip(params, fitted):
-            p[active] = p_new
+        nxt, new, fitted = fit(nxt, lz, final)                                 # M-step
         if final:
+            values[active] = new.estimate
+            _last(active, slice(None), weights, fitted_on, meanings, nxt, params, fitted)
             break
-        active, nxt, score = active[keep], nxt[keep], new.take(keep)
+        keep, values[active] = decide(new, score, tol)
+        stop = np.flatnonzero(~keep)
+        score = new
+        if len(stop):
+            _last(active[stop], stop, weights, fitted_on, meanings, nxt, params, fitted)
+            active, nxt, lz, score = active[keep], nxt[keep], lz[keep], new.take(keep)
     return values, meanings, iterations, params
+
+
+def _last(rows, of, weights, fitted_on, meanings, nxt, params, fitted):
+    """The classes ``rows`` (``of`` this fit's) stop: what they were fitted on, their weights
+    and their parameters."""
+    weights[rows] = fitted_on[of]
+    meanings[rows] = nxt[of]
+    for p, p_new in zip(params, fitted):
+        p[rows] = p_new[of]
