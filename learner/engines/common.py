@@ -28,6 +28,90 @@ def evidence_and_weights(log_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return log_evidence, np.where(total > 0, weights, 1.0 / log_joint.shape[1])
 
 
+def in_place_evidence_and_weights(log_joint: np.ndarray, exact: bool = True):
+    """(each class's log evidence summed over its signals (c,), its weights, None): those of
+    :func:`evidence_and_weights` by the same operations on the same values, done in place in
+    ``log_joint`` (a temporary, overwritten): the Gaussian engines' E-step. Where every signal is
+    possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each total
+    >= 1, so the guards against impossible signals are skipped (a best meaning that is not
+    finite leaves its class's sum not finite: the shared function then does it all again).
+    ``exact=False`` leaves the logarithms out where it can: (None, the weights, what
+    :func:`.gaussian_em.deferred` needs)."""
+    if log_joint.shape[1] == 2:
+        return _evidence_and_weights_2(log_joint, exact)
+    log_evidence, weights, parts = in_place_evidence(log_joint, exact)
+    return None if log_evidence is None else log_evidence.sum(axis=1), weights(), parts
+
+
+def in_place_evidence(log_joint: np.ndarray, exact: bool = True):
+    """:func:`in_place_evidence_and_weights` in two parts: each signal's log evidence (c, n)
+    now, a function that gives the weights (into ``log_joint``, which nothing else may write
+    meanwhile) when asked, and None (with ``exact=False`` and more than two meanings: None,
+    the function, what :func:`.gaussian_em.deferred` needs)."""
+    if log_joint.shape[1] == 2:
+        top, e, total = _totals_2(log_joint)
+        if np.isfinite(top).all():
+            log_evidence = np.log(total)
+            log_evidence += top
+            return log_evidence, lambda: _weights_2(log_joint, e, total), None
+    else:
+        top = log_joint.max(axis=1, keepdims=True)
+        if np.isfinite(top).all():
+            joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
+            total = joint.sum(axis=1, keepdims=True)
+            weights = lambda: np.divide(joint, total, out=joint)
+            if not exact:
+                return None, weights, (top[:, 0].sum(axis=1), np.abs(top[:, 0]).sum(axis=1),
+                                       top, total)
+            return (np.log(total) + top)[:, 0, :], weights, None
+    log_evidence, weights = evidence_and_weights(log_joint)
+    return log_evidence, lambda: weights, None
+
+
+def _shared(log_joint: np.ndarray):
+    log_evidence, weights = evidence_and_weights(log_joint)
+    return log_evidence.sum(axis=1), weights, None
+
+
+def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
+    """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
+    (the totals 1 + e, their logs and the weights 1 / total and e / total are the shared
+    function's, bit for bit); the sums, not each signal's evidence, tell whether it is finite."""
+    top, e, total = _totals_2(log_joint)
+    if exact:
+        log_evidence = np.log(total)
+        log_evidence += top
+        sums = log_evidence.sum(axis=1)
+    else:
+        sums = top.sum(axis=1)
+    if not np.isfinite(sums).all():
+        return _shared(log_joint)
+    weights = _weights_2(log_joint, e, total, total if exact else None)
+    if exact:
+        return sums, weights, None
+    return None, weights, (sums, np.abs(top, out=e).sum(axis=1), top, total)
+
+
+def _totals_2(log_joint: np.ndarray):
+    """Two meanings' best log joint, the other's exp relative to it (e) and the totals 1 + e."""
+    a0, a1 = log_joint[:, 0], log_joint[:, 1]
+    top = np.maximum(a0, a1)
+    e = np.minimum(a0, a1)
+    with np.errstate(invalid="ignore"):   # inf - inf where a signal is impossible: redone
+        e = np.exp(np.subtract(e, top, out=e), out=e)
+    return top, e, e + 1.0
+
+
+def _weights_2(log_joint: np.ndarray, e: np.ndarray, total: np.ndarray, out=None):
+    """The weights 1 / total and e / total, into ``log_joint`` (``e`` and ``out`` overwritten)."""
+    first = log_joint[:, 0] >= log_joint[:, 1]
+    other = np.divide(e, total, out=e)
+    best = np.divide(1.0, total, out=out)
+    log_joint[:, 0] = np.where(first, best, other)   # a0 and a1 are read by first already
+    log_joint[:, 1] = np.where(first, other, best)
+    return log_joint
+
+
 def unambiguous(z: np.ndarray, axis: int) -> np.ndarray:
     """Whether a step's z names one meaning (more than half the mass on its top meaning).
 

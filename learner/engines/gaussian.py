@@ -18,7 +18,9 @@ import numpy as np
 
 from parlance.learner import linalg
 from parlance.learner.engines import gaussian_em
-from parlance.learner.engines.common import evidence_and_weights, logsumexp_meanings, unambiguous
+from parlance.learner.engines.common import (evidence_and_weights, in_place_evidence,
+                                             in_place_evidence_and_weights, logsumexp_meanings,
+                                             unambiguous)
 from parlance.learner.models.gaussian import gaussian_log_prior, gaussian_params
 
 STARTS = ("z", "unambiguous")
@@ -29,7 +31,8 @@ DEFER_FROM = 48   # classes from which EM's scores wait (:mod:`.gaussian_em`)
 class GaussianData:
     """What every class's model is fitted on: the learnt signals ``X`` (n, D) and the reused
     session's labelled ones ``fixed`` ((n_f, D), (n_f, M)) or None, both relative to the origin,
-    and the shared prior (centre, covariance, strengths)."""
+    and the shared prior (centre, covariance, strengths); ``scatter`` is ``X.T @ X`` if the
+    caller has it (computed here otherwise: the same numbers)."""
 
     X: np.ndarray
     fixed: tuple[np.ndarray, np.ndarray] | None
@@ -38,6 +41,7 @@ class GaussianData:
     kappa: float
     nu: float
     n_meanings: int
+    scatter: np.ndarray | None = None
 
 
 def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -91,6 +95,13 @@ def full_engine(data: GaussianData):
     return evaluate, refit, lambda mu, cov: (mu, cov)
 
 
+def mean_terms(mu: np.ndarray, precision: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Λ mu_j (c, M, D) and mu_j^T Λ mu_j / 2 (c, M, 1): what the tied engine's evaluation needs
+    of the parameters alone (kept by a caller that evaluates fixed parameters at every step)."""
+    b = mu @ precision
+    return b, 0.5 * (b * mu).sum(axis=2)[:, :, None]
+
+
 def tied_engine(data: GaussianData):
     """One covariance Σ per class, shared by its meanings (precision Λ = Σ^-1). Then nothing
     needs the quadratic features: log N(x | mu_j, Σ) = x^T Λ mu_j - mu_j^T Λ mu_j / 2 plus a
@@ -104,7 +115,7 @@ def tied_engine(data: GaussianData):
     X, centre, kappa, nu = data.X, data.centre, data.kappa, data.nu
     n, d = X.shape
     M = data.n_meanings
-    T = X.T @ X
+    T = X.T @ X if data.scatter is None else data.scatter
     N_fixed, S_fixed, T_fixed = 0.0, 0.0, 0.0
     if data.fixed is not None:
         Xf, Wf = data.fixed
@@ -118,12 +129,14 @@ def tied_engine(data: GaussianData):
     psi = data.prior_cov
     psi_sizes: list = []   # Psi's least eigenvalue and norm, for the first deferred evaluation
 
-    def evaluate(mu, precision, logdet, with_prior=True, deferred=False):  # (c, M, D), (c, D, D), (c,)
-        """(ll, extra) as the module says; ``deferred``: (ll, extra as (estimate, magnitude,
-        exact(rows))) for :func:`.gaussian_em.deferred`."""
-        b = mu @ precision                                       # (c, M, D): Λ mu_j
-        ll = (b.reshape(-1, d) @ X.T).reshape(len(mu), M, n)
-        ll -= 0.5 * (b * mu).sum(axis=2)[:, :, None]
+    def evaluate(mu, precision, logdet, with_prior=True, means=None, first=0, deferred=False):
+        """(ll, extra) as the module says, for mu (c, M, D), precision (c, D, D), logdet (c,).
+        ``means``: :func:`mean_terms` of them if the caller keeps it; ``first``: ll of the
+        signals from that one on only (the shared part is of them all); ``deferred``: (ll,
+        extra as (estimate, magnitude, exact(rows))) for :func:`.gaussian_em.deferred`."""
+        b, half = mean_terms(mu, precision) if means is None else means
+        ll = (b.reshape(-1, d) @ X[first:].T).reshape(len(mu), M, n - first)
+        ll -= half
         trace = precision.reshape(len(mu), -1) @ T.ravel()        # tr(Λ T), T symmetric
         shared = -0.5 * (trace + n * (logdet + d_log_2pi))
         if not with_prior:
@@ -210,62 +223,6 @@ def start_included(log_z: np.ndarray) -> np.ndarray:
     return unambiguous(np.exp(log_z), axis=1)
 
 
-def _evidence_and_weights(log_joint: np.ndarray, exact: bool = True):
-    """(each class's log evidence summed over its signals (c,), its weights, None): those of
-    :func:`learner.engines.common.evidence_and_weights` by the same operations on the same
-    values, done in place in ``log_joint`` (a temporary, overwritten). Where every signal is
-    possible for every class (the usual case) the best meaning's exp(0) = 1 keeps each total
-    >= 1, so the guards against impossible signals are skipped (a best meaning that is not
-    finite leaves its class's sum not finite: the shared function then does it all again).
-    ``exact=False`` leaves the logarithms out where it can: (None, the weights, what
-    :func:`.gaussian_em.deferred` needs)."""
-    if log_joint.shape[1] == 2:
-        return _evidence_and_weights_2(log_joint, exact)
-    top = log_joint.max(axis=1, keepdims=True)
-    if not np.isfinite(top).all():
-        return _shared(log_joint)
-    joint = np.exp(np.subtract(log_joint, top, out=log_joint), out=log_joint)
-    total = joint.sum(axis=1, keepdims=True)
-    if exact:
-        log_evidence = (np.log(total) + top)[:, 0, :]
-        return log_evidence.sum(axis=1), np.divide(joint, total, out=joint), None
-    weights = np.divide(joint, total, out=joint)
-    return None, weights, (top[:, 0].sum(axis=1), np.abs(top[:, 0]).sum(axis=1), top, total)
-
-
-def _shared(log_joint: np.ndarray):
-    log_evidence, weights = evidence_and_weights(log_joint)
-    return log_evidence.sum(axis=1), weights, None
-
-
-def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
-    """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
-    (the totals 1 + e, their logs and the weights 1 / total and e / total are the shared
-    function's, bit for bit)."""
-    a0, a1 = log_joint[:, 0], log_joint[:, 1]
-    top = np.maximum(a0, a1)
-    e = np.minimum(a0, a1)
-    with np.errstate(invalid="ignore"):   # inf - inf where a signal is impossible: redone below
-        e = np.exp(np.subtract(e, top, out=e), out=e)
-    total = e + 1.0
-    if exact:
-        log_evidence = np.log(total)
-        log_evidence += top
-        sums = log_evidence.sum(axis=1)
-    else:
-        sums = top.sum(axis=1)
-    if not np.isfinite(sums).all():
-        return _shared(log_joint)
-    first = a0 >= a1
-    other = np.divide(e, total, out=e)
-    best = np.divide(1.0, total, out=total if exact else None)
-    log_joint[:, 0] = np.where(first, best, other)   # a0 and a1 are read by first already
-    log_joint[:, 1] = np.where(first, other, best)
-    if exact:
-        return sums, log_joint, None
-    return None, log_joint, (sums, np.abs(top, out=e).sum(axis=1), top, total)
-
-
 def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tied: bool,
               start: str = "z", warm: bool = False, tol: float = 1e-3, max_iter: int = 5,
               starts: tuple | None = None) -> tuple[np.ndarray, np.ndarray, list[int], tuple]:
@@ -293,10 +250,11 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
         params = refit(W) if included is None else refit(W, included)
         if final or not deferrable:
             ll, log_prior = evaluate(*params)
-            evidence, weights_next, _ = _evidence_and_weights(np.add(ll, lz, out=ll))
+            evidence, weights_next, _ = in_place_evidence_and_weights(np.add(ll, lz, out=ll))
             return weights_next, gaussian_em.Score(evidence + log_prior), params
         ll, log_prior = evaluate(*params, deferred=True)
-        evidence, weights_next, parts = _evidence_and_weights(np.add(ll, lz, out=ll), exact=False)
+        evidence, weights_next, parts = in_place_evidence_and_weights(np.add(ll, lz, out=ll),
+                                                                      exact=False)
         if parts is None:   # a signal impossible somewhere: the exact score
             return weights_next, gaussian_em.Score(evidence + log_prior[2](slice(None))), params
         return weights_next, gaussian_em.deferred(*parts, log_prior, M), params
@@ -335,16 +293,37 @@ def em_scores(data: GaussianData, log_z: np.ndarray, weights: np.ndarray, *, tie
                             max_iter, [])
 
 
-def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray,
-                  tied: bool) -> tuple[np.ndarray, np.ndarray]:
+def window_scores(data: GaussianData, params: tuple, log_z: np.ndarray, tied: bool,
+                  means: tuple | None = None, kept: np.ndarray | None = None):
     """What the signals ``data.X`` add to each class's evidence under fixed parameters (no
-    refit, no prior: the prior was counted where the parameters were fitted), and their
-    p(meaning | signal) (c, M, w). With the parameters fitted on the earlier signals, the
-    evidence up to now is a lower bound of what EM would reach (EM could only raise it)."""
+    refit, no prior: the prior was counted where the parameters were fitted), a function
+    giving their p(meaning | signal) (c, M, w) when asked, and each signal's log evidence
+    (c, w) to keep (None with one signal or untied covariances). With the parameters fitted on
+    the earlier signals, the evidence up to now is a lower bound of what EM would reach (EM
+    could only raise it).
+
+    A caller that scores the same parameters as signals arrive keeps ``means``
+    (:func:`mean_terms`) and ``kept``, the per-signal log evidence of the first signals from
+    an earlier call: only the later ones are evaluated, by the same operations, so the sum is
+    the same bit for bit. (BLAS gives a column of a product the same whatever the number of
+    columns, but a one-column product goes another way: at least two are evaluated, and the
+    one signal of a window of one is not kept; tests/learner/test_engine_speed.py.)"""
     evaluate, _, _ = (tied_engine if tied else full_engine)(data)
-    ll, shared = evaluate(*params, with_prior=False)
-    evidence, meanings, _ = _evidence_and_weights(np.add(ll, log_z, out=ll))
-    return evidence + shared, meanings
+    w = len(data.X)
+    if not tied:
+        ll, shared = evaluate(*params, with_prior=False)
+        log_evidence, meanings, _ = in_place_evidence(np.add(ll, log_z, out=ll))
+        return log_evidence.sum(axis=1) + shared, meanings, None
+    first = 0 if kept is None or w < 2 else min(kept.shape[1], w - 2)
+    ll, shared = evaluate(*params, with_prior=False, means=means, first=first)
+    log_evidence, meanings, _ = in_place_evidence(np.add(ll, log_z[:, :, first:], out=ll))
+    if first:  # the weights of every signal, when asked, by the whole window's evaluation
+        log_evidence = np.concatenate([kept[:, :first], log_evidence], axis=1)
+
+        def meanings():
+            return window_scores(data, params, log_z, tied, means)[1]()
+
+    return log_evidence.sum(axis=1) + shared, meanings, log_evidence if w >= 2 else None
 
 
 def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: np.ndarray,
@@ -362,7 +341,7 @@ def null_score(data: GaussianData) -> float:
     and scored as a one-meaning instruction model with the same prior (penalised evidence)."""
     X = data.X
     n, d = X.shape
-    N, S, SS = float(n), X.sum(axis=0), X.T @ X
+    N, S, SS = float(n), X.sum(axis=0), X.T @ X if data.scatter is None else data.scatter
     if data.fixed is not None:
         Xf = data.fixed[0]
         N, S, SS = N + len(Xf), S + Xf.sum(axis=0), SS + Xf.T @ Xf

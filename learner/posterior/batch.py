@@ -13,6 +13,7 @@ once; long sessions focus EM on the classes near the best (:mod:`.refresh`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,14 +29,29 @@ class EMScores:
     """One update's plug-in scores per class (C,): ``scores`` (without the steps whose signal
     is not learnt, and without the null's penalty), the null's score of the learnt signals,
     p(meaning | signal) under each class's final model and the weights it was fitted on
-    (both (C, M, n)), EM's active classes per iteration and the discriminative fits."""
+    (both (C, M, n)), EM's active classes per iteration and the discriminative fits. Focused EM
+    gives those two as ``deferred``, a function called the first time either is asked for."""
 
     scores: np.ndarray
     null: float
-    meanings: np.ndarray
-    weights: np.ndarray
+    _meanings: np.ndarray | None
+    _weights: np.ndarray | None
     em_iterations: list[int]
     fits: int | None = None
+    deferred: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None
+
+    @property
+    def meanings(self) -> np.ndarray:
+        return self._built()[0]
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self._built()[1]
+
+    def _built(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.deferred is not None:
+            (self._meanings, self._weights), self.deferred = self.deferred(), None
+        return self._meanings, self._weights
 
 
 class Starts:
@@ -80,6 +96,27 @@ class Starts:
         return self.from_z[:, :, :n], None if self.included is None else self.included[:, :n]
 
 
+class SharedSignals:
+    """What posteriors that take the same steps (:class:`learner.frame_posterior.FramePosterior`'s
+    frames) compute alike from the learnt signals: their data relative to the origin, the prior
+    they give, their scatter, and the null's score. The same signals, origin and prior give the
+    same numbers, so the first posterior to ask at a signal count computes them for all."""
+
+    def __init__(self):
+        self._key = None             # (signal count, the last signal, the origin) of what is kept
+        self._kept: dict = {}
+
+    def get(self, X: np.ndarray, origin: np.ndarray, name, compute):
+        """``compute()``, once per signal count (and per ``name``) for these signals."""
+        key = self._key
+        if key is None or key[0] != len(X) or not (np.array_equal(key[1], X[-1])
+                                                    and np.array_equal(key[2], origin)):
+            self._key, self._kept = (len(X), X[-1].copy(), origin.copy()), {}
+        if name not in self._kept:
+            self._kept[name] = compute()
+        return self._kept[name]
+
+
 class PluginEM:
     """Configured once per posterior; :meth:`scores` is a function of the steps it is given
     (and of the refresh cache, itself a function of the steps)."""
@@ -92,6 +129,7 @@ class PluginEM:
         self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
         self.focused = None if focus is None else FocusedEM(focus, tied)
         self.starts = Starts(start == "unambiguous")
+        self.shared: SharedSignals | None = None   # set by a FramePosterior for its frames
 
     def take(self, parent: np.ndarray) -> None:
         self.starts.take(parent)
@@ -104,11 +142,28 @@ class PluginEM:
     def _data(self, X: np.ndarray, origin: np.ndarray, r: int) -> gaussian.GaussianData:
         """The first ``r`` learnt signals (and the reused ones) with the prior they give."""
         Xr = X[:r]
-        every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
-        prior_mean, prior_cov = gaussian_prior(every)
+
+        def signals():
+            every = Xr if self.fixed is None else np.vstack([self.fixed[0], Xr])
+            prior_mean, prior_cov = gaussian_prior(every)
+            Xo = Xr - origin
+            return Xo, prior_mean - origin, prior_cov, Xo.T @ Xo
+
+        shared = self.shared is not None and self.fixed is None and r == len(X)
+        Xo, centre, prior_cov, scatter = (self.shared.get(X, origin, "signals", signals) if shared
+                                          else signals())
         fixed = None if self.fixed is None else (self.fixed[0] - origin, self.fixed[1])
-        return gaussian.GaussianData(Xr - origin, fixed, prior_mean - origin, prior_cov,
-                                     self.kappa, self.nu, self.n_meanings)
+        return gaussian.GaussianData(Xo, fixed, centre, prior_cov, self.kappa, self.nu,
+                                     self.n_meanings, scatter)
+
+    def _null(self, data: gaussian.GaussianData, X: np.ndarray, origin: np.ndarray) -> float:
+        """The null's score of every learnt signal (the same for every frame: no meanings)."""
+        if not self.null:
+            return 0.0
+        if self.shared is None or self.fixed is not None:
+            return gaussian.null_score(data)
+        return self.shared.get(X, origin, ("null", data.kappa, data.nu),
+                               lambda: gaussian.null_score(data))
 
     def converged_meanings(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray,
                            max_iter: int = 100, tol: float = 1e-6) -> np.ndarray:
@@ -144,7 +199,7 @@ class PluginEM:
                                       starts=starts_)
 
         data = data_at(n)
-        null = gaussian.null_score(data) if self.null else 0.0
+        null = self._null(data, X, origin)
         if self.em == "none":
             every = X if self.fixed is None else np.vstack([self.fixed[0], X])
             mu, cov = stats.params(*gaussian_prior(every))
@@ -152,9 +207,9 @@ class PluginEM:
             return EMScores(scores, null, meanings, weights, [])
         starts = self.starts.of(log_z)
         if focused:
-            scores, meanings, weights, iterations = self.focused.scores(data, data_at, log_z, weights,
-                                                                        log_other, em, starts)
-            return EMScores(scores, null, meanings, weights, iterations)
+            scores, deferred, iterations = self.focused.scores(data, data_at, log_z, weights,
+                                                               log_other, em, starts)
+            return EMScores(scores, null, None, None, iterations, deferred=deferred)
         scores, meanings, iterations, params = em(data, log_z, weights, starts)
         if self.focused is not None:
             self.focused.store(n, params, scores, meanings)
