@@ -38,7 +38,7 @@ FIGURES = {"feedback": "Fig. 4 Gaussian / Fig. 5 ε-greedy (feedback, truthful)"
            "words6": "Table I Gaussian 6 words (feedback, truthful)",
            "mistakes10": "Fig. 7 full EM 10 % mistakes (feedback)",
            "mistakes20": "Fig. 7 full EM 20 % mistakes (feedback)",
-           "buttons": "buttons only (feedback, truthful, ε-greedy)"}
+           "buttons": "buttons only (feedback, truthful, the default selection)"}
 
 # (case, measure, comparison, target, what)
 TARGETS = [
