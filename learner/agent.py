@@ -208,15 +208,22 @@ class Learner:
         return int(np.argmax(self.posterior()))
 
     def choose_action(self, state: int, rng: np.random.Generator) -> int:
-        """By the belief over tasks (frame-mixed when the frame is inferred); active teaching
-        reads the words as the most likely frame's instruction model reads them."""
+        """By the belief over tasks (frame-mixed while the frame is open, the settled frame's own
+        once it is); active teaching reads the words as the most likely frame's instruction model
+        reads them. Why the settled frame's own: fixed share keeps a thousandth of each task's
+        mass on the other frame, whose finer distinctions would break, always the same way, the
+        ties among the tasks the teacher's frame cannot tell apart yet (greedy draws among them):
+        a feedback teacher's median to 0.9 went from 37 to 43 on 20 runs, 38 with this."""
         strategy, guard = self._strategy, self._guarded
         if self._known is not None and self.n_steps and not self.posterior_.observed:
             strategy, guard = self._known  # no word heard yet: none to learn (KNOWN_SELECTION)
+        q = self.posterior()
+        if self.frames is not None and self.settled_frame() is not None:
+            q = self.posterior_.posterior()  # the settled frame's own belief: ties stay ties (below)
         if guard is not None:
-            return guard(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+            return guard(q, self.optimal, state, rng, self.config.epsilon,
                          self.posterior_, self.trace_, self.unknown_probability())
-        return strategy(self.posterior(), self.optimal, state, rng, self.config.epsilon,
+        return strategy(q, self.optimal, state, rng, self.config.epsilon,
                         belief=self.posterior_)
 
     def step_meanings(self, goal: int | None = None) -> np.ndarray:

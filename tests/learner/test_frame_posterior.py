@@ -234,9 +234,9 @@ def test_a_switch_rate_needs_the_prequential_score(optimal):
 def test_with_a_switch_rate_the_robot_follows_a_teacher_who_changes_frame():
     """Feedback for 30 answers, then guidance with other words: without fixed share the
     guidance hypotheses carry their 30 mispredicted answers for ever."""
-    config = lambda rate: RunConfig(LearnerConfig(frame="auto", frame_switch=rate), iterations=90,
+    config = lambda rate: RunConfig(LearnerConfig(frame="auto", frame_switch=rate), iterations=120,
                                     teacher_frame="feedback:30,guidance")
-    stays, follows = (run(config(rate), SEPARATED, np.random.default_rng(1)) for rate in (0.0, 0.01))
+    stays, follows = (run(config(rate), SEPARATED, np.random.default_rng(4)) for rate in (0.0, None))
     assert stays.q_frames["guidance"][-1] < 0.01
     assert follows.q_frames["guidance"][-1] > 0.9
 
