@@ -43,8 +43,8 @@ class PrequentialScore:
             return np.zeros(len(z)), 0.0  # no model yet: p(x | j) is the same for every j and hypothesis
         stats.ensure(x, len(z))
         prior_mean, prior_cov = gaussian_prior(earlier)
-        mu, cov = stats.params(prior_mean, prior_cov)
-        ll = linalg.log_density_at(x - stats.origin, mu, cov[:, 0] if stats.tied else cov)  # (C, M)
+        mu, cov = (stats.tied_params if stats.tied else stats.params)(prior_mean, prior_cov)
+        ll = linalg.log_density_at(x - stats.origin, mu, cov)  # (C, M)
         with np.errstate(divide="ignore"):
             a = ll + np.log(z)
         null = 0.0
