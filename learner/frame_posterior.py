@@ -81,11 +81,13 @@ def button_frame(button: str, frames: dict[str, Frame] = FRAMES) -> tuple[str, i
 class FramePosterior:
     """Algorithm 2 over (task, frame) hypotheses and the null; ``**options`` are those of
     :class:`learner.posterior.TaskPosterior`, shared by every frame. ``focus_across_frames``:
-    focused EM measured against the best of all frames (above; it changes the belief slightly)."""
+    focused EM measured against the best of all frames (above; it changes the belief slightly).
+    ``low_rank``: the prequential score's tied Gaussians from one pooled scatter
+    (:mod:`learner.posterior.statistics`): the same numbers up to rounding, ~3x faster a step."""
 
     def __init__(self, optimal: np.ndarray, frames: dict[str, Frame] = FRAMES, *,
                  null: bool = True, null_prior: float = 0.5, button_error: float = 0.1,
-                 focus_across_frames: bool = True, **options):
+                 focus_across_frames: bool = True, low_rank: bool = True, **options):
         if not frames:
             raise ValueError("at least one frame is needed")
         self.frames = dict(frames)
@@ -97,6 +99,8 @@ class FramePosterior:
         shared = SharedSignals()  # the same steps: the same signals' data and null in every frame
         for tp in self.by_frame.values():
             tp._plugin.shared = shared
+            if low_rank and tp._prequential is not None and tp._stats.tied:
+                tp._stats.low_rank = True
         self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
         self._cached = None
         self._focus = {name: tp.focus for name, tp in self.by_frame.items()  # each frame's own,

@@ -10,6 +10,12 @@ SS is symmetric to the bit (w r_a r_b = w r_b r_a) when every term is a learnt s
 with tied meanings and no reused signals it is kept as its upper triangle (``packed``): half
 the memory and arithmetic of a step, the same numbers. A reused session's sums (an einsum)
 are not symmetric to the bit, so they keep the full matrices.
+
+With ``low_rank`` (tied meanings; the frame-inferred learner sets it) no class keeps an SS at
+all: every signal's weights sum to one over meanings, so sum_j SS_j is the same sum of r r^T
+for every class, kept once (``pooled``), and a class's scatter is that less a rank-M term of its
+means (:func:`learner.posterior.prequential.low_rank_log_densities`). The same numbers up to
+rounding, not to the bit.
 """
 
 from __future__ import annotations
@@ -28,6 +34,8 @@ class RunningStatistics:
         self.n_meanings, self.fixed = n_meanings, fixed
         self.kappa, self.nu, self.tied = kappa, nu, tied
         self.packed = tied and fixed is None
+        self.low_rank = False  # set before the first signal, with tied meanings (above)
+        self.pooled: tuple[float, np.ndarray, np.ndarray] | None = None  # n, sum r, sum r r^T
         self.stats: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.origin: np.ndarray | None = None
 
@@ -40,12 +48,16 @@ class RunningStatistics:
             return
         self.origin = (self.fixed[0][0] if self.fixed is not None else x).copy()
         m, d = self.n_meanings, x.size
+        self.packed = self.packed and not self.low_rank  # low_rank keeps no per-class SS
         self._upper = np.triu_indices(d)
         N, S = np.zeros((1, m)), np.zeros((1, m, d))
         SS = np.zeros((1, m, len(self._upper[0])) if self.packed else (1, m, d, d))
         if self.fixed is not None:
             Xf, Wf = self.fixed[0] - self.origin, self.fixed[1]
             N, S, SS = N + Wf.sum(0), S + Wf.T @ Xf, SS + np.einsum("ij,id,ie->jde", Wf, Xf, Xf)
+        if self.low_rank:
+            self.pooled = (float(N.sum()), S.sum(axis=(0, 1)), SS.sum(axis=(0, 1)))
+            SS = np.zeros((1, m, 0))
         self.stats = tuple(np.repeat(a, n_classes, 0) for a in (N, S, SS))
 
     def add(self, x: np.ndarray, w: np.ndarray) -> None:
@@ -55,7 +67,10 @@ class RunningStatistics:
         r = x - self.origin
         N += w
         S += w[:, :, None] * r
-        if self.packed:
+        if self.low_rank:
+            n, s, ss = self.pooled
+            self.pooled = (n + 1.0, s + r, ss + np.outer(r, r))
+        elif self.packed:
             SS += w[:, :, None] * (r[self._upper[0]] * r[self._upper[1]])
         else:
             SS += w[:, :, None, None] * np.outer(r, r)
@@ -88,7 +103,11 @@ class RunningStatistics:
 
     def pooled_params(self, prior_mean: np.ndarray, prior_cov: np.ndarray):
         """One Gaussian for every signal (the null's): the sums over meanings, of any class."""
-        N, S, SS = (s[:1].sum(axis=1, keepdims=True) for s in self.stats)
+        if self.low_rank:
+            n, s, ss = self.pooled
+            N, S, SS = np.array([[n]]), s[None, None], ss[None, None]
+        else:
+            N, S, SS = (s[:1].sum(axis=1, keepdims=True) for s in self.stats)
         if self.packed:
             SS = self._unpack(SS)
         return gaussian_params(N, S, SS, prior_mean - self.origin, prior_cov,
