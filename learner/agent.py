@@ -33,7 +33,7 @@ class LearnerConfig:
     frame: str = "feedback"            # "feedback" | "guidance" | "auto" (inferred: learner.frame_posterior)
     classifier: str = "gaussian"       # "gaussian" | "svm" | "logreg"
     em: str | None = None              # "full" | "none" (the paper's one step); None: the frame's default
-    score: str | None = None           # "batch" (the paper's) | "prequential"; None: the frame's default
+    score: str | None = None           # "batch" (the paper's) | "prequential" | "units"; None: the frame's default
     alpha: float = 0.1                 # assumed teacher error rate in the frames
     button_error: float = 0.1          # assumed error rate of the known buttons (Eq. 6)
     action_selection: str = "egreedy"  # "egreedy" | "random" | "greedy" | "uncertainty" | "separate"
@@ -53,6 +53,8 @@ class LearnerConfig:
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
 
     def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
+        if self.score == "units" and self.em is None:  # word units: no per-hypothesis EM (.posterior.units)
+            object.__setattr__(self, "em", "none")
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)

@@ -18,8 +18,9 @@ def register(sub, bench) -> None:
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
     p.add_argument("--em", choices=["full", "none"], default=None,
                    help="full EM or the paper's one step (default: full; with --frame auto none)")
-    p.add_argument("--score", choices=["batch", "prequential"], default=None,
-                   help="default: batch; with --frame auto prequential (learner.agent.AUTO_SCORE)")
+    p.add_argument("--score", choices=["batch", "prequential", "units"], default=None,
+                   help="default: batch; with --frame auto prequential (learner.agent.AUTO_SCORE); "
+                        "units: a meaning a mixture of word units (learner.posterior.units)")
     p.add_argument("--words-per-meaning", type=int, default=1)
     p.add_argument("--mistakes", type=float, default=0.0, help="the teacher's mistake rate")
     p.add_argument("--buttons", type=float, default=0.0,

@@ -65,6 +65,7 @@ import numpy as np
 from parlance.learner.frames import FRAMES, Frame
 from parlance.learner.posterior import FOCUS_NATS, TaskPosterior
 from parlance.learner.posterior.batch import SharedSignals
+from parlance.learner.posterior.units import UnitsScore
 
 FOREIGN_SHARE = 0.1  # a button of another frame, against a wrong button of one's own (above)
 
@@ -97,6 +98,8 @@ class FramePosterior:
         shared = SharedSignals()  # the same steps: the same signals' data and null in every frame
         for tp in self.by_frame.values():
             tp._plugin.shared = shared
+            if isinstance(tp._prequential, UnitsScore):  # one set of word units for every frame
+                tp._prequential.units = next(iter(self.by_frame.values()))._prequential.units
         self._foreign = {name: 0 for name in self.frames}  # buttons of other frames, per frame
         self._cached = None
         self._focus = {name: tp.focus for name, tp in self.by_frame.items()  # each frame's own,

@@ -37,6 +37,10 @@ class PrequentialScore:
         self.sums = self.sums + terms
         self.null_sum += null_term
 
+    def scores(self, signals: np.ndarray, log_z: np.ndarray) -> tuple[np.ndarray, float]:
+        """Per class the sum of the terms so far, and the null's (kept as the signals came)."""
+        return self.sums, self.null_sum
+
     def _terms(self, x, z, stats, earlier) -> tuple[np.ndarray, float]:
         """log sum_j p(x | j, theta_before) z_j for every class, and the null's log p(x | theta_before)."""
         if earlier is None:

@@ -13,7 +13,7 @@ import numpy as np
 from parlance.learner.em import e_step, fit_em, normalise
 from parlance.learner.frames import Frame, known_signal_likelihood
 from parlance.learner.models import GaussianModel
-from parlance.learner.posterior import bayes, null as null_hypothesis
+from parlance.learner.posterior import bayes, null as null_hypothesis, units
 from parlance.learner.posterior.batch import EMScores, PluginEM
 from parlance.learner.posterior.classes import Classes, Columns
 from parlance.learner.posterior.options import check_options
@@ -70,12 +70,12 @@ class TaskPosterior:
         self._weights = Columns(self.n_meanings)  # where EM starts: z, or the last step's weights (warm)
         self._classes.on_split(self._weights.take)
         self._stats = None                        # per class one-step (N, S, SS), from the origin
-        if classifier == "gaussian" and em == "none":
+        if classifier == "gaussian" and em == "none" and score != "units":
             self._stats = RunningStatistics(self.n_meanings, fixed, kappa, nu, self._tied)
             self._classes.on_split(self._stats.take)
         self._prequential = None
-        if score == "prequential":
-            self._prequential = PrequentialScore(null)
+        if score in ("prequential", "units"):  # units: a meaning a mixture of word units (.units)
+            self._prequential = (units.UnitsScore if score == "units" else PrequentialScore)(null)
             self._classes.on_split(self._prequential.take)
         self._plugin = PluginEM(classifier, em, self.model_params, fixed, tol=tol, max_iter=max_iter,
                                 start=start, warm=self._warm, null=null, focus=focus,
@@ -387,8 +387,8 @@ class TaskPosterior:
             return classes.log_other, classes.log_other, None
         meaningless = classes.log_other + classes.learnt_buttons
         if self._prequential is not None:
-            return (classes.log_other + self._prequential.sums,
-                    meaningless + self._prequential.null_sum, None)
+            sums, null_sum = self._prequential.scores(self.signals, classes.log_z.view)
+            return classes.log_other + sums, meaningless + null_sum, None
         em = self._plugin.scores(self.signals, self._origin, classes.log_z.view,
                                  self._weights.view, classes.log_other, self._stats)
         if self.evidence == "bayes":  # the parameters integrated out, not penalised (.bayes)
