@@ -22,6 +22,7 @@ VARIANTS = {
     "gaussian-onestep": dict(em="none", score="batch"),
     "gaussian-em": dict(em="full", score="batch"),
     "gaussian-prequential": dict(em="none", score="prequential"),
+    "units": dict(em="none", score="units"),  # learner.posterior.units: no reference loop
 }
 
 
@@ -84,7 +85,8 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                     if name == "gaussian-em":  # what the server asks after each answer (pure)
                         queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
-                ref_ms = _reference_ms(optimal, frame, options, steps, done, fast) if reference else None
+                ref_ms = (_reference_ms(optimal, frame, options, steps, done, fast)
+                          if reference and name != "units" else None)
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                        "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),

@@ -29,7 +29,7 @@ import numpy as np
 
 from parlance.learner.models import gaussian_prior
 
-DIRICHLET = 0.5    # the symmetric Dirichlet's pseudo-count of each unit, per meaning (Jeffreys)
+DIRICHLET = 0.1    # the symmetric Dirichlet's pseudo-count of each unit, per meaning (fixed histories: 0.1 over 0.5, 1)
 COV_WEIGHT = 22.0  # pseudo-signals of the units' covariance prior (D + 2 for 20 features)
 COV_FLOOR = 0.01   # and a floor: this share of the pooled covariance of all signals (models.gaussian_prior)
 EM_ITER, MOVE_ITER, TOL = 10, 8, 1e-6

@@ -64,7 +64,7 @@ def test_the_score_is_a_dirichlet_multinomial_evidence():
 
     units = np.array([0, 1, 0, 0, 2, 1, 1, 0, 2, 2])
     meanings = np.array([0, 1, 0, 0, 1, 1, 1, 0, 1, 1])
-    U, a = 3, 0.5
+    U, a = 3, 0.1
     L = np.eye(U)[units] * 1.7                 # p(n | u) / p(n): one unit each, any scale
     with np.errstate(divide="ignore"):
         log_z = np.log(np.eye(2)[meanings].T[None])   # (1, M, n)

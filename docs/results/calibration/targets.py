@@ -1,6 +1,6 @@
 """Issue 20's calibration and result targets from per-run data, with bootstrap 5-95 % intervals.
 
-    python docs/results/calibration/targets.py [--raw /tmp/parlance-calibration]
+    python docs/results/calibration/targets.py [--raw /tmp/parlance-calibration] [--out DIR]
 
 With --raw, first turns targets_run.py's JSON lines (RAW/CASE.jsonl) into the committed CSVs
 (targets/CASE-runs.csv: one row a run; targets/CASE-steps.csv: one row a run, with whether the
@@ -39,6 +39,8 @@ FIGURES = {"feedback": "Fig. 4 Gaussian / Fig. 5 ε-greedy (feedback, truthful)"
            "mistakes10": "Fig. 7 full EM 10 % mistakes (feedback)",
            "mistakes20": "Fig. 7 full EM 20 % mistakes (feedback)",
            "buttons": "buttons only (feedback, truthful, ε-greedy)"}
+FIGURES.update({f"units-{case}": f"{FIGURES[case]}, --score units" for case in ("feedback", "guidance", "words3", "words6")})
+FIGURES.update({f"units-same-{f}": f"identical words, frame inferred, {f} teacher, --score units" for f in ("feedback", "guidance")})
 
 # (case, measure, comparison, target, what)
 TARGETS = [
@@ -57,6 +59,7 @@ TARGETS = [
     ("feedback", "median", "<=", 34, "median answers to q(ξ*) > 0.9"),
     ("buttons", "median", "<=", 26, "median answers to q(ξ*) > 0.9"),
 ]
+TARGETS += [(f"units-{case}", *rest) for case, *rest in TARGETS if f"units-{case}" in FIGURES]
 # reported beside the targets, not targets themselves
 REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("mistakes20", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
@@ -221,13 +224,16 @@ def report() -> str:
         assert (int(r["conf"].sum()), int(r["flips"].sum()), int(r["wrong"].sum())) == (
             exact["confident_steps"], exact["flips"], exact["confidently_wrong_runs"]), case
         assert exact["precision"] is None or abs(statistic(r, "precision") - exact["precision"]) < 1e-12, case
-    lines = ["# Issue 20's targets over 100 runs or more (fresh signals, default learner)", "",
+    learner = "default learner" if OUT == HERE / "targets" else f"cases of {OUT.relative_to(HERE)}/"
+    lines = [f"# Issue 20's targets over 100 runs or more (fresh signals, {learner})", "",
              "Made by `python docs/results/calibration/targets.py` from the CSVs beside this file; "
              "how they were run: [../README.md](../README.md), section \"Targets over 100 runs\". "
              f"Intervals: bootstrap 5-95 % over runs ({RESAMPLES} resamples, seed 1218). "
              "\"met\": the figure meets the target; \"interval\": whether the whole interval does too.", "",
              "| target | case (figure) | runs | figure | 5-95 % | target | met | interval |", "|---|---|---|---|---|---|---|---|"]
     for case, measure, op, target, what in TARGETS:
+        if case not in runs and (OUT != HERE / "targets" or case.startswith("units-")):  # --out: its own
+            continue
         if case not in runs:
             lines.append(f"| {what} | {case}: {FIGURES[case]} | 0 | not run | | {op} {target:g} | – | – |")
             continue
@@ -309,9 +315,12 @@ def main() -> int:
                         help="targets_run.py's output folder: rewrite the CSVs from its JSON lines first")
     parser.add_argument("--first", type=int, default=None, metavar="N",
                         help="the figures of runs 0..N-1 only, printed (targets.md and the diagrams stay)")
+    parser.add_argument("--out", type=pathlib.Path, default=None,
+                        help="the folder of the CSVs, cases.json and targets.md (default: targets/)")
     args = parser.parse_args()
-    global FIRST
+    global FIRST, OUT
     FIRST = args.first
+    OUT = OUT if args.out is None else args.out.resolve()
     if args.raw is not None:
         to_csv(args.raw)
     print(report())

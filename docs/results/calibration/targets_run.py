@@ -30,7 +30,33 @@ CASES = {
     "mistakes10": "--mistakes 0.1 --iterations 300",
     "mistakes20": "--mistakes 0.2 --iterations 300",
     "buttons": "--buttons 1.0 --iterations 150",
+    # the word-units score (docs/results/calibration/units/README.md), the same runs
+    "units-feedback": "--score units --iterations 300",
+    "units-guidance": "--frame guidance --score units --iterations 300",
+    "units-words3": "--words-per-meaning 3 --score units --iterations 300",
+    "units-words6": "--words-per-meaning 6 --score units --iterations 300",
+    # identical words (separation 0), the frame inferred: no task and no frame may pass 0.9
+    "units-same-feedback": "--frame auto --teacher-frame feedback --score units --synthetic 0 --iterations 200",
+    "units-same-guidance": "--frame auto --teacher-frame guidance --score units --synthetic 0 --iterations 200",
 }
+
+
+def _args(options: str):
+    from parlance.learner import cli
+
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers()
+    cli.register(sub, sub.add_parser("bench").add_subparsers())
+    return parser.parse_args(["simulate", *options.split()])
+
+
+def source_of(options: str):
+    """The signals `parlance simulate OPTIONS` draws from (its own --synthetic / --speech-dir)."""
+    from parlance.learner import cli
+
+    args = _args(options)
+    return cli._source(args) if (
+        args.synthetic is not None or args.speech_dir is not None) else None
 
 
 def config_of(options: str):
@@ -38,12 +64,7 @@ def config_of(options: str):
     from parlance.learner.agent import LearnerConfig
     from parlance.learner.simulation import RunConfig
 
-    from parlance.learner import cli
-
-    parser = argparse.ArgumentParser()
-    sub = parser.add_subparsers()
-    cli.register(sub, sub.add_parser("bench").add_subparsers())
-    args = parser.parse_args(["simulate", *options.split()])
+    args = _args(options)
     return RunConfig(
         learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em, score=args.score,
                               alpha=args.alpha, action_selection=args.action_selection,
@@ -69,17 +90,20 @@ def main() -> int:
     seeds = np.random.SeedSequence(args.seed).spawn(args.runs)
     for case in args.cases:
         config = config_of(CASES[case])
+        own = source_of(CASES[case])
         path = args.out / f"{case}.jsonl"
         done = {json.loads(line)["run"] for line in path.read_text().splitlines()} if path.exists() else set()
         for i, seed in enumerate(seeds):
             if i in done:
                 continue
             t = time.process_time()
-            r = _one_run(config, source, seed)
+            r = _one_run(config, own or source, seed)
             row = {"case": case, "options": CASES[case], "seed": args.seed, "runs": args.runs, "run": i,
                    "cpu_s": round(time.process_time() - t, 3), "start": r.start, "goal": r.goal,
                    "q_true": r.q_true.tolist(), "q_top": r.q_top.tolist(), "top_goal": r.top_goal.tolist(),
                    "mistakes": r.mistakes.astype(int).tolist()}
+            if len(r.q_frames) > 1:  # the frame inferred: the highest q(frame) of each frame
+                row["q_frame_max"] = {f: round(float(q.max()), 6) for f, q in r.q_frames.items()}
             with path.open("a") as f:
                 f.write(json.dumps(row) + "\n")
             print(f"{case} run {i}: {row['cpu_s']:.1f} CPU s", flush=True)
