@@ -26,15 +26,17 @@ the steps, O(n C M U) a step.
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from parlance.learner.models import gaussian_prior
 
 DIRICHLET = 0.1    # the symmetric Dirichlet's pseudo-count of each unit, per meaning (fixed histories: 0.1 over 0.5, 1)
 COV_WEIGHT = 22.0  # pseudo-signals of the units' covariance prior (D + 2 for 20 features)
 COV_FLOOR = 0.01   # and a floor: this share of the pooled covariance of all signals (models.gaussian_prior)
-EM_ITER, MOVE_ITER, TOL = 10, 8, 1e-6
+EM_ITER, MOVE_ITER, TOL = 6, 5, 1e-6
 RESTART_EVERY = 5  # signals between fresh k-means++ starts
 MIN_COUNT = 2.0    # signals a unit needs (soft count)
+REFRESH = 10       # signals between rescoring every signal under the units as they are
 PENALTY = 1.0      # times BIC's 1/2 k log n
 
 
@@ -47,7 +49,7 @@ class WordUnits:
         self.n = 0
         self.means = self.log_weights = self.chol = None
         self._data = self._prior = None
-        self._kept: tuple | None = None   # (n, unit log likelihoods, null terms)
+        self.changed_at = 0               # the signal count at which the units last changed
 
     @property
     def n_units(self) -> int:
@@ -58,7 +60,11 @@ class WordUnits:
         if len(X) == self.n and self.means is not None:
             return
         self._data, self.n = X, len(X)
-        self._prior = local_covariance(X)
+        self._centre = X.mean(axis=0)
+        Xc = X - self._centre
+        self._gram = Xc.T @ Xc
+        if self._prior is None or self.n < 20 or self.n % RESTART_EVERY == 0:  # O(n^2 D): not every signal
+            self._prior = local_covariance(X)
         if self.means is None:
             self.means, self.log_weights = X[:1].copy(), np.zeros(1)
         params = self._em(self.means, self.log_weights, EM_ITER)
@@ -80,8 +86,9 @@ class WordUnits:
                 if score > best:
                     params, best = trial, score
                     break
+        if len(params[0]) != self.n_units or self.n % REFRESH == 0:
+            self.changed_at = self.n   # the scores are recomputed under the new units
         self.means, self.log_weights, self.chol = params[0], params[1], params[2]
-        self._kept = None
 
     # -- EM with one covariance -----------------------------------------------------------------
 
@@ -89,8 +96,9 @@ class WordUnits:
         """(n, U) log N(x_i; mu_u, Sigma)."""
         X = self._data
         d = X.shape[1]
-        white = np.linalg.solve(chol, (X[:, None, :] - means[None]).reshape(-1, d).T).T
-        maha = (white ** 2).sum(axis=1).reshape(len(X), len(means))
+        inv = solve_triangular(chol, np.eye(d), lower=True)
+        W, M = X @ inv.T, means @ inv.T
+        maha = np.maximum((W ** 2).sum(axis=1)[:, None] + (M ** 2).sum(axis=1)[None] - 2 * W @ M.T, 0.0)
         logdet = 2.0 * np.log(np.diag(chol)).sum()
         return -0.5 * (maha + logdet + d * np.log(2 * np.pi))
 
@@ -104,8 +112,8 @@ class WordUnits:
         resp = np.where(total > 0, resp / np.where(total > 0, total, 1.0), 1.0 / resp.shape[1])
         counts = resp.sum(axis=0)
         means = resp.T @ X / counts[:, None]
-        R = (X[:, None, :] - means[None]) * np.sqrt(resp)[:, :, None]
-        scatter = np.einsum("iud,iue->de", R, R)
+        Mc = means - self._centre
+        scatter = self._gram - (Mc * counts[:, None]).T @ Mc  # sum_iu r_iu (x_i - mu_u)(x_i - mu_u)^T
         cov = (scatter + COV_WEIGHT * self._prior) / (n + COV_WEIGHT)
         return means, np.log(counts / n), np.linalg.cholesky(cov)
 
@@ -209,18 +217,18 @@ class WordUnits:
 
     # -- what the score reads -------------------------------------------------------------------
 
-    def likelihoods(self) -> tuple[np.ndarray, float]:
-        """(n, U) p(n_i | u) / p(n_i) (the mixture density shared by every hypothesis), and
-        the null's prequential log score (one categorical over the units for every signal)."""
-        if self._kept is None or self._kept[0] != self.n:
+    def likelihoods(self, rows: slice = slice(None)) -> np.ndarray:
+        """(rows, U) p(n_i | u) / p(n_i), p(n_i) the units' mixture density (shared by every
+        hypothesis and the null, so it cancels), under the units as they are now."""
+        X, self._data = self._data, self._data[rows]
+        try:
             dens = self._log_densities(self.means, self.chol)
-            joint = dens + self.log_weights
-            top = joint.max(axis=1, keepdims=True)
-            log_mix = np.log(np.exp(joint - top).sum(axis=1, keepdims=True)) + top
-            L = np.exp(dens - log_mix)
-            null = float(sequential_scores(L, np.zeros((1, 1, self.n)))[0])
-            self._kept = (self.n, L, null)
-        return self._kept[1], self._kept[2]
+        finally:
+            self._data = X
+        joint = dens + self.log_weights
+        top = joint.max(axis=1, keepdims=True)
+        log_mix = np.log(np.exp(joint - top).sum(axis=1, keepdims=True)) + top
+        return np.exp(dens - log_mix)
 
 
 def local_covariance(X: np.ndarray) -> np.ndarray:
@@ -240,16 +248,18 @@ def local_covariance(X: np.ndarray) -> np.ndarray:
     return 0.5 * diff.T @ diff / len(X) + floor
 
 
-def sequential_scores(L: np.ndarray, log_z: np.ndarray, a: float | None = None) -> np.ndarray:
+def sequential_scores(L: np.ndarray, log_z: np.ndarray, a: float | None = None, state=None):
     """Per class, sum_i log sum_j z_ij sum_u L_iu pi_ju(< i), ``L`` (n, U), ``log_z`` (C, M, n):
-    the Dirichlet-multinomial predictive of each class's soft counts before signal i."""
+    the Dirichlet-multinomial predictive of each class's soft counts before signal i. ``state``:
+    the (counts, totals, sums) of the signals before these, to go on from; returned as the second
+    value when given (the first is the sums)."""
     a = DIRICHLET if a is None else a
     C, M, n = log_z.shape
     U = L.shape[1]
     z = np.exp(log_z)
-    counts = np.zeros((C, M, U))
-    totals = np.zeros((C, M, 1))
-    out = np.zeros(C)
+    counts, totals, out = (np.zeros((C, M, U)), np.zeros((C, M, 1)), np.zeros(C))
+    if state is not None:
+        counts, totals, out = (s.copy() for s in state)
     for i in range(n):
         pred = (counts + a) / (totals + U * a)
         joint = z[:, :, i, None] * pred * L[i]          # (C, M, U): p(meaning, unit, n_i) / p(n_i)
@@ -259,29 +269,53 @@ def sequential_scores(L: np.ndarray, log_z: np.ndarray, a: float | None = None) 
             post = np.where(total[:, None, None] > 0, joint / total[:, None, None], 0.0)
         counts += post
         totals += post.sum(axis=2, keepdims=True)
-    return out
+    return out if state is None else (out, (counts, totals, out))
 
 
 class UnitsScore:
-    """The score's view of the posterior: per class the units' log score and the null's, from
-    the classes' log z and the shared :class:`WordUnits` (set by
-    :class:`learner.frame_posterior.FramePosterior` so that every frame reads the same units)."""
+    """Per class the units' log score and the null's, kept as the signals come: a signal is
+    scored at once under the units as they are then, and when the units change (a unit more or
+    less, or every REFRESH signals) the whole sum is scored again under the new ones, so the
+    score is a function of the steps at O(C M U) a signal and O(n C M U) a refresh.
+    :class:`learner.frame_posterior.FramePosterior` gives every frame one :class:`WordUnits`."""
 
     def __init__(self, null: bool):
         self.null = null
         self.units = WordUnits()
+        self._log_z = np.zeros((1, 1, 0))   # (C, M, n): every learnt signal's log z, per class
+        self._state = self._null = None      # (counts, totals, sums) per class; the null's
 
-    def take(self, parent: np.ndarray) -> None:  # everything is recomputed from log z
-        pass
+    def take(self, parent: np.ndarray) -> None:
+        self._log_z = self._log_z[parent]
+        if self._state is not None:
+            self._state = tuple(s[parent] for s in self._state)
 
     def add(self, x, z, stats, earlier) -> None:
-        """The units move at every learnt signal (PrequentialScore's interface), so they are
-        a function of the steps, not of when the belief was asked."""
+        """Score the new learnt signal ``x`` (its z per class (C, M)); PrequentialScore's interface."""
         self.units.update(x[None] if earlier is None else np.vstack([earlier, x[None]]))
+        with np.errstate(divide="ignore"):
+            column = np.log(z)[:, :, None]
+        if self._log_z.shape[1] != column.shape[1]:
+            self._log_z = np.zeros((len(z), column.shape[1], 0))
+        self._log_z = np.concatenate([self._log_z, column], axis=2)
+        n = self.units.n
+        if self._state is None or self.units.changed_at == n:
+            rows, self._state, self._null = slice(None), None, None
+        else:
+            rows = slice(n - 1, n)
+        L = self.units.likelihoods(rows)
+        log_z = self._log_z[:, :, rows]
+        self._state = sequential_scores(L, log_z, state=self._state or _empty(log_z, L))[1]
+        self._null = sequential_scores(L, np.zeros((1, 1, len(L))), state=self._null or _empty(
+            np.zeros((1, 1, 0)), L))[1]
 
     def scores(self, signals: np.ndarray, log_z: np.ndarray) -> tuple[np.ndarray, float]:
         """(per class log L_k, the null's), both relative to the units' mixture density."""
-        if self.units.n != len(signals):
-            raise RuntimeError("the units must see every learnt signal as it comes (add)")
-        L, null = self.units.likelihoods()
-        return sequential_scores(L, log_z), (null if self.null else 0.0)
+        if self.units.n != len(signals) or self._log_z.shape[2] != len(signals):
+            raise RuntimeError("the units score must see every learnt signal as it comes (add)")
+        return self._state[2], (float(self._null[2][0]) if self.null else 0.0)
+
+
+def _empty(log_z: np.ndarray, L: np.ndarray):
+    C, M, _ = log_z.shape
+    return np.zeros((C, M, L.shape[1])), np.zeros((C, M, 1)), np.zeros(C)

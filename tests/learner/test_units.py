@@ -86,7 +86,7 @@ def test_units_are_found_without_labels():
     for n in range(1, len(X) + 1):
         units.update(X[:n])
     assert units.n_units == 5
-    own = units.likelihoods()[0].argmax(axis=1)
+    own = units.likelihoods().argmax(axis=1)
     assert all(len(set(own[labels == k])) == 1 for k in range(5))
 
 
