@@ -18,9 +18,10 @@ categorical for all signals, scored the same way, so a labelling gains only by p
 units of the signals it has not seen yet: no penalty, fair between 2 and 4 meanings, and words
 that all sound the same are one unit, where every hypothesis scores exactly the null's 0.
 
-The units move as signals arrive (warm-started EM, one split and one merge tried a signal), so
-the whole sum is recomputed from the current units at every step: the score is a function of
-the steps, O(n C M U) a step.
+The units move as signals arrive (warm-started EM; a split, a merge and now and then a restart
+tried, kept if BIC rises). A signal is scored when it comes, under the units as they are then;
+when they change (a unit more or less, or every REFRESH signals) the whole sum is scored again
+under the new ones. Either way it happens in ``add_step``: the score is a function of the steps.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ EM_ITER, MOVE_ITER, TOL = 6, 5, 1e-6
 RESTART_EVERY = 5  # signals between fresh k-means++ starts
 MIN_COUNT = 2.0    # signals a unit needs (soft count)
 REFRESH = 10       # signals between rescoring every signal under the units as they are
-PENALTY = 1.0      # times BIC's 1/2 k log n
+PENALTY = 1.0      # times BIC's 1/2 k log n (0.5 and 0.3 split noise and a single word into 13-27 units)
 
 
 class WordUnits:
@@ -242,7 +243,8 @@ def local_covariance(X: np.ndarray) -> np.ndarray:
     if len(X) < 3:
         return pooled
     W = np.linalg.solve(np.linalg.cholesky(pooled), (X - mean).T).T
-    d2 = ((W[:, None] - W[None]) ** 2).sum(axis=2)
+    sq = (W ** 2).sum(axis=1)
+    d2 = sq[:, None] + sq[None] - 2 * W @ W.T   # (n, n), not (n, n, D): 8 MB at n = 1000
     d2[np.diag_indices(len(X))] = np.inf
     diff = X - X[d2.argmin(axis=1)]
     return 0.5 * diff.T @ diff / len(X) + floor
