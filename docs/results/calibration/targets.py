@@ -65,6 +65,7 @@ REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's
             ("mistakes20", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("words3", "flips", "flips over 300 answers"), ("words6", "flips", "flips over 300 answers"),
             ("buttons", "precision", "precision at 0.9"), ("buttons", "flips", "flips")]
+REPORTED += [(f"units-{case}", *rest) for case, *rest in REPORTED if f"units-{case}" in FIGURES]
 RUN_FIELDS = ["run", "start", "goal", "answers", "mistakes", "to_0.9", "q_true_100", "q_true_end",
               "confident_steps", "confident_right", "confident_wrong_steps", "confidently_wrong",
               "first_wrong", "last_wrong",
@@ -224,7 +225,7 @@ def report() -> str:
         assert (int(r["conf"].sum()), int(r["flips"].sum()), int(r["wrong"].sum())) == (
             exact["confident_steps"], exact["flips"], exact["confidently_wrong_runs"]), case
         assert exact["precision"] is None or abs(statistic(r, "precision") - exact["precision"]) < 1e-12, case
-    learner = "default learner" if OUT == HERE / "targets" else f"cases of {OUT.relative_to(HERE)}/"
+    learner = "default learner" if OUT == HERE / "targets" else f"the cases in {OUT.name}/"
     lines = [f"# Issue 20's targets over 100 runs or more (fresh signals, {learner})", "",
              "Made by `python docs/results/calibration/targets.py` from the CSVs beside this file; "
              "how they were run: [../README.md](../README.md), section \"Targets over 100 runs\". "
