@@ -221,7 +221,7 @@ class Learner:
             strategy, guard = self._known  # no word heard yet: none to learn (KNOWN_SELECTION)
         q = self.posterior()
         if self.frames is not None and self.settled_frame() is not None:
-            q = self.posterior_.posterior()  # the settled frame's own belief: ties stay ties (below)
+            q = self.posterior_.posterior()  # the settled frame's own belief: ties stay ties (above)
         if guard is not None:
             return guard(q, self.optimal, state, rng, self.config.epsilon,
                          self.posterior_, self.trace_, self.unknown_probability())
