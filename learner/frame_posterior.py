@@ -202,13 +202,17 @@ class FramePosterior:
 
     # -- a teacher who may switch frames ---------------------------------------------------------
 
+    def _foreign_log(self, name: str) -> float:
+        """log p(the buttons of other frames | frame ``name``): each a slip (FOREIGN_SHARE, above)."""
+        if not self._foreign[name]:
+            return 0.0
+        with np.errstate(divide="ignore"):
+            return self._foreign[name] * np.log(FOREIGN_SHARE * self.button_error)
+
     def _own_scores(self) -> dict[str, np.ndarray]:
         """Per frame, log p(steps | xi_k, f, mean something) for every task, buttons of other
         frames included: what each frame's experts alone say."""
-        with np.errstate(divide="ignore"):
-            slip = np.log(FOREIGN_SHARE * self.button_error)
-        return {name: tp.log_likelihood() + (self._foreign[name] * slip if self._foreign[name] else 0.0)
-                for name, tp in self.by_frame.items()}
+        return {name: tp.log_likelihood() + self._foreign_log(name) for name, tp in self.by_frame.items()}
 
     def _share(self) -> None:
         """Fixed share (Herbster and Warmuth 1998) over each task's frames: before an answer is
@@ -237,11 +241,8 @@ class FramePosterior:
         nothing) for every task, priors included, on one scale (up to one shared constant)."""
         F, K = len(self.frames), self.n_hypotheses
         out = {}
-        with np.errstate(divide="ignore"):
-            slip = np.log(FOREIGN_SHARE * self.button_error)
         for name, tp in self.by_frame.items():
-            foreign = self._foreign[name] * slip if self._foreign[name] else 0.0
-            base = foreign - np.log(K * F)
+            base = self._foreign_log(name) - np.log(K * F)
             if self._shared is not None:  # a teacher who may switch: the shared weights
                 meaningful = self._shared[name] - np.log(K * F)
             else:
