@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parlance.learner.engines import discriminative, gaussian
+from parlance.learner.engines import discriminative, gaussian, gaussian_few
 from parlance.learner.models import gaussian_prior, make_model
 from parlance.learner.posterior.refresh import FocusedEM
 from parlance.learner.posterior.statistics import RunningStatistics
@@ -47,6 +47,16 @@ class EMScores:
     @property
     def weights(self) -> np.ndarray:
         return self._built()[1]
+
+    def meanings_of(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the meanings of the classes ``rows`` (sorted), a copy; whether each is this step's
+        EM from its start), not building the other classes' where focused EM can say them."""
+        if self.deferred is not None and hasattr(self.deferred, "rows"):
+            meanings, fresh = self.deferred.rows(rows)
+            if meanings is not None:
+                return meanings, fresh
+            return self.meanings[rows], fresh
+        return self.meanings[rows], np.ones(len(rows), bool)
 
     def _built(self) -> tuple[np.ndarray, np.ndarray]:
         if self.deferred is not None:
@@ -130,6 +140,7 @@ class PluginEM:
         self.focused = None if focus is None else FocusedEM(focus, tied)
         self.starts = Starts(start == "unambiguous")
         self.shared: SharedSignals | None = None   # set by a FramePosterior for its frames
+        self._data_kept = ((0, None, None), None)   # (signal count, last signal, origin), data
 
     def take(self, parent: np.ndarray) -> None:
         self.starts.take(parent)
@@ -166,13 +177,26 @@ class PluginEM:
                                lambda: gaussian.null_score(data))
 
     def converged_meanings(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray,
-                           max_iter: int = 100, tol: float = 1e-6) -> np.ndarray:
+                           max_iter: int = 100, tol: float = 1e-6,
+                           resume: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """p(meaning | signal) (c, M, n) after full Gaussian EM run to convergence for the
         classes of ``log_z``: what the robot reports of the teacher is read from it
-        (:mod:`.reliability`). Touches no cache: the score is unchanged."""
-        _, meanings, _, _ = gaussian.em_scores(self._data(X, origin, len(X)), log_z,
+        (:mod:`.reliability`). ``resume``: (the meanings, the scores) where this step's EM from
+        ``start`` stopped (the score's), to go on from there rather than start again (the same
+        iterations: :mod:`.gaussian_few` for a tied covariance). Touches no cache: the score
+        is unchanged."""
+        start, starts = (self.start, None) if resume is None else ("z", (resume[0], None))
+        key, data = self._data_kept
+        if not (key[0] == len(X) and np.array_equal(key[1], X[-1]) and np.array_equal(key[2], origin)):
+            data = self._data(X, origin, len(X))   # not the signals :meth:`scores` last had
+        if resume is not None and self.tied and self.fixed is None:
+            meanings = gaussian_few.converge(data, log_z, *resume, tol, max_iter)
+            if np.isfinite(meanings).all():
+                return meanings
+        _, meanings, _, _ = gaussian.em_scores(data, log_z,
                                                np.empty(log_z.shape), tied=self.tied,
-                                               start=self.start, tol=tol, max_iter=max_iter)
+                                               start=start, tol=tol, max_iter=max_iter,
+                                               starts=starts)
         return meanings
 
     def scores(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
@@ -199,6 +223,7 @@ class PluginEM:
                                       starts=starts_)
 
         data = data_at(n)
+        self._data_kept = ((n, X[-1].copy(), origin.copy()), data)   # for converged_meanings
         null = self._null(data, X, origin)
         if self.em == "none":
             every = X if self.fixed is None else np.vstack([self.fixed[0], X])

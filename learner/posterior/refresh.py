@@ -120,13 +120,29 @@ class FocusedEM:
             data, log_z[focus], w_focus,
             (from_z[focus], None if included is None else included[focus]))
 
-        shape = log_z.shape
+        return scores, Deferred(log_z.shape, focus, meanings_focus, w_focus, rest, meanings_r,
+                                meanings_w), iterations
 
-        def meanings_and_weights() -> tuple[np.ndarray, np.ndarray]:
-            meanings, weights = np.empty(shape), np.empty(shape)
-            meanings[focus], weights[focus] = meanings_focus, w_focus
-            bound = np.concatenate([meanings_r[rest], meanings_w()[rest]], axis=2)  # the rest keep the bound
-            meanings[rest], weights[rest] = bound, bound
-            return meanings, weights
 
-        return scores, meanings_and_weights, iterations
+class Deferred:
+    """Focused EM's p(meaning | signal) and weights of every class, built when called (the
+    score needs neither): the focused classes' from their EM, the others' the bound's."""
+
+    def __init__(self, shape, focus, meanings_focus, w_focus, rest, meanings_r, meanings_w):
+        self.shape, self.focus, self.meanings_focus, self.w_focus = shape, focus, meanings_focus, w_focus
+        self.rest, self.meanings_r, self.meanings_w = rest, meanings_r, meanings_w
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        meanings, weights = np.empty(self.shape), np.empty(self.shape)
+        meanings[self.focus], weights[self.focus] = self.meanings_focus, self.w_focus
+        rest = self.rest    # the rest keep the bound
+        bound = np.concatenate([self.meanings_r[rest], self.meanings_w()[rest]], axis=2)
+        meanings[rest], weights[rest] = bound, bound
+        return meanings, weights
+
+    def rows(self, rows: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+        """(the meanings of the classes ``rows`` (sorted) if all are focused, else None; which
+        are), without building the others'."""
+        at = np.minimum(np.searchsorted(self.focus, rows), len(self.focus) - 1)
+        focused = self.focus[at] == rows
+        return (self.meanings_focus[at] if focused.all() else None), focused

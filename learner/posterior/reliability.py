@@ -41,6 +41,7 @@ TOL = 1e-6          # on the expected count of contradicting words
 REPORT_MASS = 1e-3  # classes holding this much of the belief are read with converged EM,
 REPORT_CLASSES = 16 # at most this many (the most likely): a spread belief would make it all
 REPORT_ITERATE = 1e-6  # what the robot reports iterates alpha's q for the classes holding this
+REPORT_TAIL = 1e-6  # and leaves out the least likely classes that hold this much together
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,40 @@ def report_classes(mass: np.ndarray) -> np.ndarray:
     return np.sort(top[mass[top] >= REPORT_MASS])
 
 
+def report_rows(*masses: np.ndarray) -> np.ndarray:
+    """The classes a report reads (sorted): all but the least likely, which hold less than
+    REPORT_TAIL of each of ``masses`` (C,) together. Every reported number mixes values in
+    [0, 1] (a rate, a probability) over the classes, so the left out move it by REPORT_TAIL at
+    most; a confident belief leaves a class or two (of hundreds) to count and iterate."""
+    least = REPORT_TAIL / len(masses[0])   # the left out hold less than this each
+    keep = masses[0] >= least
+    for mass in masses[1:]:
+        keep |= mass >= least
+    return np.flatnonzero(keep)
+
+
+def report_masses(mass: np.ndarray, mass_null: np.ndarray) -> tuple[np.ndarray, tuple, tuple]:
+    """(the classes a report reads, their masses (meaningful, meaningless) in the belief, those
+    the rates are mixed over: given that the signals mean something, unless sure either way)."""
+    believed = ((mass / mass.sum(), np.zeros_like(mass_null))
+                if mass.sum() > 0 and mass_null.sum() > 0 else (mass, mass_null))
+    rows = report_rows(mass + mass_null, believed[0] + believed[1])
+    return rows, (mass[rows], mass_null[rows]), (believed[0][rows], believed[1][rows])
+
+
+@dataclass
+class Report:
+    """What a report reads, for its classes ``rows`` alone (:func:`report_rows`): the counts, the
+    words' meanings (None: z alone), the masses (meaningful, meaningless) of the belief and
+    those the rates are mixed over (:meth:`.TaskPosterior.reliability`)."""
+
+    rows: np.ndarray
+    counts: Counts
+    meanings: np.ndarray | None
+    joint: tuple[np.ndarray, np.ndarray]
+    believed: tuple[np.ndarray, np.ndarray]
+
+
 def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
                       active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(D, what the bound adds to the fixed-alpha log evidence) per class, from ``p`` (C, N):
@@ -146,15 +181,17 @@ class AnswerCounts:
         self._kept_p = None   # (counts, meanings, what _p gave for them)
         n_codes = len(exact)
         self._rows = (0, np.empty((0, n_codes)), np.empty((0, n_codes)))   # :meth:`_by_code`'s
+        self._seen = (0, [], [])                                          # :meth:`_steps`'
 
-    def counts(self, classes, answers: list[tuple[bool, int | None]]) -> Counts:
-        """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button)."""
-        C, M, T = classes.n_classes, classes.n_meanings, classes.n_steps
-        codes = classes.codes                                            # (steps, C)
+    def counts(self, classes, answers: list[tuple[bool, int | None]],
+               rows: np.ndarray | None = None) -> Counts:
+        """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button); of
+        the classes ``rows`` alone if given."""
+        M = classes.n_meanings
+        codes = classes.codes if rows is None else classes.codes[:, rows]     # (steps, C)
+        C = codes.shape[1]
         learnt = list(classes.learnt_steps)
-        learnt_set = set(learnt)
-        read = [t for t, (word, _) in enumerate(answers) if word and t not in learnt_set]
-        pressed = [(t, b) for t, (word, b) in enumerate(answers) if not word and b is not None]
+        read, pressed = self._steps(classes, answers)
         by_code, log_total = self._by_code(classes.tables)
         # each class's code at the learnt and the read steps, a row per class (C, steps)
         learnt_codes = np.ascontiguousarray(codes[learnt].T)
@@ -178,6 +215,21 @@ class AnswerCounts:
                       self.counted_table[button_codes].sum(axis=0) if steps else np.zeros(C),
                       self.offset_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
                       button_log, read, pressed)
+
+    def _steps(self, classes, answers: list) -> tuple[list[int], list[tuple[int, int]]]:
+        """(the steps of words no model learns from, (step, button) of the buttons pressed
+        alone): the answers only grow, so each is read once."""
+        done, read, pressed = self._seen
+        if len(answers) > done:
+            learnt = set(classes.learnt_steps[done - len(answers):])   # the new steps' are last
+            for t in range(done, len(answers)):
+                word, button = answers[t]
+                if word and t not in learnt:
+                    read.append(t)
+                elif not word and button is not None:
+                    pressed.append((t, button))
+            self._seen = (len(answers), read, pressed)
+        return list(read), list(pressed)
 
     def _by_code(self, tables: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Per step and code (a class's step depends on it through its code alone), (steps,
@@ -216,8 +268,8 @@ class AnswerCounts:
         self._kept_p = (counts, meanings, out)
         return out
 
-    def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
-                   total_null: np.ndarray, masses: tuple | None = None) -> WordRates:
+    def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray | None,
+                   total_null: np.ndarray | None, masses: tuple | None = None) -> WordRates:
         """The words' counts and the corrections, iterating the classes whose totals (the
         fixed-rate log scores) are near the best of either version; for a report, ``masses``
         (meaningful, meaningless) per class: only those holding REPORT_ITERATE of the belief."""
@@ -225,8 +277,9 @@ class AnswerCounts:
         a_b, b_b = self.button_prior
         buttons = (betaln(a_b + counts.button_d, b_b + counts.button_n - counts.button_d)
                    - betaln(a_b, b_b) + counts.button_offset - counts.button_log)
-        best = max(total[np.isfinite(total)].max(initial=-np.inf),
-                   total_null[np.isfinite(total_null)].max(initial=-np.inf))
+        if masses is None:
+            best = max(total[np.isfinite(total)].max(initial=-np.inf),
+                       total_null[np.isfinite(total_null)].max(initial=-np.inf))
         out = []
         for k, (probs, tot) in enumerate(((p, total), (p_null, total_null))):
             active = tot + buttons >= best - FOCUS_NATS if masses is None else masses[k] >= REPORT_ITERATE
@@ -235,9 +288,11 @@ class AnswerCounts:
         (d, gain), (d_null, gain_null) = out
         return WordRates(d, d_null, counts.word_n, gain, gain_null)
 
-    def reliability(self, counts: Counts, mass: np.ndarray, mass_null: np.ndarray,
-                    words: WordRates, n_steps: int) -> Reliability:
-        """The rates' posterior means mixed over the classes' masses (meaningful, meaningless)."""
+    def reliability(self, report: Report, n_steps: int) -> Reliability:
+        """The rates' posterior means mixed over the report's classes' believed masses
+        (meaningful, meaningless), alpha's q iterated for those holding REPORT_ITERATE."""
+        counts, (mass, mass_null) = report.counts, report.believed
+        words = self.word_rates(counts, report.meanings, None, None, report.believed)
         (a, b), (a_b, b_b) = self.word_prior, self.button_prior
         mix = lambda f: float(mass @ f(words.d) + mass_null @ f(words.d_null))
         word = mix(lambda d: (a + d) / (a + b + words.n))
@@ -247,15 +302,18 @@ class AnswerCounts:
         n_buttons = len(counts.button_steps)
         return Reliability(1.0 - answers, word, button, n_steps - n_buttons, n_buttons)
 
-    def mistake_probabilities(self, classes, counts: Counts, mass: np.ndarray,
-                              mass_null: np.ndarray, meanings) -> np.ndarray:
-        """(steps,) each answer's probability of contradicting the task, mixed over the classes:
-        a button pressed alone is seen (0 or 1 per class), a word is as sure as its meaning."""
+    def mistake_probabilities(self, classes, report: Report) -> np.ndarray:
+        """(steps,) each answer's probability of contradicting the task, mixed over the report's
+        classes: a button pressed alone is seen (0 or 1 per class), a word is as sure as its
+        meaning."""
+        counts, (mass, mass_null) = report.counts, report.joint
         out = np.zeros(classes.n_steps)
         order = list(classes.learnt_steps) + counts.read_steps
         if order:
-            p, p_null = self._p(counts, meanings)
+            p, p_null = self._p(counts, report.meanings)
             out[order] = mass @ p + mass_null @ p_null
-        for t, b in counts.button_steps:
-            out[t] = self.disagree_table[classes.codes[t], b] @ (mass + mass_null)
+        if counts.button_steps:
+            steps, buttons = (np.array(x) for x in zip(*counts.button_steps))
+            codes = classes.codes[np.ix_(steps, report.rows)]                # (presses, rows)
+            out[steps] = self.disagree_table[codes, buttons[:, None]] @ (mass + mass_null)
         return out

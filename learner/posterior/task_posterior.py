@@ -19,8 +19,8 @@ from parlance.learner.posterior.classes import Classes, Columns
 from parlance.learner.posterior.options import check_options
 from parlance.learner.posterior.prequential import PrequentialScore
 from parlance.learner.posterior.refresh import FOCUS_NATS
-from parlance.learner.posterior.reliability import (AnswerCounts, Counts, Reliability, WordRates,
-                                                    report_classes)
+from parlance.learner.posterior.reliability import (AnswerCounts, Reliability, Report, WordRates,
+                                                    report_classes, report_masses)
 from parlance.learner.posterior.statistics import RunningStatistics
 
 
@@ -292,20 +292,14 @@ class TaskPosterior:
         """What the robot believes of this teacher (Beta posterior means), mixed over the belief
         in the task given that the signals mean something: under "they mean nothing" (its mass
         is :meth:`null_probability`) a word says nothing of the teacher."""
-        def compute():
-            mass, mass_null = self._class_masses()
-            if mass.sum() > 0 and mass_null.sum() > 0:
-                mass, mass_null = mass / mass.sum(), np.zeros_like(mass_null)
-            return self._counts.reliability(self._answer_counts(), mass, mass_null,
-                                            self._word_rates((mass, mass_null)), self.n_steps)
-        return self._kept("reliability", compute)
+        return self._kept("reliability", lambda: self._counts.reliability(self._report(), self.n_steps))
 
     def mistake_probabilities(self) -> np.ndarray:
         """(steps,) the probability that each answer contradicts the task, as the robot believes
         it: mixed over the belief in the task, a word read by its meaning's probability under
         each hypothesis's model (or by z alone where the signals mean nothing)."""
         return self._kept("mistakes", lambda: self._counts.mistake_probabilities(
-            self._classes, self._answer_counts(), *self._class_masses(), self._report_meanings())).copy()
+            self._classes, self._report())).copy()
 
     def _kept(self, name: str, compute):
         """``compute()``, once per step count: a query is a function of the steps."""
@@ -314,39 +308,43 @@ class TaskPosterior:
             kept = self._teacher[name] = (self.n_steps, compute())
         return kept[1]
 
-    def _answer_counts(self) -> Counts:
-        return self._kept("counts", lambda: self._counts.counts(self._classes, self._answers))
+    def _report(self) -> Report:
+        """What both queries read, of the classes :func:`.report_masses` keeps."""
+        def compute():
+            mass = self._class_masses()
+            rows, joint, believed = report_masses(*mass)
+            counts = self._counts.counts(self._classes, self._answers, rows)
+            return Report(rows, counts, self._report_meanings(rows, mass[0]), joint, believed)
+        return self._kept("report", compute)
 
     def _class_masses(self) -> tuple[np.ndarray, np.ndarray]:
         meaningful, meaningless = self._joint()
         by_class = lambda q: np.bincount(self.class_of, weights=q, minlength=self.n_classes)
         return by_class(meaningful), by_class(meaningless)
 
-    def _report_meanings(self) -> np.ndarray | None:
-        """The score's EM meanings, those of the most likely classes (:func:`.report_classes`)
-        from Gaussian EM run to convergence: EM capped at a few iterations undercounts the
+    def _report_meanings(self, rows: np.ndarray, mass: np.ndarray) -> np.ndarray | None:
+        """The score's EM meanings of the classes ``rows``; the most likely's (:func:`.report_classes`)
+        from Gaussian EM resumed to convergence: EM capped at a few iterations undercounts the
         mistakes (150 synthetic answers, 20 % mistakes: 20.2 of 30 after 5, 30.0 converged)."""
-        def compute():
-            em = self._scores()[3]
-            meanings = None if em is None else em.meanings
-            if meanings is not None and self.classifier == "gaussian" and self.em == "full":
-                top = report_classes(self._class_masses()[0])
-                if len(top):
-                    meanings = meanings.copy()
-                    meanings[top] = self._plugin.converged_meanings(
-                        self.signals, self._origin, self._classes.log_z.view[top])
-            return meanings
-        return self._kept("meanings", compute)
+        em, top = self._scores()[3], report_classes(mass)
+        if em is None:
+            return None
+        meanings, fresh = em.meanings_of(rows)
+        if len(top) and self.classifier == "gaussian" and self.em == "full":
+            at = np.searchsorted(rows, top)  # resumed where this step's EM from its start stopped
+            resume = (meanings[at], em.scores[top]) if fresh[at].all() and not self._warm else None
+            meanings[at] = self._plugin.converged_meanings(
+                self.signals, self._origin, self._classes.log_z.view[top], resume=resume)
+        return meanings
 
-    def _word_rates(self, masses: tuple | None = None) -> WordRates:
-        """The words' counts under the fixed-rate score's EM meanings (what the learnt score
-        adds to), or, given the report's ``masses``, under :meth:`_report_meanings`."""
+    def _word_rates(self) -> WordRates:
+        """The words' counts under the fixed-rate score's EM meanings (what the learnt score adds to)."""
         def compute():
             meaningful, meaningless, em = self._fixed_rate_scores()
-            meanings = self._report_meanings() if masses else None if em is None else em.meanings
-            return self._counts.word_rates(self._answer_counts(), meanings, meaningful, meaningless,
-                                           masses)
-        return self._kept(f"rates-{masses is not None}", compute)
+            counts = self._kept("counts", lambda: self._counts.counts(self._classes, self._answers))
+            return self._counts.word_rates(counts, None if em is None else em.meanings,
+                                           meaningful, meaningless)
+        return self._kept("rates", compute)
 
     # -- scores ---------------------------------------------------------------------------------
 
