@@ -3,10 +3,11 @@ of the teacher (:mod:`learner.posterior.reliability`) reads the most likely clas
 from it, after every answer.
 
 The tied engine's M- and E-steps (:func:`.gaussian.tied_engine`: the covariance by Woodbury
-from one shared D x D inverse, the same penalised evidence, EM's test on it) written for a
-stack of a few classes: the engine's machinery for hundreds of classes (deferred scores,
-indexing the active ones) costs more than the arithmetic of one class, an iteration a third
-of the engine's. The numbers are the engine's to rounding (tests/learner/test_reliability.py).
+from one shared D x D inverse, the same penalised evidence and EM's test on it), one class at
+a time in a compiled loop: for one class an iteration of the engine's ~50 array operations
+costs ~0.1 ms of call overhead, here a few microseconds. numba compiles it once per install
+(``cache=True``, as :mod:`speech.dtw`), on the first report. The numbers are the engine's to
+rounding (tests/learner/test_reliability.py).
 """
 
 from __future__ import annotations
@@ -19,47 +20,109 @@ def converge(data, log_z: np.ndarray, weights: np.ndarray, score: np.ndarray, to
     """p(meaning | signal) (c, M, n) where EM stops that goes on from ``weights`` (c, M, n), the
     E-step of a fit whose penalised evidence was ``score`` (c,): a class stops once it moves by
     less than ``tol``, or after ``max_iter`` more iterations (as :func:`.gaussian.em_scores`).
-    ``data``: a :class:`.gaussian.GaussianData` without fixed signals."""
+    ``data``: a :class:`.gaussian.GaussianData` without fixed signals. Not finite where a
+    signal is impossible for a class (the caller then runs the engine)."""
     X, m0, psi, kappa, nu = data.X, data.centre, data.prior_cov, data.kappa, data.nu
-    n, d = X.shape
-    M = data.n_meanings
     T = X.T @ X if data.scatter is None else data.scatter
-    B = nu * psi + M * kappa * np.outer(m0, m0) + T
-    inv, logdet_b = np.linalg.inv(B), np.linalg.slogdet(B)[1]
-    Xt, T_flat, psi_flat, kappa_m0 = X.T, T.ravel(), psi.ravel(), kappa * m0
-    diagonal = (slice(None), np.arange(M), np.arange(M))
+    B = nu * psi + data.n_meanings * kappa * np.outer(m0, m0) + T
+    c = np.ascontiguousarray
+    return _kernel()(c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
+                     c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu),
+                     c(log_z, dtype=float), c(weights, dtype=float), c(score, dtype=float),
+                     float(tol), int(max_iter))
 
-    def fit(W, lz):   # the M-step on W, then the E-step: (the next weights, the score)
-        N = W.sum(axis=2)                                          # (c, M)
-        w = N + kappa
-        mu = (W @ X + kappa_m0) / w[:, :, None]                    # (c, M, D)
-        V = mu @ inv                                               # B^-1 mu_j
-        K = -(V @ mu.transpose(0, 2, 1))
-        K[diagonal] += 1.0 / w
-        s = nu + N.sum(axis=1)
-        precision = (inv + V.transpose(0, 2, 1) @ np.linalg.solve(K, V)) * s[:, None, None]
-        logdet = logdet_b + np.log(w).sum(axis=1) + np.linalg.slogdet(K)[1] - d * np.log(s)
-        b = mu @ precision
-        joint = b @ Xt - 0.5 * (b * mu).sum(axis=2)[:, :, None] + lz
-        top = joint.max(axis=1, keepdims=True)
-        e = np.exp(joint - top)
-        total = e.sum(axis=1, keepdims=True)
-        r = mu - m0                                                # the prior (tied: Σ once)
-        c = len(W)
-        score = ((np.log(total) + top).sum(axis=(1, 2))
-                 - 0.5 * ((precision.reshape(c, -1) @ T_flat) + n * (logdet + d * np.log(2 * np.pi)))
-                 - 0.5 * kappa * ((r @ precision) * r).sum(axis=(1, 2))
-                 - 0.5 * nu * (logdet + precision.reshape(c, -1) @ psi_flat))
-        return e / total, score
 
-    meanings, out = weights, weights.copy()
-    active = np.arange(len(weights))
-    for _ in range(max_iter):
-        nxt, new = fit(meanings, log_z)
-        going = np.abs(new - score) >= tol
-        out[active[~going]] = nxt[~going]
-        if not going.any():
-            return out
-        active, meanings, score, log_z = active[going], nxt[going], new[going], log_z[going]
-    out[active] = meanings
+_compiled = []
+
+
+def warm_up() -> None:
+    """Load (or compile) the loop now, not at the first report: the server calls it at start-up."""
+    from parlance.learner.engines.gaussian import GaussianData
+
+    X = np.vstack([np.eye(3), -np.eye(3)])
+    half = np.full((1, 2, 6), 0.5)
+    converge(GaussianData(X, None, np.zeros(3), np.eye(3), 0.01, 1.0, 2), np.log(half), half,
+             np.array([np.inf]), 1e-6, 2)
+
+
+def _kernel():
+    """The compiled loop, built at the first report (numba's import is not paid before)."""
+    if not _compiled:
+        from numba import njit
+
+        global _solve
+        _solve = njit(cache=True, nogil=True)(_solve)
+        _compiled.append(njit(cache=True, nogil=True)(_converge))
+    return _compiled[0]
+
+
+def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, tol, max_iter):
+    c, M, n = log_z.shape
+    d = X.shape[1]
+    out = weights.copy()
+    for k in range(c):
+        W, last = weights[k].copy(), score[k]
+        for _ in range(max_iter):   # the M-step on W (M, n), the E-step, the score
+            N = W.sum(axis=1)
+            w = N + kappa
+            mu = (W @ X + kappa * m0) / w.reshape(M, 1)           # (M, D)
+            V = mu @ inv                                           # B^-1 mu_j
+            K = -(V @ mu.T)
+            for j in range(M):
+                K[j, j] += 1.0 / w[j]
+            s = nu + N.sum()
+            solved, logdet_k = _solve(K, V.copy())
+            precision = (inv + V.T @ solved) * s
+            logdet = logdet_b + np.log(w).sum() + logdet_k - d * np.log(s)
+            b = mu @ precision
+            joint = b @ X.T                                        # (M, n)
+            half = 0.5 * (b * mu).sum(axis=1)
+            evidence = 0.0
+            for i in range(n):
+                top = -np.inf
+                for j in range(M):
+                    joint[j, i] += log_z[k, j, i] - half[j]
+                    top = max(top, joint[j, i])
+                total = 0.0
+                for j in range(M):
+                    W[j, i] = np.exp(joint[j, i] - top)
+                    total += W[j, i]
+                for j in range(M):
+                    W[j, i] /= total
+                evidence += np.log(total) + top
+            r = mu - m0
+            new = (evidence - 0.5 * ((precision * T).sum() + n * (logdet + d * np.log(2 * np.pi)))
+                   - 0.5 * kappa * ((r @ precision) * r).sum() - 0.5 * nu * (logdet + (precision * psi).sum()))
+            if abs(new - last) < tol:
+                break
+            last = new
+        out[k] = W
     return out
+
+
+def _solve(K, V):
+    """(K^-1 V, log|det K|) by Gaussian elimination with partial pivoting (as LAPACK's LU),
+    K (M, M) and V (M, D) overwritten: M x M is 2 x 2 or 4 x 4 (numba compiles this faster
+    than numpy.linalg's)."""
+    M = K.shape[0]
+    logdet = 0.0
+    for j in range(M):
+        p = j
+        for i in range(j + 1, M):
+            if abs(K[i, j]) > abs(K[p, j]):
+                p = i
+        if p != j:
+            for col in range(M):
+                K[j, col], K[p, col] = K[p, col], K[j, col]
+            for col in range(V.shape[1]):
+                V[j, col], V[p, col] = V[p, col], V[j, col]
+        logdet += np.log(abs(K[j, j]))
+        for i in range(j + 1, M):
+            f = K[i, j] / K[j, j]
+            K[i, j:] -= f * K[j, j:]
+            V[i] -= f * V[j]
+    for j in range(M - 1, -1, -1):
+        for i in range(j + 1, M):
+            V[j] -= K[j, i] * V[i]
+        V[j] /= K[j, j]
+    return V, logdet

@@ -189,10 +189,12 @@ class PluginEM:
         key, data = self._data_kept
         if not (key[0] == len(X) and np.array_equal(key[1], X[-1]) and np.array_equal(key[2], origin)):
             data = self._data(X, origin, len(X))   # not the signals :meth:`scores` last had
-        if resume is not None and self.tied and self.fixed is None:
-            meanings = gaussian_few.converge(data, log_z, *resume, tol, max_iter)
-            if np.isfinite(meanings).all():
-                return meanings
+        if resume is not None:   # the score's EM ran max_iter of the iterations (the slow classes')
+            if self.tied and self.fixed is None:
+                meanings = gaussian_few.converge(data, log_z, *resume, tol, max_iter - self.max_iter)
+                if np.isfinite(meanings).all():
+                    return meanings
+            max_iter -= self.max_iter + 1   # the engine refits the first from the meanings
         _, meanings, _, _ = gaussian.em_scores(data, log_z,
                                                np.empty(log_z.shape), tied=self.tied,
                                                start=start, tol=tol, max_iter=max_iter,

@@ -131,3 +131,26 @@ def test_with_a_frozen_reused_model_the_words_read_by_it_are_counted_too():
     assert seen["reliability"].words == 40
     assert abs((1 - seen["reliability"].agreement) - second.mistakes.mean()) < 0.05
     assert ((seen["flags"] > 0.5) == second.mistakes).mean() >= 0.9
+
+
+@pytest.mark.parametrize("frame", ["feedback", "guidance"])
+def test_the_report_reads_converged_em_as_if_started_afresh_and_leaves_out_no_mass(frame):
+    """The report goes on from where the score's EM stopped, in the compiled few-class loop
+    (learner/engines/gaussian_few.py): the same iterations as EM from its start, to rounding;
+    the classes it leaves out hold less than REPORT_TAIL of the belief."""
+    from parlance.learner.engines import gaussian
+    from parlance.learner.posterior.reliability import REPORT_TAIL, report_classes
+
+    learner, _, _ = _teach(LearnerConfig(frame=frame), 0.2, 120, choose=True, seed=3)
+    tp = learner.posterior_
+    mass, mass_null = tp._class_masses()
+    report = tp._report()
+    left_out = np.setdiff1d(np.arange(tp.n_classes), report.rows)
+    assert (mass + mass_null)[left_out].sum() < REPORT_TAIL and len(report.rows) < tp.n_classes
+    top = report_classes(mass)
+    assert len(top)
+    plugin, log_z = tp._plugin, tp._log_z.view[top]
+    data = plugin._data(tp.signals, tp._origin, tp.n_learnt)
+    _, afresh, _, _ = gaussian.em_scores(data, log_z, np.empty(log_z.shape), tied=True,
+                                         start=plugin.start, tol=1e-6, max_iter=100)
+    assert np.abs(report.meanings[np.searchsorted(report.rows, top)] - afresh).max() < 1e-9
