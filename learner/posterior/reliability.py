@@ -132,10 +132,11 @@ class Report:
 
 
 def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
-                      active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                      active: np.ndarray, gain: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """(D, what the bound adds to the fixed-alpha log evidence) per class, from ``p`` (C, N):
     each word's probability of contradicting the task under the fixed alpha, and ``n`` (C,)
-    the words counted. Iterates the classes in ``active``; the others keep p."""
+    the words counted. Iterates the classes in ``active``; the others keep p. Without
+    ``gain`` (a report's) D alone."""
     a, b = prior
     log_alpha, log_keep = np.log(alpha), np.log1p(-alpha)
     p = np.clip(p, 0.0, 1.0)   # sums of EM weights may pass 1 by a rounding error
@@ -155,7 +156,11 @@ def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], 
             if done:
                 break
         d[active] = d_a
+        if not gain:
+            return d, None
         kl[active] = (rel_entr(qa, pa) + rel_entr(1 - qa, 1 - pa)).sum(axis=1)
+    if not gain:
+        return d, None
     gain = -kl - d * log_alpha - (n - d) * log_keep + betaln(a + d, b + n - d) - betaln(a, b)
     return d, gain
 
@@ -268,21 +273,19 @@ class AnswerCounts:
         self._kept_p = (counts, meanings, out)
         return out
 
-    def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray | None,
-                   total_null: np.ndarray | None, masses: tuple | None = None) -> WordRates:
+    def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
+                   total_null: np.ndarray) -> WordRates:
         """The words' counts and the corrections, iterating the classes whose totals (the
-        fixed-rate log scores) are near the best of either version; for a report, ``masses``
-        (meaningful, meaningless) per class: only those holding REPORT_ITERATE of the belief."""
+        fixed-rate log scores) are near the best of either version."""
         p, p_null = self._p(counts, meanings)
         a_b, b_b = self.button_prior
         buttons = (betaln(a_b + counts.button_d, b_b + counts.button_n - counts.button_d)
                    - betaln(a_b, b_b) + counts.button_offset - counts.button_log)
-        if masses is None:
-            best = max(total[np.isfinite(total)].max(initial=-np.inf),
-                       total_null[np.isfinite(total_null)].max(initial=-np.inf))
+        best = max(total[np.isfinite(total)].max(initial=-np.inf),
+                   total_null[np.isfinite(total_null)].max(initial=-np.inf))
         out = []
-        for k, (probs, tot) in enumerate(((p, total), (p_null, total_null))):
-            active = tot + buttons >= best - FOCUS_NATS if masses is None else masses[k] >= REPORT_ITERATE
+        for probs, tot in ((p, total), (p_null, total_null)):
+            active = tot + buttons >= best - FOCUS_NATS
             d, gain = variational_words(probs, counts.word_n, self.word_prior, self.alpha, active)
             out.append((d, gain + buttons))
         (d, gain), (d_null, gain_null) = out
@@ -290,15 +293,18 @@ class AnswerCounts:
 
     def reliability(self, report: Report, n_steps: int) -> Reliability:
         """The rates' posterior means mixed over the report's classes' believed masses
-        (meaningful, meaningless), alpha's q iterated for those holding REPORT_ITERATE."""
+        (meaningful, meaningless), alpha's q iterated for those holding REPORT_ITERATE (a
+        version the belief gives no mass to is not)."""
         counts, (mass, mass_null) = report.counts, report.believed
-        words = self.word_rates(counts, report.meanings, None, None, report.believed)
-        (a, b), (a_b, b_b) = self.word_prior, self.button_prior
-        mix = lambda f: float(mass @ f(words.d) + mass_null @ f(words.d_null))
-        word = mix(lambda d: (a + d) / (a + b + words.n))
+        d, d_null = (variational_words(probs, counts.word_n, self.word_prior, self.alpha,
+                                       m >= REPORT_ITERATE, gain=False)[0]
+                     for probs, m in zip(self._p(counts, report.meanings), report.believed))
+        (a, b), (a_b, b_b), n = self.word_prior, self.button_prior, counts.word_n
+        mix = lambda f: float(mass @ f(d) + mass_null @ f(d_null))
+        word = mix(lambda d: (a + d) / (a + b + n))
         button = mix(lambda d: (a_b + counts.button_d) / (a_b + b_b + counts.button_n))
         # all answers: one Beta over words and buttons, its prior the words' (the frame's alpha)
-        answers = mix(lambda d: (a + d + counts.button_d) / (a + b + words.n + counts.button_n))
+        answers = mix(lambda d: (a + d + counts.button_d) / (a + b + n + counts.button_n))
         n_buttons = len(counts.button_steps)
         return Reliability(1.0 - answers, word, button, n_steps - n_buttons, n_buttons)
 
