@@ -250,8 +250,10 @@ class AnswerCounts:
         if T > done:
             new = np.stack(tables[done:])
             total = new.sum(axis=2)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                by_code[done:T] = (np.nan_to_num(new / total[:, :, None]) * self.disagree_table).sum(axis=2)
+            # z's share of each meaning, 0 where a code is impossible (0 / 0, as nan_to_num's)
+            share = np.divide(new, total[:, :, None], out=np.zeros_like(new), where=total[:, :, None] > 0)
+            by_code[done:T] = (share * self.disagree_table).sum(axis=2)
+            with np.errstate(divide="ignore"):
                 log_total[done:T] = np.log(total)
         self._rows = (T, by_code, log_total)
         return by_code[:T], log_total[:T]
