@@ -63,6 +63,9 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
     """``frame``: the history's teacher's, which every row but the frame-inferred ones knows."""
     from threadpoolctl import threadpool_limits
 
+    from parlance.learner.posterior import reliability
+
+    reliability.warm_up()   # the report's compiled loops, loaded as the server does at start-up
     sizes = sorted(sizes)
     timed = {m: max(repeats, _refresh_gap(m)) for m in sizes}
     steps, _ = teaching_history(sizes[-1] + timed[sizes[-1]] + 1, frame=frame)

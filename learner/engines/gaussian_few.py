@@ -36,7 +36,7 @@ _compiled = []
 
 
 def warm_up() -> None:
-    """Load (or compile) the loop now, not at the first report: the server calls it at start-up."""
+    """Load (or compile) the loop now, not at the first report (:func:`.reliability.warm_up`)."""
     from parlance.learner.engines.gaussian import GaussianData
 
     X = np.vstack([np.eye(3), -np.eye(3)])

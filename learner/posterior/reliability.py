@@ -131,12 +131,78 @@ class Report:
     believed: tuple[np.ndarray, np.ndarray]
 
 
+def believed_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
+                   active: np.ndarray) -> np.ndarray:
+    """:func:`variational_words`' D alone, for a report: its iterations compiled (numba, as
+    :mod:`.engines.gaussian_few`), the same numbers to rounding."""
+    p = np.clip(p, 0.0, 1.0)
+    d = p.sum(axis=1)
+    if active.any():
+        pa = p[active]
+        with np.errstate(divide="ignore"):
+            logit = np.log(pa) - np.log1p(-pa)
+        d[active] = _compiled()(np.ascontiguousarray(logit), d[active], n[active].astype(float),
+                                float(prior[0]), float(prior[1]),
+                                float(np.log(alpha) - np.log1p(-alpha)), TOL, MAX_ITER)
+    return d
+
+
+_loop = []
+
+
+def warm_up() -> None:
+    """Load (or compile) the report's loops now, not at the first report (numba's import and
+    cache load take ~1 s, a compilation ~10 s): the server calls this at start-up."""
+    from parlance.learner.engines import gaussian_few
+
+    gaussian_few.warm_up()
+    believed_words(np.full((1, 2), 0.5), np.array([2.0]), (1.0, 9.0), 0.1, np.ones(1, bool))
+
+
+def _compiled():
+    if not _loop:
+        from numba import njit
+
+        global _digamma
+        _digamma = njit(cache=True, nogil=True)(_digamma)
+        _loop.append(njit(cache=True, nogil=True)(_words))
+    return _loop[0]
+
+
+def _words(logit, d, n, a, b, log_odds, tol, max_iter):
+    """:func:`variational_words`' loop: every class until none moves by tol."""
+    d = d.copy()
+    new = np.empty_like(d)
+    for _ in range(max_iter):
+        for k in range(len(d)):
+            shift = _digamma(a + d[k]) - _digamma(b + n[k] - d[k]) - log_odds
+            total = 0.0
+            for x in logit[k]:
+                total += 1.0 / (1.0 + np.exp(-(x + shift)))
+            new[k] = total
+        done = np.abs(new - d).max() < tol
+        d[:] = new
+        if done:
+            break
+    return d
+
+
+def _digamma(x):
+    """psi(x), x > 0: the recurrence up to 10, then the asymptotic series (to ~1e-15)."""
+    out = 0.0
+    while x < 10.0:
+        out -= 1.0 / x
+        x += 1.0
+    inv2 = 1.0 / (x * x)
+    return out + np.log(x) - 0.5 / x - inv2 * (1.0 / 12 - inv2 * (1.0 / 120 - inv2 * (
+        1.0 / 252 - inv2 * (1.0 / 240 - inv2 * (1.0 / 132)))))
+
+
 def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
-                      active: np.ndarray, gain: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+                      active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(D, what the bound adds to the fixed-alpha log evidence) per class, from ``p`` (C, N):
     each word's probability of contradicting the task under the fixed alpha, and ``n`` (C,)
-    the words counted. Iterates the classes in ``active``; the others keep p. Without
-    ``gain`` (a report's) D alone."""
+    the words counted. Iterates the classes in ``active``; the others keep p."""
     a, b = prior
     log_alpha, log_keep = np.log(alpha), np.log1p(-alpha)
     p = np.clip(p, 0.0, 1.0)   # sums of EM weights may pass 1 by a rounding error
@@ -156,11 +222,7 @@ def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], 
             if done:
                 break
         d[active] = d_a
-        if not gain:
-            return d, None
         kl[active] = (rel_entr(qa, pa) + rel_entr(1 - qa, 1 - pa)).sum(axis=1)
-    if not gain:
-        return d, None
     gain = -kl - d * log_alpha - (n - d) * log_keep + betaln(a + d, b + n - d) - betaln(a, b)
     return d, gain
 
@@ -298,8 +360,7 @@ class AnswerCounts:
         (meaningful, meaningless), alpha's q iterated for those holding REPORT_ITERATE (a
         version the belief gives no mass to is not)."""
         counts, (mass, mass_null) = report.counts, report.believed
-        d, d_null = (variational_words(probs, counts.word_n, self.word_prior, self.alpha,
-                                       m >= REPORT_ITERATE, gain=False)[0]
+        d, d_null = (believed_words(probs, counts.word_n, self.word_prior, self.alpha, m >= REPORT_ITERATE)
                      for probs, m in zip(self._p(counts, report.meanings), report.believed))
         (a, b), (a_b, b_b), n = self.word_prior, self.button_prior, counts.word_n
         mix = lambda f: float(mass @ f(d) + mass_null @ f(d_null))

@@ -205,12 +205,12 @@ def warm_up_learners() -> None:
     that the first teacher's first answer is as fast as the rest: two steps in each frame, and
     with the frame inferred."""
     from parlance.learner.agent import AUTO
-    from parlance.learner.engines import gaussian_few
+    from parlance.learner.posterior import reliability
     from parlance.learner.frames import FRAMES
     from parlance.server.teaching.factory import make_learner
     from parlance.server.teaching.views import buttons_of
 
-    gaussian_few.warm_up()   # the report's compiled EM (learner.posterior.reliability)
+    reliability.warm_up()   # the report's compiled loops
     rng = np.random.default_rng(0)
     for frame in (*FRAMES, AUTO):
         learner = make_learner(frame, "both", None)

@@ -154,3 +154,16 @@ def test_the_report_reads_converged_em_as_if_started_afresh_and_leaves_out_no_ma
     _, afresh, _, _ = gaussian.em_scores(data, log_z, np.empty(log_z.shape), tied=True,
                                          start=plugin.start, tol=1e-6, max_iter=100)
     assert np.abs(report.meanings[np.searchsorted(report.rows, top)] - afresh).max() < 1e-9
+
+
+def test_the_report_s_compiled_alpha_iterations_give_the_score_s_expected_counts():
+    from parlance.learner.posterior.reliability import believed_words, variational_words
+
+    rng = np.random.default_rng(4)
+    for classes, words in ((1, 150), (5, 400)):
+        p = rng.beta(0.3, 3.0, size=(classes, words))
+        p[:, :3], p[:, 3:5] = 0.0, 1.0   # words surely right and surely mistaken
+        n, active = np.full(classes, float(words)), rng.random(classes) < 0.7
+        active[0] = True
+        expected, _ = variational_words(p, n, (1.0, 9.0), 0.1, active)
+        assert np.abs(believed_words(p, n, (1.0, 9.0), 0.1, active) - expected).max() < 1e-9
