@@ -26,13 +26,25 @@ def converge(data, log_z: np.ndarray, weights: np.ndarray, score: np.ndarray, to
     T = X.T @ X if data.scatter is None else data.scatter
     B = nu * psi + data.n_meanings * kappa * np.outer(m0, m0) + T
     c = np.ascontiguousarray
-    return _kernel()(c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
-                     c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu),
-                     c(log_z, dtype=float), c(weights, dtype=float), c(score, dtype=float),
-                     float(tol), int(max_iter))
+    return compiled(_converge, _solve)(
+        c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
+        c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu), c(log_z, dtype=float),
+        c(weights, dtype=float), c(score, dtype=float), float(tol), int(max_iter))
 
 
-_compiled = []
+_compiled: dict = {}
+
+
+def compiled(function, *helpers):
+    """``function`` compiled by numba (``cache=True``: once per install, on disk), the module
+    functions it calls (``helpers``) compiled first; numba's import is paid at the first call."""
+    if function not in _compiled:
+        from numba import njit
+
+        for helper in helpers:   # the compiled function calls them by their global names
+            function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
+        _compiled[function] = njit(cache=True, nogil=True)(function)
+    return _compiled[function]
 
 
 def warm_up() -> None:
@@ -43,17 +55,6 @@ def warm_up() -> None:
     half = np.full((1, 2, 6), 0.5)
     converge(GaussianData(X, None, np.zeros(3), np.eye(3), 0.01, 1.0, 2), np.log(half), half,
              np.array([np.inf]), 1e-6, 2)
-
-
-def _kernel():
-    """The compiled loop, built at the first report (numba's import is not paid before)."""
-    if not _compiled:
-        from numba import njit
-
-        global _solve
-        _solve = njit(cache=True, nogil=True)(_solve)
-        _compiled.append(njit(cache=True, nogil=True)(_converge))
-    return _compiled[0]
 
 
 def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, tol, max_iter):
@@ -92,7 +93,8 @@ def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, to
                 evidence += np.log(total) + top
             r = mu - m0
             new = (evidence - 0.5 * ((precision * T).sum() + n * (logdet + d * np.log(2 * np.pi)))
-                   - 0.5 * kappa * ((r @ precision) * r).sum() - 0.5 * nu * (logdet + (precision * psi).sum()))
+                   - 0.5 * kappa * ((r @ precision) * r).sum()
+                   - 0.5 * nu * (logdet + (precision * psi).sum()))
             if abs(new - last) < tol:
                 break
             last = new

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import betaln, digamma, expit, rel_entr
 
+from parlance.learner.engines import gaussian_few
 from parlance.learner.frames import Frame
 
 FOCUS_NATS = 30.0   # classes within this of the best run the variational iterations
@@ -141,32 +142,17 @@ def believed_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alp
         pa = p[active]
         with np.errstate(divide="ignore"):
             logit = np.log(pa) - np.log1p(-pa)
-        d[active] = _compiled()(np.ascontiguousarray(logit), d[active], n[active].astype(float),
-                                float(prior[0]), float(prior[1]),
-                                float(np.log(alpha) - np.log1p(-alpha)), TOL, MAX_ITER)
+        d[active] = gaussian_few.compiled(_words, _digamma)(
+            np.ascontiguousarray(logit), d[active], n[active].astype(float), float(prior[0]),
+            float(prior[1]), float(np.log(alpha) - np.log1p(-alpha)), TOL, MAX_ITER)
     return d
-
-
-_loop = []
 
 
 def warm_up() -> None:
     """Load (or compile) the report's loops now, not at the first report (numba's import and
     cache load take ~1 s, a compilation ~10 s): the server calls this at start-up."""
-    from parlance.learner.engines import gaussian_few
-
     gaussian_few.warm_up()
     believed_words(np.full((1, 2), 0.5), np.array([2.0]), (1.0, 9.0), 0.1, np.ones(1, bool))
-
-
-def _compiled():
-    if not _loop:
-        from numba import njit
-
-        global _digamma
-        _digamma = njit(cache=True, nogil=True)(_digamma)
-        _loop.append(njit(cache=True, nogil=True)(_words))
-    return _loop[0]
 
 
 def _words(logit, d, n, a, b, log_odds, tol, max_iter):
@@ -188,7 +174,8 @@ def _words(logit, d, n, a, b, log_odds, tol, max_iter):
 
 
 def _digamma(x):
-    """psi(x), x > 0: the recurrence up to 10, then the asymptotic series (to ~1e-15)."""
+    """psi(x), x > 0: the recurrence up to 10, then the asymptotic series (scipy's to 1.5e-11
+    relative at worst on 0.01-2000, near its root)."""
     out = 0.0
     while x < 10.0:
         out -= 1.0 / x
