@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import betaln, digamma, expit, rel_entr
 
+from parlance.learner.engines import gaussian_few
 from parlance.learner.frames import Frame
 
 FOCUS_NATS = 30.0   # classes within this of the best run the variational iterations
@@ -41,6 +42,7 @@ TOL = 1e-6          # on the expected count of contradicting words
 REPORT_MASS = 1e-3  # classes holding this much of the belief are read with converged EM,
 REPORT_CLASSES = 16 # at most this many (the most likely): a spread belief would make it all
 REPORT_ITERATE = 1e-6  # what the robot reports iterates alpha's q for the classes holding this
+REPORT_TAIL = 1e-6  # and leaves out the least likely classes that hold this much together
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,93 @@ def report_classes(mass: np.ndarray) -> np.ndarray:
     return np.sort(top[mass[top] >= REPORT_MASS])
 
 
+def report_rows(*masses: np.ndarray) -> np.ndarray:
+    """The classes a report reads (sorted): all but the least likely, which hold less than
+    REPORT_TAIL of each of ``masses`` (C,) together. Every reported number mixes values in
+    [0, 1] (a rate, a probability) over the classes, so the left out move it by REPORT_TAIL at
+    most; a confident belief leaves a class or two (of hundreds) to count and iterate."""
+    least = REPORT_TAIL / len(masses[0])   # the left out hold less than this each
+    keep = masses[0] >= least
+    for mass in masses[1:]:
+        keep |= mass >= least
+    return np.flatnonzero(keep)
+
+
+def report_masses(mass: np.ndarray, mass_null: np.ndarray) -> tuple[np.ndarray, tuple, tuple]:
+    """(the classes a report reads, their masses (meaningful, meaningless) in the belief, those
+    the rates are mixed over: given that the signals mean something, unless sure either way)."""
+    believed = ((mass / mass.sum(), np.zeros_like(mass_null))
+                if mass.sum() > 0 and mass_null.sum() > 0 else (mass, mass_null))
+    rows = report_rows(mass + mass_null, believed[0] + believed[1])
+    return rows, (mass[rows], mass_null[rows]), (believed[0][rows], believed[1][rows])
+
+
+@dataclass
+class Report:
+    """What a report reads, for its classes ``rows`` alone (:func:`report_rows`): the counts, the
+    words' meanings (None: z alone), the masses (meaningful, meaningless) of the belief and
+    those the rates are mixed over (:meth:`.TaskPosterior.reliability`)."""
+
+    rows: np.ndarray
+    counts: Counts
+    meanings: np.ndarray | None
+    joint: tuple[np.ndarray, np.ndarray]
+    believed: tuple[np.ndarray, np.ndarray]
+
+
+def believed_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
+                   active: np.ndarray) -> np.ndarray:
+    """:func:`variational_words`' D alone, for a report: its iterations compiled (numba, as
+    :mod:`.engines.gaussian_few`), the same numbers to rounding."""
+    p = np.clip(p, 0.0, 1.0)
+    d = p.sum(axis=1)
+    if active.any():
+        pa = p[active]
+        with np.errstate(divide="ignore"):
+            logit = np.log(pa) - np.log1p(-pa)
+        d[active] = gaussian_few.compiled(_words, _digamma)(
+            np.ascontiguousarray(logit), d[active], n[active].astype(float), float(prior[0]),
+            float(prior[1]), float(np.log(alpha) - np.log1p(-alpha)), TOL, MAX_ITER)
+    return d
+
+
+def warm_up() -> None:
+    """Load (or compile) the report's loops now, not at the first report (numba's import and
+    cache load take ~1 s, a compilation ~10 s): the server calls this at start-up."""
+    gaussian_few.warm_up()
+    believed_words(np.full((1, 2), 0.5), np.array([2.0]), (1.0, 9.0), 0.1, np.ones(1, bool))
+
+
+def _words(logit, d, n, a, b, log_odds, tol, max_iter):
+    """:func:`variational_words`' loop: every class until none moves by tol."""
+    d = d.copy()
+    new = np.empty_like(d)
+    for _ in range(max_iter):
+        for k in range(len(d)):
+            shift = _digamma(a + d[k]) - _digamma(b + n[k] - d[k]) - log_odds
+            total = 0.0
+            for x in logit[k]:
+                total += 1.0 / (1.0 + np.exp(-(x + shift)))
+            new[k] = total
+        done = np.abs(new - d).max() < tol
+        d[:] = new
+        if done:
+            break
+    return d
+
+
+def _digamma(x):
+    """psi(x), x > 0: the recurrence up to 10, then the asymptotic series (scipy's to 1.5e-11
+    relative at worst on 0.01-2000, near its root)."""
+    out = 0.0
+    while x < 10.0:
+        out -= 1.0 / x
+        x += 1.0
+    inv2 = 1.0 / (x * x)
+    return out + np.log(x) - 0.5 / x - inv2 * (1.0 / 12 - inv2 * (1.0 / 120 - inv2 * (
+        1.0 / 252 - inv2 * (1.0 / 240 - inv2 * (1.0 / 132)))))
+
+
 def variational_words(p: np.ndarray, n: np.ndarray, prior: tuple[float, float], alpha: float,
                       active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(D, what the bound adds to the fixed-alpha log evidence) per class, from ``p`` (C, N):
@@ -146,15 +235,17 @@ class AnswerCounts:
         self._kept_p = None   # (counts, meanings, what _p gave for them)
         n_codes = len(exact)
         self._rows = (0, np.empty((0, n_codes)), np.empty((0, n_codes)))   # :meth:`_by_code`'s
+        self._seen = (0, [], [])                                          # :meth:`_steps`'
 
-    def counts(self, classes, answers: list[tuple[bool, int | None]]) -> Counts:
-        """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button)."""
-        C, M, T = classes.n_classes, classes.n_meanings, classes.n_steps
-        codes = classes.codes                                            # (steps, C)
+    def counts(self, classes, answers: list[tuple[bool, int | None]],
+               rows: np.ndarray | None = None) -> Counts:
+        """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button); of
+        the classes ``rows`` alone if given."""
+        M = classes.n_meanings
+        codes = classes.codes if rows is None else classes.codes[:, rows]     # (steps, C)
+        C = codes.shape[1]
         learnt = list(classes.learnt_steps)
-        learnt_set = set(learnt)
-        read = [t for t, (word, _) in enumerate(answers) if word and t not in learnt_set]
-        pressed = [(t, b) for t, (word, b) in enumerate(answers) if not word and b is not None]
+        read, pressed = self._steps(classes, answers)
         by_code, log_total = self._by_code(classes.tables)
         # each class's code at the learnt and the read steps, a row per class (C, steps)
         learnt_codes = np.ascontiguousarray(codes[learnt].T)
@@ -179,6 +270,21 @@ class AnswerCounts:
                       self.offset_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
                       button_log, read, pressed)
 
+    def _steps(self, classes, answers: list) -> tuple[list[int], list[tuple[int, int]]]:
+        """(the steps of words no model learns from, (step, button) of the buttons pressed
+        alone): the answers only grow, so each is read once."""
+        done, read, pressed = self._seen
+        if len(answers) > done:
+            learnt = set(classes.learnt_steps[done - len(answers):])   # the new steps' are last
+            for t in range(done, len(answers)):
+                word, button = answers[t]
+                if word and t not in learnt:
+                    read.append(t)
+                elif not word and button is not None:
+                    pressed.append((t, button))
+            self._seen = (len(answers), read, pressed)
+        return list(read), list(pressed)
+
     def _by_code(self, tables: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """Per step and code (a class's step depends on it through its code alone), (steps,
         codes): p(contradicts) under z and the known likelihoods, and log of their sum (a
@@ -193,8 +299,10 @@ class AnswerCounts:
         if T > done:
             new = np.stack(tables[done:])
             total = new.sum(axis=2)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                by_code[done:T] = (np.nan_to_num(new / total[:, :, None]) * self.disagree_table).sum(axis=2)
+            # z's share of each meaning, 0 where a code is impossible (0 / 0, as nan_to_num's)
+            share = np.divide(new, total[:, :, None], out=np.zeros_like(new), where=total[:, :, None] > 0)
+            by_code[done:T] = (share * self.disagree_table).sum(axis=2)
+            with np.errstate(divide="ignore"):
                 log_total[done:T] = np.log(total)
         self._rows = (T, by_code, log_total)
         return by_code[:T], log_total[:T]
@@ -217,10 +325,9 @@ class AnswerCounts:
         return out
 
     def word_rates(self, counts: Counts, meanings: np.ndarray | None, total: np.ndarray,
-                   total_null: np.ndarray, masses: tuple | None = None) -> WordRates:
+                   total_null: np.ndarray) -> WordRates:
         """The words' counts and the corrections, iterating the classes whose totals (the
-        fixed-rate log scores) are near the best of either version; for a report, ``masses``
-        (meaningful, meaningless) per class: only those holding REPORT_ITERATE of the belief."""
+        fixed-rate log scores) are near the best of either version."""
         p, p_null = self._p(counts, meanings)
         a_b, b_b = self.button_prior
         buttons = (betaln(a_b + counts.button_d, b_b + counts.button_n - counts.button_d)
@@ -228,34 +335,41 @@ class AnswerCounts:
         best = max(total[np.isfinite(total)].max(initial=-np.inf),
                    total_null[np.isfinite(total_null)].max(initial=-np.inf))
         out = []
-        for k, (probs, tot) in enumerate(((p, total), (p_null, total_null))):
-            active = tot + buttons >= best - FOCUS_NATS if masses is None else masses[k] >= REPORT_ITERATE
+        for probs, tot in ((p, total), (p_null, total_null)):
+            active = tot + buttons >= best - FOCUS_NATS
             d, gain = variational_words(probs, counts.word_n, self.word_prior, self.alpha, active)
             out.append((d, gain + buttons))
         (d, gain), (d_null, gain_null) = out
         return WordRates(d, d_null, counts.word_n, gain, gain_null)
 
-    def reliability(self, counts: Counts, mass: np.ndarray, mass_null: np.ndarray,
-                    words: WordRates, n_steps: int) -> Reliability:
-        """The rates' posterior means mixed over the classes' masses (meaningful, meaningless)."""
-        (a, b), (a_b, b_b) = self.word_prior, self.button_prior
-        mix = lambda f: float(mass @ f(words.d) + mass_null @ f(words.d_null))
-        word = mix(lambda d: (a + d) / (a + b + words.n))
+    def reliability(self, report: Report, n_steps: int) -> Reliability:
+        """The rates' posterior means mixed over the report's classes' believed masses
+        (meaningful, meaningless), alpha's q iterated for those holding REPORT_ITERATE (a
+        version the belief gives no mass to is not)."""
+        counts, (mass, mass_null) = report.counts, report.believed
+        d, d_null = (believed_words(probs, counts.word_n, self.word_prior, self.alpha, m >= REPORT_ITERATE)
+                     for probs, m in zip(self._p(counts, report.meanings), report.believed))
+        (a, b), (a_b, b_b), n = self.word_prior, self.button_prior, counts.word_n
+        mix = lambda f: float(mass @ f(d) + mass_null @ f(d_null))
+        word = mix(lambda d: (a + d) / (a + b + n))
         button = mix(lambda d: (a_b + counts.button_d) / (a_b + b_b + counts.button_n))
         # all answers: one Beta over words and buttons, its prior the words' (the frame's alpha)
-        answers = mix(lambda d: (a + d + counts.button_d) / (a + b + words.n + counts.button_n))
+        answers = mix(lambda d: (a + d + counts.button_d) / (a + b + n + counts.button_n))
         n_buttons = len(counts.button_steps)
         return Reliability(1.0 - answers, word, button, n_steps - n_buttons, n_buttons)
 
-    def mistake_probabilities(self, classes, counts: Counts, mass: np.ndarray,
-                              mass_null: np.ndarray, meanings) -> np.ndarray:
-        """(steps,) each answer's probability of contradicting the task, mixed over the classes:
-        a button pressed alone is seen (0 or 1 per class), a word is as sure as its meaning."""
+    def mistake_probabilities(self, classes, report: Report) -> np.ndarray:
+        """(steps,) each answer's probability of contradicting the task, mixed over the report's
+        classes: a button pressed alone is seen (0 or 1 per class), a word is as sure as its
+        meaning."""
+        counts, (mass, mass_null) = report.counts, report.joint
         out = np.zeros(classes.n_steps)
         order = list(classes.learnt_steps) + counts.read_steps
         if order:
-            p, p_null = self._p(counts, meanings)
+            p, p_null = self._p(counts, report.meanings)
             out[order] = mass @ p + mass_null @ p_null
-        for t, b in counts.button_steps:
-            out[t] = self.disagree_table[classes.codes[t], b] @ (mass + mass_null)
+        if counts.button_steps:
+            steps, buttons = (np.array(x) for x in zip(*counts.button_steps))
+            codes = classes.codes[np.ix_(steps, report.rows)]                # (presses, rows)
+            out[steps] = self.disagree_table[codes, buttons[:, None]] @ (mass + mass_null)
         return out

@@ -1,0 +1,130 @@
+"""Gaussian EM to convergence for a few classes with a tied covariance: what the robot reports
+of the teacher (:mod:`learner.posterior.reliability`) reads the most likely classes' meanings
+from it, after every answer.
+
+The tied engine's M- and E-steps (:func:`.gaussian.tied_engine`: the covariance by Woodbury
+from one shared D x D inverse, the same penalised evidence and EM's test on it), one class at
+a time in a compiled loop: for one class an iteration of the engine's ~50 array operations
+costs ~0.1 ms of call overhead, here a few microseconds. numba compiles it once per install
+(``cache=True``, as :mod:`speech.dtw`), on the first report. The numbers are the engine's to
+rounding (tests/learner/test_reliability.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def converge(data, log_z: np.ndarray, weights: np.ndarray, score: np.ndarray, tol: float,
+             max_iter: int) -> np.ndarray:
+    """p(meaning | signal) (c, M, n) where EM stops that goes on from ``weights`` (c, M, n), the
+    E-step of a fit whose penalised evidence was ``score`` (c,): a class stops once it moves by
+    less than ``tol``, or after ``max_iter`` more iterations (as :func:`.gaussian.em_scores`).
+    ``data``: a :class:`.gaussian.GaussianData` without fixed signals. Not finite where a
+    signal is impossible for a class (the caller then runs the engine)."""
+    X, m0, psi, kappa, nu = data.X, data.centre, data.prior_cov, data.kappa, data.nu
+    T = X.T @ X if data.scatter is None else data.scatter
+    B = nu * psi + data.n_meanings * kappa * np.outer(m0, m0) + T
+    c = np.ascontiguousarray
+    return compiled(_converge, _solve)(
+        c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
+        c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu), c(log_z, dtype=float),
+        c(weights, dtype=float), c(score, dtype=float), float(tol), int(max_iter))
+
+
+_compiled: dict = {}
+
+
+def compiled(function, *helpers):
+    """``function`` compiled by numba (``cache=True``: once per install, on disk), the module
+    functions it calls (``helpers``) compiled first; numba's import is paid at the first call."""
+    if function not in _compiled:
+        from numba import njit
+
+        for helper in helpers:   # the compiled function calls them by their global names
+            function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
+        _compiled[function] = njit(cache=True, nogil=True)(function)
+    return _compiled[function]
+
+
+def warm_up() -> None:
+    """Load (or compile) the loop now, not at the first report (:func:`.reliability.warm_up`)."""
+    from parlance.learner.engines.gaussian import GaussianData
+
+    X = np.vstack([np.eye(3), -np.eye(3)])
+    half = np.full((1, 2, 6), 0.5)
+    converge(GaussianData(X, None, np.zeros(3), np.eye(3), 0.01, 1.0, 2), np.log(half), half,
+             np.array([np.inf]), 1e-6, 2)
+
+
+def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, tol, max_iter):
+    c, M, n = log_z.shape
+    d = X.shape[1]
+    out = weights.copy()
+    for k in range(c):
+        W, last = weights[k].copy(), score[k]
+        for _ in range(max_iter):   # the M-step on W (M, n), the E-step, the score
+            N = W.sum(axis=1)
+            w = N + kappa
+            mu = (W @ X + kappa * m0) / w.reshape(M, 1)           # (M, D)
+            V = mu @ inv                                           # B^-1 mu_j
+            K = -(V @ mu.T)
+            for j in range(M):
+                K[j, j] += 1.0 / w[j]
+            s = nu + N.sum()
+            solved, logdet_k = _solve(K, V.copy())
+            precision = (inv + V.T @ solved) * s
+            logdet = logdet_b + np.log(w).sum() + logdet_k - d * np.log(s)
+            b = mu @ precision
+            joint = b @ X.T                                        # (M, n)
+            half = 0.5 * (b * mu).sum(axis=1)
+            evidence = 0.0
+            for i in range(n):
+                top = -np.inf
+                for j in range(M):
+                    joint[j, i] += log_z[k, j, i] - half[j]
+                    top = max(top, joint[j, i])
+                total = 0.0
+                for j in range(M):
+                    W[j, i] = np.exp(joint[j, i] - top)
+                    total += W[j, i]
+                for j in range(M):
+                    W[j, i] /= total
+                evidence += np.log(total) + top
+            r = mu - m0
+            new = (evidence - 0.5 * ((precision * T).sum() + n * (logdet + d * np.log(2 * np.pi)))
+                   - 0.5 * kappa * ((r @ precision) * r).sum()
+                   - 0.5 * nu * (logdet + (precision * psi).sum()))
+            if abs(new - last) < tol:
+                break
+            last = new
+        out[k] = W
+    return out
+
+
+def _solve(K, V):
+    """(K^-1 V, log|det K|) by Gaussian elimination with partial pivoting (as LAPACK's LU),
+    K (M, M) and V (M, D) overwritten: M x M is 2 x 2 or 4 x 4 (numba compiles this faster
+    than numpy.linalg's)."""
+    M = K.shape[0]
+    logdet = 0.0
+    for j in range(M):
+        p = j
+        for i in range(j + 1, M):
+            if abs(K[i, j]) > abs(K[p, j]):
+                p = i
+        if p != j:
+            for col in range(M):
+                K[j, col], K[p, col] = K[p, col], K[j, col]
+            for col in range(V.shape[1]):
+                V[j, col], V[p, col] = V[p, col], V[j, col]
+        logdet += np.log(abs(K[j, j]))
+        for i in range(j + 1, M):
+            f = K[i, j] / K[j, j]
+            K[i, j:] -= f * K[j, j:]
+            V[i] -= f * V[j]
+    for j in range(M - 1, -1, -1):
+        for i in range(j + 1, M):
+            V[j] -= K[j, i] * V[i]
+        V[j] /= K[j, j]
+    return V, logdet
