@@ -20,12 +20,14 @@ def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> t
 
     def objective(a, b, f, t):
         z = a[:, None] * f + b[:, None]          # -log p = log(1 + e^z), -log(1 - p) = log(1 + e^-z)
-        return (t * np.logaddexp(0.0, z) + (1.0 - t) * np.logaddexp(0.0, -z)).sum(axis=1)
+        soft = np.logaddexp(0.0, -np.abs(z))     # both from one log1p(e^-|z|): see _softplus_pair
+        up, down = _softplus_pair(z, soft)
+        return (t * up + (1.0 - t) * down).sum(axis=1)
 
     value = objective(A, B, F, T)
     active = np.arange(len(F))
+    f, t = F, T                                  # the active rows of F and T
     for _ in range(max_iter):
-        f, t = F[active], T[active]
         z = A[active, None] * f + B[active, None]
         p = 1.0 / (1.0 + np.exp(z))               # P(positive)
         d1, d2 = t - p, p * (1.0 - p)
@@ -47,10 +49,18 @@ def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> t
         B[active] += step * dB
         value[active] = new
         done = (np.abs(g1) < 1e-5) & (np.abs(g2) < 1e-5) | (step < 1e-9)
-        active = active[~done]
+        if done.any():
+            active, f, t = active[~done], f[~done], t[~done]
         if not len(active):
             break
     return A, B
+
+
+def _softplus_pair(z: np.ndarray, soft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.logaddexp(0, z) and np.logaddexp(0, -z) to the bit from ``soft`` = np.logaddexp(0, -|z|):
+    numpy's logaddexp(0, x) is x + log1p(e^-x) for x > 0 and log1p(e^x) otherwise (log 2 at 0),
+    so both share one exponential and one logarithm, half the objective's cost."""
+    return np.where(z > 0, soft + z, soft), np.where(z < 0, soft - z, soft)
 
 
 def _decision(fitted, K: np.ndarray) -> np.ndarray:
@@ -136,8 +146,9 @@ class SVMModel(_Discriminative):
         both = np.flatnonzero((ones > 0) & (ones < labels.shape[1]))  # one meaning: no information
         if len(both):
             fits = [libsvm.fit(K, labels[u], self.C, False, self.random_state) for u in both]
-            A, B = platt_sigmoid(np.stack([_decision(f, K) for f in fits]), labels[both] == 1)
-            Fx = np.stack([_decision(f, Kx) for f in fits])
+            F = np.stack([_decision(f, K) for f in fits])
+            A, B = platt_sigmoid(F, labels[both] == 1)
+            Fx = F if Kx is K else np.stack([_decision(f, Kx) for f in fits])  # scored on the fitted signals
             p = 1.0 / (1.0 + np.exp(A[:, None] * Fx + B[:, None]))
             proba = np.stack([1.0 - p, p], axis=2)
             prior = np.stack([1.0 - ones[both] / labels.shape[1], ones[both] / labels.shape[1]], axis=1)

@@ -91,3 +91,32 @@ def test_many_models_at_once_are_the_models_one_by_one(make):
     for u, y in enumerate(labels):
         one = make_model(make).fit(X, np.eye(2)[y]).log_likelihood(X[:7])
         assert np.allclose(many[u], one, atol=1e-9)
+
+
+def test_the_platt_objective_s_softplus_pair_is_numpy_s_logaddexp_to_the_bit():
+    from parlance.learner.models.svm import _softplus_pair
+
+    rng = np.random.default_rng(7)
+    z = np.concatenate([rng.normal(size=3000) * s for s in (1e-300, 1e-8, 1.0, 40.0, 800.0)])
+    z = np.concatenate([z, [0.0, -0.0, 5e-324, -5e-324, 745.0, -745.0]]).reshape(6, -1)
+    up, down = _softplus_pair(z, np.logaddexp(0.0, -np.abs(z)))
+    assert up.tobytes() == np.logaddexp(0.0, z).tobytes()
+    assert down.tobytes() == np.logaddexp(0.0, -z).tobytes()
+
+
+def test_the_engine_s_logsumexp_is_scipy_s_to_the_bit():
+    from scipy.special import logsumexp
+
+    from parlance.learner.engines.discriminative import logsumexp_last
+
+    rng = np.random.default_rng(8)
+    for M in (2, 4):
+        a = rng.normal(size=(40, 30, M)) * rng.choice([1e-12, 1.0, 30.0, 800.0], size=(40, 1, 1))
+        a[0, :5, 0] = -np.inf          # an impossible meaning
+        a[1, :5] = -np.inf             # every meaning impossible
+        a[2, :5, 1] = a[2, :5, 0]      # ties
+        a[3, :5, 0] = np.inf
+        with np.errstate(invalid="ignore"):
+            for keepdims in (False, True):
+                ours, theirs = logsumexp_last(a, keepdims), logsumexp(a, axis=-1, keepdims=keepdims)
+                assert ours.shape == theirs.shape and ours.tobytes() == theirs.tobytes()
