@@ -43,7 +43,7 @@ def main(args: argparse.Namespace) -> int:
     from parlance.learner.experiments.report import (
         curve_rows, format_iterations, table_rows, write_all)
     from parlance.learner.experiments.calibration_report import calibration_markdown, calibration_rows
-    from parlance.learner.experiments.runner import limit_threads, run_experiment
+    from parlance.learner.experiments.runner import limit_threads, run_experiments
     from parlance.learner.experiments.specs import EXPERIMENTS, NAMES
 
     limit_threads()
@@ -69,22 +69,16 @@ def main(args: argparse.Namespace) -> int:
 
     # fig4 before table1: Table I's one-word runs are the first 100 iterations of Fig. 4's.
     names = ("fig4", "table1", *NAMES[2:]) if args.name == "all" else (args.name,)
-    cache: dict = {}
+    exps = [EXPERIMENTS[name] if args.iterations is None else EXPERIMENTS[name].with_iterations(args.iterations)
+            for name in names]
     context = _backend(args.backend)
     timings, calibrated = [], []
-    with context:
-        for name in names:
-            exp = EXPERIMENTS[name]
-            if args.iterations is not None:
-                exp = exp.with_iterations(args.iterations)
-            if args.name == "all":
-                out = (args.out or Path("results")) / name
-            else:
-                out = args.out or Path("results") / name
+    with context:  # all: one pool of runs, longest first across the experiments
+        results = run_experiments(exps, source, runs=args.runs, seed=args.seed, jobs=args.jobs,
+                                  progress=not args.no_progress, scheduler=args.scheduler)
+        while True:
             try:
-                result = run_experiment(exp, source, runs=args.runs, seed=args.seed,
-                                        jobs=args.jobs, progress=not args.no_progress,
-                                        cache=cache, scheduler=args.scheduler)
+                result = next(results, None)
             except OutOfTakes as exc:
                 print(f"parlance experiment: {exc}", file=sys.stderr)
                 return 2
@@ -94,6 +88,14 @@ def main(args: argparse.Namespace) -> int:
                 print(f"parlance experiment: cannot run on the cluster at {args.scheduler}: "
                       f"{exc}", file=sys.stderr)
                 return 1
+            if result is None:
+                break
+            exp = result.experiment
+            name = exp.name
+            if args.name == "all":
+                out = (args.out or Path("results")) / name
+            else:
+                out = args.out or Path("results") / name
             reliability = (args.out or Path("results")) / "calibration" / f"{name}.png" if args.name == "all" else None
             write_all(result, out, command, source_name, reliability)
             calibrated += [{"experiment": f"[{name}](../{name}/summary.md)", **row} for row in calibration_rows(result)]
@@ -111,18 +113,19 @@ def main(args: argparse.Namespace) -> int:
     if args.name == "all":
         parent = args.out or Path("results")
         lines = [f"# Timing of `{command}`", "",
-                 "Runs already computed for an earlier experiment with the same configuration are "
-                 "reused (see learner/experiments/runner.py), so an experiment's time is that of "
-                 "the runs it added.", "",
-                 "| experiment | wall s | CPU s |", "|---|---|---|"]
+                 "The runs of all experiments go to one pool, the longest first (see "
+                 "learner/experiments/runner.py, run_experiments); a run an earlier experiment "
+                 "also needs is computed once, so an experiment's CPU time is that of the runs it "
+                 "added. \"Done at\": when its last run came in, seconds from the start.", "",
+                 "| experiment | done at s | CPU s |", "|---|---|---|"]
         lines += [f"| [{n}]({n}/summary.md) | {w:.0f} | {c:.0f} |" for n, w, c in sorted(timings, key=lambda t: NAMES.index(t[0]))]
-        lines += [f"| total | {sum(t[1] for t in timings):.0f} | {sum(t[2] for t in timings):.0f} |", ""]
+        lines += [f"| total | {max(t[1] for t in timings):.0f} | {sum(t[2] for t in timings):.0f} |", ""]
         (parent / "timing.md").write_text("\n".join(lines))
         text = [f"# Calibration of `{command}`", "", f"Speech: {source_name}. Reliability diagrams: "
                 + ", ".join(f"[{n}]({n}.png)" for n in names) + ".", ""]
         text += calibration_markdown(calibrated, args.runs, None, per_run=None)
         (parent / "calibration" / "summary.md").write_text("\n".join(text))
-        print(f"all: {sum(t[1] for t in timings):.0f} s")
+        print(f"all: {max(t[1] for t in timings):.0f} s")
     return 0
 
 

@@ -263,7 +263,10 @@ def summary_markdown(result: ExperimentResult, command: str, source_name: str, i
               "words are drawn from (seed, r) alone, so all curves share them run by run (paired "
               "comparison); a run is a function of (seed, r, configuration)",
               f"- speech: {source_name}",
-              f"- wall time: {result.wall:.0f} s on {result.jobs} worker(s); CPU time per curve below", "",
+              (f"- wall time: {result.wall:.0f} s on {result.jobs} worker(s); CPU time per curve below"
+               if result.pooled == 1 else
+               f"- wall time: its last run in {result.wall:.0f} s after the start of one pool of runs "
+               f"for {result.pooled} experiments, on {result.jobs} worker(s); CPU time per curve below"), "",
               f"- learner defaults: {', '.join(f'{k}={v}' for k, v in LearnerConfig().to_dict().items())}", "",
               "| curve | iterations | words per meaning | mistakes | buttons | learner (non-default) | CPU s |",
               "|---|---|---|---|---|---|---|"]

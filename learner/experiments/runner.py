@@ -112,10 +112,18 @@ class Task:
         return self.measures[k] if self.measures else "goal"
 
     @property
-    def cost(self) -> float:  # a rough guess, to start the longest tasks first
-        weight = {"gaussian": 1.0, "svm": 6.0, "logreg": 2.0}
-        return sum(weight[c.learner.classifier] * (1 + 2 * (c.learner.frame == "guidance"))
-                   * c.iterations ** 1.5 for c in self.configs)
+    def cost(self) -> float:
+        """A rough guess of the CPU seconds it takes (fitted to the timings of docs/results), to
+        start the longest tasks first: an SVM run refits a model per class each step."""
+        def seconds(c: RunConfig) -> float:
+            n, learner = c.iterations, c.learner
+            if learner.classifier == "svm":
+                return 4e-5 * n ** 2.5
+            if learner.classifier == "logreg":
+                return 3e-4 * n ** 2
+            mistaken = 1 + 6 * c.mistakes * (learner.em == "full")  # EM iterates longer
+            return 4e-4 * n ** 1.5 * mistaken * (2 if learner.frame == "auto" else 1)
+        return sum(seconds(c) for c in self.configs)
 
     @property
     def cache_key(self) -> tuple | None:
@@ -188,6 +196,7 @@ class ExperimentResult:
     reused: dict | None = None        # curve label -> runs taken from the cache, not rerun
     q_top: dict | None = None         # curve label -> (runs, iterations) q of the most likely task
     right: dict | None = None         # curve label -> (runs, iterations) bool: that task is xi*
+    pooled: int = 1                   # experiments whose runs shared one pool (wall: until its last run)
 
 
 def tasks_of(experiment: Experiment, runs: int, seed: int) -> list[Task]:
@@ -215,46 +224,103 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
     """Every run of every curve of ``experiment``. ``cache`` (a dict, kept by the caller across
     experiments) holds finished runs by (seed, run, configuration): those are not rerun.
     ``scheduler``: the address of a dask.distributed scheduler to run them on."""
-    from joblib import Parallel, delayed
+    (result,) = run_experiments([experiment], source, runs, seed, jobs, progress, cache, scheduler)
+    return result
+
+
+class _Filling:
+    """One experiment's result while its runs come in."""
+
+    def __init__(self, experiment: Experiment, runs: int):
+        self.experiment, self.pending = experiment, 0
+        self.q, self.q_top, self.right = ({c.label: np.zeros((runs, c.config.iterations), dtype=dtype)
+                                           for c in experiment.curves} for dtype in (float, float, bool))
+        self.cpu = {c.label: 0.0 for c in experiment.curves}
+        self.reused = {c.label: 0 for c in experiment.curves}
+
+    def keep(self, label: str, r: int, trace: Trace) -> None:
+        self.q[label][r], self.q_top[label][r], self.right[label][r] = trace.q_true, trace.q_top, trace.right
+
+
+def run_experiments(experiments, source, runs: int = 20, seed: int = 0, jobs: int = -1,
+                    progress: bool = True, cache: dict | None = None, scheduler: str | None = None):
+    """The runs of several experiments in one pool, the longest first across them all, so that
+    no experiment waits for the stragglers of the one before and the last minutes do not run on
+    one core. A run an earlier experiment also needs (same seed, run and configuration, at least
+    as many iterations) is computed once, as ``cache`` does between calls. Yields each
+    :class:`ExperimentResult`, in order, once its runs are in; its ``wall`` is the time from the
+    start until then. A run is a pure function of its task, so the results are those of
+    :func:`run_experiment` called experiment by experiment."""
     from tqdm import tqdm
 
     limit_threads()
     cache = {} if cache is None else cache
-    q, q_top, right = ({c.label: np.zeros((runs, c.config.iterations), dtype=dtype) for c in experiment.curves}
-                       for dtype in (float, float, bool))
-    cpu = {c.label: 0.0 for c in experiment.curves}
-    todo, reused = [], {c.label: 0 for c in experiment.curves}
-
-    def keep(label: str, r: int, trace: Trace) -> None:
-        q[label][r], q_top[label][r], right[label][r] = trace.q_true, trace.q_top, trace.right
-
-    for task in tasks_of(experiment, runs, seed):
-        hit = cache.get(task.cache_key) if task.cache_key else None
-        if hit is not None and len(hit) >= task.configs[0].iterations:
-            keep(task.curves[0], task.r, hit[: task.configs[0].iterations])
-            reused[task.curves[0]] += 1
-        else:
+    filling = [_Filling(e, runs) for e in experiments]
+    todo: list[Task] = []
+    readers: list[list] = []          # per task of todo: (experiment, curve, run, iterations) reading its run
+    planned: dict = {}                # cache key -> (iterations, index in todo)
+    for f in filling:
+        for task in tasks_of(f.experiment, runs, seed):
+            key, n = task.cache_key, task.configs[0].iterations
+            hit = cache.get(key) if key else None
+            if hit is not None and len(hit) >= n:
+                f.keep(task.curves[0], task.r, hit[:n])
+                f.reused[task.curves[0]] += 1
+                continue
+            f.pending += 1
+            if key in planned and planned[key][0] >= n:   # an earlier experiment's run, reused
+                readers[planned[key][1]].append((f, task.curves[0], task.r, n))
+                continue
+            if key:
+                planned[key] = (n, len(todo))
             todo.append(task)
-    todo.sort(key=lambda t: -t.cost)
+            readers.append([(f, None, task.r, n)])
+    order = sorted(range(len(todo)), key=lambda i: -todo[i].cost)
+    where: dict = {}                  # task -> its indices in todo (equal tasks give equal runs)
+    for i in order:
+        where.setdefault(todo[i], []).append(i)
     clock = time.perf_counter()
-    bar = tqdm(total=len(todo), desc=experiment.name, unit="run", disable=not progress, leave=True)
-    if scheduler is not None:
-        results = on_dask(scheduler, todo, source)
-    elif jobs == 1 or len(todo) <= 1:
-        results = (simulate_traces(t, source) for t in todo)
-    else:
-        results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
-            delayed(simulate_traces)(t, source) for t in todo)
-    for task, curves, seconds in results:
-        for label, trace in curves.items():
-            keep(label, task.r, trace)
-            cpu[label] += seconds / len(curves)
-        if task.cache_key:
+    name = experiments[0].name if len(experiments) == 1 else "all"
+    bar = tqdm(total=len(todo), desc=name, unit="run", disable=not progress, leave=True)
+    done = 0
+    workers = jobs if jobs > 0 else (os.cpu_count() or 1)
+    for task, curves, seconds in _results([todo[i] for i in order], source, jobs, scheduler):
+        i = where[task].pop()
+        for f, label, r, n in readers[i]:
+            if label is None:         # the experiment that runs it
+                for own, trace in curves.items():
+                    f.keep(own, r, trace)
+                    f.cpu[own] += seconds / len(curves)
+            else:
+                f.keep(label, r, curves[task.curves[0]][:n])
+                f.reused[label] += 1
+            f.pending -= 1
+        if task.cache_key and len(cache.get(task.cache_key, ())) < len(curves[task.curves[0]]):
             cache[task.cache_key] = curves[task.curves[0]]
         bar.update()
+        while done < len(filling) and not filling[done].pending:
+            yield _result(filling[done], time.perf_counter() - clock, runs, seed, workers, len(filling))
+            done += 1
     bar.close()
-    return ExperimentResult(experiment, q, cpu, time.perf_counter() - clock, runs, seed,
-                            jobs if jobs > 0 else (os.cpu_count() or 1), reused, q_top, right)
+    for f in filling[done:]:
+        yield _result(f, time.perf_counter() - clock, runs, seed, workers, len(filling))
+
+
+def _result(f: _Filling, wall: float, runs: int, seed: int, workers: int, pooled: int) -> ExperimentResult:
+    return ExperimentResult(f.experiment, f.q, f.cpu, wall, runs, seed, workers, f.reused, f.q_top, f.right,
+                            pooled)
+
+
+def _results(todo: list[Task], source, jobs: int, scheduler: str | None):
+    """(task, traces, CPU seconds) of every task, as they finish, in the given order of start."""
+    from joblib import Parallel, delayed
+
+    if scheduler is not None:
+        return on_dask(scheduler, todo, source)
+    if jobs == 1 or len(todo) <= 1:
+        return (simulate_traces(t, source) for t in todo)
+    return Parallel(n_jobs=jobs, return_as="generator_unordered")(
+        delayed(simulate_traces)(t, source) for t in todo)
 
 
 CONNECT_TIMEOUT = "30s"

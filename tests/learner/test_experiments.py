@@ -55,6 +55,27 @@ def test_a_run_depends_on_seed_index_and_configuration_only_so_figures_share_run
     assert np.array_equal(c.q["SVM, 1 word"], b.q["SVM, 1 word"])
 
 
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_one_pool_for_several_experiments_gives_their_results_one_by_one(jobs):
+    from parlance.learner.experiments.runner import run_experiments
+
+    source = SyntheticSource()
+    # table1 first: fig4 then needs longer runs of its one-word configurations; fig5 reuses fig4's
+    exps = [get_experiment("table1").with_iterations(3), get_experiment("fig4").with_iterations(5),
+            get_experiment("fig5").with_iterations(4), get_experiment("fig9").with_iterations(3)]
+    cache = {}
+    one_by_one = [run_experiment(e, source, runs=2, seed=2, jobs=1, progress=False, cache=cache) for e in exps]
+    pooled = list(run_experiments(exps, source, runs=2, seed=2, jobs=jobs, progress=False))
+    assert [r.experiment.name for r in pooled] == [e.name for e in exps]
+    for a, b in zip(one_by_one, pooled):
+        assert a.reused == b.reused and a.cpu.keys() == b.cpu.keys() and b.pooled == len(exps)
+        for label in a.q:
+            assert np.array_equal(a.q[label], b.q[label]) and np.array_equal(a.q_top[label], b.q_top[label])
+            assert np.array_equal(a.right[label], b.right[label])
+    assert pooled[1].reused["SVM"] == 0 and pooled[2].reused["ε-greedy"] == 2
+    assert all(c > 0 for c in pooled[1].cpu.values()) and pooled[2].cpu["ε-greedy"] == 0
+
+
 def test_a_run_is_deterministic_given_its_seed():
     source = SyntheticSource()
     exp = get_experiment("fig9").with_iterations(4)
