@@ -18,41 +18,42 @@ def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> t
     A = np.zeros(len(F))
     B = np.log((n_neg[:, 0] + 1.0) / (n_pos[:, 0] + 1.0))
 
-    def objective(a, b, f, t):
+    def objective(a, b, f, t, u):               # u = 1 - t; also returns z, the next step's
         z = a[:, None] * f + b[:, None]          # -log p = log(1 + e^z), -log(1 - p) = log(1 + e^-z)
         soft = np.logaddexp(0.0, -np.abs(z))     # both from one log1p(e^-|z|): see _softplus_pair
         up, down = _softplus_pair(z, soft)
-        return (t * up + (1.0 - t) * down).sum(axis=1)
+        return (t * up + u * down).sum(axis=1), z
 
-    value = objective(A, B, F, T)
-    active = np.arange(len(F))
-    f, t = F, T                                  # the active rows of F and T
+    # The rows still iterating, each with its own state, taken out as the rows converge.
+    rows, a, b, f, t, u = np.arange(len(F)), A.copy(), B.copy(), F, T, 1.0 - T
+    value, z = objective(a, b, f, t, u)
     for _ in range(max_iter):
-        z = A[active, None] * f + B[active, None]
         p = 1.0 / (1.0 + np.exp(z))               # P(positive)
         d1, d2 = t - p, p * (1.0 - p)
         g1, g2 = (d1 * f).sum(axis=1), d1.sum(axis=1)
-        h11, h22, h21 = (d2 * f * f).sum(axis=1) + 1e-12, d2.sum(axis=1) + 1e-12, (d2 * f).sum(axis=1)
+        df = d2 * f
+        h11, h22, h21 = (df * f).sum(axis=1) + 1e-12, d2.sum(axis=1) + 1e-12, df.sum(axis=1)
         det = h11 * h22 - h21 * h21
         dA, dB = -(h22 * g1 - h21 * g2) / det, -(-h21 * g1 + h11 * g2) / det
         gd = g1 * dA + g2 * dB
-        step = np.ones(len(active))
-        new = objective(A[active] + dA, B[active] + dB, f, t)
+        step = np.ones(len(rows))
+        new, z = objective(a + dA, b + dB, f, t, u)
         for _ in range(30):  # backtrack where the sufficient decrease fails
-            bad = new >= value[active] + 1e-4 * step * gd
+            bad = new >= value + 1e-4 * step * gd
             if not bad.any():
                 break
             step[bad] *= 0.5
-            new[bad] = objective(A[active][bad] + step[bad] * dA[bad], B[active][bad] + step[bad] * dB[bad],
-                                 f[bad], t[bad])
-        A[active] += step * dA
-        B[active] += step * dB
-        value[active] = new
+            new[bad], z[bad] = objective(a[bad] + step[bad] * dA[bad], b[bad] + step[bad] * dB[bad],
+                                         f[bad], t[bad], u[bad])
+        a, b, value = a + step * dA, b + step * dB, new   # z is the new point's already
         done = (np.abs(g1) < 1e-5) & (np.abs(g2) < 1e-5) | (step < 1e-9)
         if done.any():
-            active, f, t = active[~done], f[~done], t[~done]
-        if not len(active):
+            A[rows[done]], B[rows[done]] = a[done], b[done]
+            keep = ~done
+            rows, a, b, f, t, u, value, z = (x[keep] for x in (rows, a, b, f, t, u, value, z))
+        if not len(rows):
             break
+    A[rows], B[rows] = a, b                      # rows that ran out of iterations
     return A, B
 
 
