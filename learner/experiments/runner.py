@@ -118,7 +118,7 @@ class Task:
         def seconds(c: RunConfig) -> float:
             n, learner = c.iterations, c.learner
             if learner.classifier == "svm":
-                return 4e-5 * n ** 2.5
+                return 6e-5 * n ** 2.5
             if learner.classifier == "logreg":
                 return 3e-4 * n ** 2
             mistaken = 1 + 6 * c.mistakes * (learner.em == "full")  # EM iterates longer
@@ -228,6 +228,11 @@ def run_experiment(experiment: Experiment, source, runs: int = 20, seed: int = 0
     return result
 
 
+LONG_RUN = 3.0
+"""Runs whose :attr:`Task.cost` (a guess in CPU seconds) is at least this start first, across
+all experiments; shorter ones fill the rest of the pool."""
+
+
 class _Filling:
     """One experiment's result while its runs come in."""
 
@@ -275,7 +280,11 @@ def run_experiments(experiments, source, runs: int = 20, seed: int = 0, jobs: in
                 planned[key] = (n, len(todo))
             todo.append(task)
             readers.append([(f, None, task.r, n)])
-    order = sorted(range(len(todo)), key=lambda i: -todo[i].cost)
+    # The long runs first, longest first; then the short ones experiment by experiment, so that
+    # the experiments finish one after another and are written while the rest runs.
+    rank = {id(f): k for k, f in enumerate(filling)}
+    order = sorted(range(len(todo)), key=lambda i: (0, -todo[i].cost) if todo[i].cost >= LONG_RUN
+                   else (1 + rank[id(readers[i][0][0])], -todo[i].cost))
     where: dict = {}                  # task -> its indices in todo (equal tasks give equal runs)
     for i in order:
         where.setdefault(todo[i], []).append(i)
