@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import shlex
 import sys
 from pathlib import Path
@@ -72,7 +73,7 @@ def main(args: argparse.Namespace) -> int:
     exps = [EXPERIMENTS[name] if args.iterations is None else EXPERIMENTS[name].with_iterations(args.iterations)
             for name in names]
     context = _backend(args.backend)
-    timings, calibrated = [], []
+    timings, calibrated, per_run = [], [], []
     with context:  # all: one pool of runs, longest first across the experiments
         results = run_experiments(exps, source, runs=args.runs, seed=args.seed, jobs=args.jobs,
                                   progress=not args.no_progress, scheduler=args.scheduler)
@@ -100,6 +101,8 @@ def main(args: argparse.Namespace) -> int:
             write_all(result, out, command, source_name, reliability)
             calibrated += [{"experiment": f"[{name}](../{name}/summary.md)", **row} for row in calibration_rows(result)]
             timings.append((name, result.wall, sum(result.cpu.values())))
+            per_run += [(name, label, r, seconds) for label, runs in result.cpu_runs.items()
+                        for r, seconds in enumerate(runs) if seconds == seconds]  # not the reused (NaN)
             print(f"{name}: {result.wall:.0f} s -> {out}/")
             if exp.table:
                 for c, w, m, s in table_rows(result):
@@ -121,6 +124,10 @@ def main(args: argparse.Namespace) -> int:
         lines += [f"| [{n}]({n}/summary.md) | {w:.0f} | {c:.0f} |" for n, w, c in sorted(timings, key=lambda t: NAMES.index(t[0]))]
         lines += [f"| total | {max(t[1] for t in timings):.0f} | {sum(t[2] for t in timings):.0f} |", ""]
         (parent / "timing.md").write_text("\n".join(lines))
+        with open(parent / "timing-runs.csv", "w", newline="") as fh:  # the CPU seconds of every run
+            writer = csv.writer(fh)
+            writer.writerow(["experiment", "curve", "run", "cpu_s"])
+            writer.writerows((n, c, r, f"{s:.2f}") for n, c, r, s in per_run)
         text = [f"# Calibration of `{command}`", "", f"Speech: {source_name}. Reliability diagrams: "
                 + ", ".join(f"[{n}]({n}.png)" for n in names) + ".", ""]
         text += calibration_markdown(calibrated, args.runs, None, per_run=None)

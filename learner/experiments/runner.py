@@ -197,6 +197,7 @@ class ExperimentResult:
     q_top: dict | None = None         # curve label -> (runs, iterations) q of the most likely task
     right: dict | None = None         # curve label -> (runs, iterations) bool: that task is xi*
     pooled: int = 1                   # experiments whose runs shared one pool (wall: until its last run)
+    cpu_runs: dict | None = None      # curve label -> (runs,) CPU seconds of each run it computed (NaN: reused)
 
 
 def tasks_of(experiment: Experiment, runs: int, seed: int) -> list[Task]:
@@ -242,6 +243,7 @@ class _Filling:
                                            for c in experiment.curves} for dtype in (float, float, bool))
         self.cpu = {c.label: 0.0 for c in experiment.curves}
         self.reused = {c.label: 0 for c in experiment.curves}
+        self.cpu_runs = {c.label: np.full(runs, np.nan) for c in experiment.curves}
 
     def keep(self, label: str, r: int, trace: Trace) -> None:
         self.q[label][r], self.q_top[label][r], self.right[label][r] = trace.q_true, trace.q_top, trace.right
@@ -300,6 +302,7 @@ def run_experiments(experiments, source, runs: int = 20, seed: int = 0, jobs: in
                 for own, trace in curves.items():
                     f.keep(own, r, trace)
                     f.cpu[own] += seconds / len(curves)
+                    f.cpu_runs[own][r] = seconds / len(curves)
             else:
                 f.keep(label, r, curves[task.curves[0]][:n])
                 f.reused[label] += 1
@@ -317,7 +320,7 @@ def run_experiments(experiments, source, runs: int = 20, seed: int = 0, jobs: in
 
 def _result(f: _Filling, wall: float, runs: int, seed: int, workers: int, pooled: int) -> ExperimentResult:
     return ExperimentResult(f.experiment, f.q, f.cpu, wall, runs, seed, workers, f.reused, f.q_top, f.right,
-                            pooled)
+                            pooled, f.cpu_runs)
 
 
 def _results(todo: list[Task], source, jobs: int, scheduler: str | None):

@@ -124,6 +124,11 @@ def test_smoke_run_of_all_writes_well_formed_outputs(tmp_path):
                    "--speech-dir", "shipped", "--out", str(tmp_path), "--no-progress"])
     assert args.func(args) == 0
     assert (tmp_path / "timing.md").exists()
+    with open(tmp_path / "timing-runs.csv") as f:  # every run computed once, with its CPU time
+        timed = list(csv.DictReader(f))
+    assert {r["experiment"] for r in timed} <= set(NAMES) and all(float(r["cpu_s"]) >= 0 for r in timed)
+    assert sum(r["experiment"] == "fig4" for r in timed) == 2 * len(EXPERIMENTS["fig4"].curves)
+    assert not any(r["experiment"] == "fig5" and r["curve"] == "ε-greedy" for r in timed)  # fig4's runs
     for name in NAMES:
         out = tmp_path / name
         with open(out / "curves.csv") as f:
