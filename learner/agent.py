@@ -39,6 +39,18 @@ answers was read in the first frame to the end in 82 of 100 runs; on the same st
 rate took q(taught task) at answer 150 from 0.56 to 0.84 and left teachers who keep one frame
 where they were, q(frame) >= 0.998 at the end (docs/results/frame/auto/share). Larger rates cap
 q(frame) lower (0.98 at 0.01), below the 0.99 at which the app settles the frame."""
+NULL_PRIOR = 0.5
+"""A known frame's prior probability that the signals mean nothing (the paper has no null)."""
+FRAME_NULL_PRIOR = 0.98
+"""The frame inferred: the prior probability that the signals mean nothing (a known frame keeps
+NULL_PRIOR). With words that mean nothing each frame's Bayes factor against the null behaves as
+a fair test's (Ville: it passes c in about 1/c of the runs at most), and q(frame) > 0.9 needs a
+factor of 8 p / (1 - p): 8 at ½, where 57 of 800 runs of identical words put a frame above 0.9
+for a while (3 of the issue's 20 x 200). At 0.98 (a factor of ~400) 3 of 800 did (all guidance
+teachers; 0 of the 20 x 200), no task passed 0.72, and on the closed loop's own steps q(ξ*) >
+0.9 came as soon as at ½ (the null has lost long before); the frame settles (q >= 0.99) ~7
+answers later for a feedback teacher. 0.99 halved the claims, but its closed loop cost ×1.21 (on
+another stream) against ×1.16 (docs/results/frame/auto/null)."""
 
 
 @dataclass(frozen=True)
@@ -56,7 +68,7 @@ class LearnerConfig:
     use_buttons: bool = True           # False: the learner ignores buttons (words only)
     adapt_reused: bool = False         # keep adapting a reused model on the new task
     null: bool = True                  # the null hypothesis "signals carry no meaning" (I can't tell yet)
-    null_prior: float = 0.5            # prior probability that the signals mean nothing
+    null_prior: float | None = None    # prior probability the signals mean nothing; None: the frame's default
     em_start: str = "unambiguous"      # theta^0 from the "unambiguous" steps only | "z" (Algorithm 2)
     em_max_iter: int = 5               # EM's cap on iterations per step
     em_tol: float = 1e-3               # EM stops when no score moves by more (nats)
@@ -67,12 +79,14 @@ class LearnerConfig:
     frame_switch: float | None = None  # frame auto: per answer, the prior chance the teacher changes frame; None: FRAME_SWITCH
     known_selection: str | None = KNOWN_SELECTION  # with "egreedy": the strategy until a word is heard; None: ε-greedy throughout
 
-    def __post_init__(self):  # score and em left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
+    def __post_init__(self):  # score, em, null_prior left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         if self.score == "units" and self.em is None:  # word units: no per-hypothesis EM (.posterior.units)
             object.__setattr__(self, "em", "none")
         for name, value in (AUTO_SCORE if self.frame == AUTO else KNOWN_SCORE).items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
+        if self.null_prior is None:
+            object.__setattr__(self, "null_prior", FRAME_NULL_PRIOR if self.frame == AUTO else NULL_PRIOR)
         if self.frame_switch is None:  # fixed share needs the prequential score's per-answer terms
             shared = self.frame == AUTO and self.score == "prequential"
             object.__setattr__(self, "frame_switch", FRAME_SWITCH if shared else 0.0)

@@ -42,6 +42,9 @@ def register(sub, bench) -> None:
                    help="with --frame auto: the prior chance per answer that the teacher changes how "
                         "they teach (fixed share over frames; needs the prequential score; default "
                         "learner.agent.FRAME_SWITCH, 0 with another score)")
+    p.add_argument("--null-prior", type=float, default=None, metavar="P",
+                   help="the prior probability that the words mean nothing (default "
+                        "learner.agent.NULL_PRIOR, FRAME_NULL_PRIOR with --frame auto)")
     p.add_argument("--runs", type=int, default=4)
     p.add_argument("--iterations", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
@@ -102,7 +105,7 @@ def _simulate(args) -> int:
                                   action_selection=args.action_selection,
                                   stall_guard=not args.no_stall_guard,
                                   learn_reliability=args.learn_reliability, evidence=args.evidence,
-                                  frame_switch=args.frame_switch),
+                                  frame_switch=args.frame_switch, null_prior=args.null_prior),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

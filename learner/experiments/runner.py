@@ -46,6 +46,11 @@ LATE_OPTIONS = ("learn_reliability", "reliability_strength", "evidence", "frame_
 """Learner options added after the results in docs/results were made: in a run's key only when
 they differ from their defaults, so that adding an option leaves the moves and takes of every
 configuration that does not use it as they were (each new field used to change them all)."""
+KEYED_AS = {"null_prior": 0.5}
+"""Options whose default became the frame's own after the results were made: at its frame's
+default a run's key reads the value every frame had then (the frame inferred's null prior,
+learner.agent.FRAME_NULL_PRIOR, keeps the moves and takes it had at ½), and that old value,
+where it is no longer the default, is marked as a late option is (so the keys stay distinct)."""
 
 
 def config_key(config: RunConfig) -> str:
@@ -58,6 +63,12 @@ def config_key(config: RunConfig) -> str:
         value = getattr(learner, name)
         text = text.replace(f", {name}={value!r}", "", 1)
         if value != getattr(defaults, name):
+            late.append(f"{name}={value!r}")
+    for name, then in KEYED_AS.items():
+        value, default = getattr(learner, name), getattr(defaults, name)
+        if value == default:
+            text = text.replace(f", {name}={value!r}", f", {name}={then!r}", 1)
+        elif value == then:
             late.append(f"{name}={value!r}")
     return text + (f" +({', '.join(late)})" if late else "")
 

@@ -150,3 +150,21 @@ def test_an_option_added_later_changes_no_run_that_does_not_use_it():
     keys = {config_key(c) for c in (plain, learning, stronger)}
     assert len(keys) == 3 and config_key(replace(plain, iterations=7)) == config_key(plain)
     assert LearnerConfig().learn_reliability is False
+
+
+def test_the_frame_inferred_null_prior_keeps_the_runs_it_had():
+    """The frame inferred got its own null prior (FRAME_NULL_PRIOR) after its results were made:
+    at that default its runs keep the key, so the moves and takes, they had at ½; ½ set by hand
+    is another configuration, so another key (the in-process cache holds runs by key)."""
+    from parlance.learner.agent import FRAME_NULL_PRIOR, NULL_PRIOR, LearnerConfig
+    from parlance.learner.experiments.runner import config_key
+    from parlance.learner.simulation import RunConfig
+
+    auto = RunConfig(LearnerConfig(frame="auto"), teacher_frame="guidance")
+    half = replace(auto, learner=replace(auto.learner, null_prior=NULL_PRIOR))
+    other = replace(auto, learner=replace(auto.learner, null_prior=0.8))
+    assert auto.learner.null_prior == FRAME_NULL_PRIOR != NULL_PRIOR == RunConfig().learner.null_prior
+    assert config_key(half) == config_key(auto) + " +(null_prior=0.5)"
+    assert f"null_prior={FRAME_NULL_PRIOR}" not in config_key(auto)
+    assert len({config_key(c) for c in (auto, half, other)}) == 3
+    assert "null_prior=0.5" in config_key(RunConfig())

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from parlance.learner.agent import Learner, LearnerConfig
+from parlance.learner.agent import NULL_PRIOR, Learner, LearnerConfig
 from parlance.learner.frame_posterior import FramePosterior, button_frame
 from parlance.learner.frames import FEEDBACK, FRAMES, GUIDANCE
 from parlance.learner.planning import optimal_actions
@@ -119,23 +119,21 @@ def test_a_teacher_whose_frame_is_not_told_is_understood(frame):
 @pytest.mark.slow
 @pytest.mark.parametrize("frame", ["feedback", "guidance"])
 def test_words_that_all_sound_the_same_tell_no_task(frame):
-    """Identical words in either frame: the null keeps the mass, so no task passes 0.9 at any
-    step (issue 24; 20 runs x 200 in docs/results/frame/auto)."""
+    """Identical words in either frame: the null keeps the mass, so no task and no frame passes
+    0.9 at any step (issue 24; 20 runs x 200 in docs/results/frame/auto)."""
     same = SyntheticSource(separation=0.0, seed=1)
     for seed in range(2):
         result = run(RunConfig(LearnerConfig(frame="auto"), iterations=200, teacher_frame=frame),
                      same, np.random.default_rng(seed))
         assert result.q_top.max() < 0.9
+        assert max(q.max() for q in result.q_frames.values()) < 0.9
         assert result.q_unknown[-1] > 0.5
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 24: with identical words the "
-                   "prequential score's 'mean something' hypotheses can outscore the null for a while: "
-                   "here q(guidance) is 0.92 at answer 10 (a feedback teacher); in 20 runs x 200, 3 "
-                   "feedback-teacher runs pass 0.9 in some frame (docs/results/frame/auto); a fair test may at "
-                   "null_prior 0.5 (Ville: up to 1/8 of a frame's runs; ours 4 %: docs/results/frame/auto/ville)")
 def test_words_that_all_sound_the_same_tell_no_frame():
-    """Seed 1 of the feedback case above, to answer 12."""
+    """Seed 1 of the feedback case above, to answer 12: at null_prior ½ q(guidance) was 0.92 at
+    answer 10 (a fair test's chance claim, docs/results/frame/auto/ville); the frame inferred's
+    FRAME_NULL_PRIOR asks a frame's Bayes factor for ~400, not 8 (docs/results/frame/auto/null)."""
     result = run(RunConfig(LearnerConfig(frame="auto"), iterations=12, teacher_frame="feedback"),
                  SyntheticSource(separation=0.0, seed=1), np.random.default_rng(1))
     assert max(q.max() for q in result.q_frames.values()) < 0.9
@@ -233,9 +231,11 @@ def test_a_switch_rate_needs_the_prequential_score(optimal):
 
 def test_with_a_switch_rate_the_robot_follows_a_teacher_who_changes_frame():
     """Feedback for 30 answers, then guidance with other words: without fixed share the
-    guidance hypotheses carry their 30 mispredicted answers for ever."""
-    config = lambda rate: RunConfig(LearnerConfig(frame="auto", frame_switch=rate), iterations=120,
-                                    teacher_frame="feedback:30,guidance")
+    guidance hypotheses carry their 30 mispredicted answers for ever. At null_prior ½, the run
+    this was written for (fixed share does not see the null prior; the default's switching
+    teachers are measured over 100 runs in docs/results/frame/auto/null)."""
+    config = lambda rate: RunConfig(LearnerConfig(frame="auto", frame_switch=rate, null_prior=NULL_PRIOR),
+                                    iterations=120, teacher_frame="feedback:30,guidance")
     stays, follows = (run(config(rate), SEPARATED, np.random.default_rng(4)) for rate in (0.0, None))
     assert stays.q_frames["guidance"][-1] < 0.01
     assert follows.q_frames["guidance"][-1] > 0.9
