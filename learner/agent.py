@@ -49,8 +49,9 @@ factor of 8 p / (1 - p): 8 at ½, where 57 of 800 runs of identical words put a 
 for a while (3 of the issue's 20 x 200). At 0.98 (a factor of ~400) 3 of 800 did (all guidance
 teachers; 0 of the 20 x 200), no task passed 0.72, and on the closed loop's own steps q(ξ*) >
 0.9 came as soon as at ½ (the null has lost long before); the frame settles (q >= 0.99) ~7
-answers later for a feedback teacher. 0.99 halved the claims, but its closed loop cost ×1.21 (on
-another stream) against ×1.16 (docs/results/frame/auto/null)."""
+answers later for a feedback teacher. 0.99 halved the claims, but on the same closed-loop runs
+a feedback teacher paid ×1.19 (×1.16-1.28) the known frame, against ×1.16 (×1.08-1.23)
+(docs/results/frame/auto/null)."""
 
 
 @dataclass(frozen=True)
