@@ -125,3 +125,26 @@ def test_simulate_can_put_the_goal_at_a_distance_from_the_start(tmp_path):
         assert saved["config"]["goal_distance"] == d and saved["config"]["learner"]["stall_guard"] is False
     with pytest.raises(SystemExit):
         parser.parse_args(["simulate", "--goal-distance", "x"])
+
+
+def test_simulate_takes_the_null_prior_and_refuses_one_outside_0_1(tmp_path, capsys):
+    """`parlance simulate --null-prior P`; left out, the frame's own (½ known, FRAME_NULL_PRIOR inferred)."""
+    import argparse
+    import json
+
+    from parlance.learner import cli
+    from parlance.learner.agent import FRAME_NULL_PRIOR
+
+    parser = argparse.ArgumentParser(prog="parlance")
+    sub = parser.add_subparsers(dest="command", required=True)
+    cli.register(sub, sub.add_parser("bench").add_subparsers())
+    base = ["simulate", "--synthetic", "0", "--runs", "1", "--iterations", "3", "--jobs", "1",
+            "--frame", "auto", "--teacher-frame", "guidance"]
+    for extra, expected in (([], FRAME_NULL_PRIOR), (["--null-prior", "0.7"], 0.7)):
+        out = tmp_path / "run.json"
+        args = parser.parse_args(base + extra + ["--json", str(out)])
+        assert args.func(args) == 0
+        assert json.loads(out.read_text())["config"]["learner"]["null_prior"] == expected
+    args = parser.parse_args(base + ["--null-prior", "1.5"])
+    assert args.func(args) == 2
+    assert "null_prior must be in (0, 1)" in capsys.readouterr().err
