@@ -1,7 +1,7 @@
 """Issue 20's targets, run by run: `parlance simulate --runs N --seed S --jobs 1` one run at a time.
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 nice -n 10 \\
-        python docs/results/calibration/targets_run.py CASE [CASE ...] [--runs 100] [--seed 1218]
+        python docs/results/calibration/targets_run.py CASE [CASE ...] [--runs 100] [--seed 1218] [--first 0]
 
 Run i of a case is run i of `parlance simulate ARGS --runs N --seed S` (the same
 SeedSequence(S).spawn(N)[i], the same simulation set, fresh takes): this script only writes each
@@ -79,6 +79,8 @@ def main() -> int:
     parser.add_argument("cases", nargs="+", choices=list(CASES))
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--seed", type=int, default=1218)
+    parser.add_argument("--first", type=int, default=0,
+                        help="skip runs before this one (extending a case whose earlier lines live elsewhere)")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("/tmp/parlance-calibration"))
     args = parser.parse_args()
 
@@ -94,7 +96,7 @@ def main() -> int:
         path = args.out / f"{case}.jsonl"
         done = {json.loads(line)["run"] for line in path.read_text().splitlines()} if path.exists() else set()
         for i, seed in enumerate(seeds):
-            if i in done:
+            if i in done or i < args.first:
                 continue
             t = time.process_time()
             r = _one_run(config, own or source, seed)
