@@ -64,14 +64,17 @@ def wait_step(page, n: int) -> None:
 
 
 def hold_speak(page, seconds: float) -> float:
-    """Press and hold the speak control for ``seconds`` once recording; returns the release time."""
+    """Press and hold the speak control for ``seconds`` once recording; returns the release time
+    (taken before the release: on a loaded machine the call can return after the server has
+    already answered it)."""
     box = page.get_by_test_id("speak").bounding_box()
     page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     page.mouse.down()
     page.wait_for_selector("[data-testid=speak][aria-pressed=true]", timeout=10_000)
     time.sleep(seconds)
+    released = time.time()
     page.mouse.up()
-    return time.time()
+    return released
 
 
 def feedback_word(session: dict) -> str:

@@ -98,8 +98,8 @@ def test_teaching_by_voice_changes_step_count_history_and_belief(
             page.keyboard.down("Space")
             page.wait_for_selector("[data-testid=speak][aria-pressed=true]", timeout=10_000)
             time.sleep(wav_seconds(words[word]) + 0.3)
+            released = time.time()  # before the release, as hold_speak
             page.keyboard.up("Space")
-            released = time.time()
         wait_step(page, n + 1)
         deadline = time.time() + 10  # the animation thread may start just after the answer
         while live_server.scene.started.get(session_id, 0.0) < released and time.time() < deadline:
