@@ -12,24 +12,73 @@ rounding (tests/learner/test_reliability.py).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
+
+IMPOSSIBLE = -1e3   # log z of an impossible meaning, for :func:`mapped`
+REACHED = 0.05      # weights this close to a fit found (:func:`converge`'s ``until``) end there
 
 
 def converge(data, log_z: np.ndarray, weights: np.ndarray, score: np.ndarray, tol: float,
-             max_iter: int) -> np.ndarray:
-    """p(meaning | signal) (c, M, n) where EM stops that goes on from ``weights`` (c, M, n), the
-    E-step of a fit whose penalised evidence was ``score`` (c,): a class stops once it moves by
-    less than ``tol``, or after ``max_iter`` more iterations (as :func:`.gaussian.em_scores`).
-    ``data``: a :class:`.gaussian.GaussianData` without fixed signals. Not finite where a
-    signal is impossible for a class (the caller then runs the engine)."""
+             max_iter: int, prepared: tuple | None = None,
+             until: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(p(meaning | signal) (c, M, n), the penalised evidence (c,)) where EM stops that goes on
+    from ``weights`` (c, M, n), the E-step of a fit whose evidence was ``score`` (c,; inf: none
+    yet): a class stops once it moves by less than ``tol``, or after ``max_iter`` more
+    iterations (as :func:`.gaussian.em_scores`). ``data``: a :class:`.gaussian.GaussianData`
+    without fixed signals (``prepared``: :func:`prepare` of it, if the caller has it). Not
+    finite where a signal is impossible for a class (the caller then runs the engine).
+    ``until`` (c, M, n): fits already found; a class whose weights come within REACHED of its
+    own stops there, its evidence -inf (a restart that ends where EM has been adds nothing)."""
+    c = np.ascontiguousarray
+    until = np.empty((0, 1, 1)) if until is None else c(until, dtype=float)
+    return compiled(_converge, _solve)(
+        *(prepare(data) if prepared is None else prepared), c(log_z, dtype=float),
+        c(weights, dtype=float), c(score, dtype=float), float(tol), int(max_iter), until, REACHED)
+
+
+def prepare(data) -> tuple:
+    """What every EM on ``data`` shares: the signals, their scatter, the inverse and log
+    determinant of the prior's part of the covariance, the prior."""
     X, m0, psi, kappa, nu = data.X, data.centre, data.prior_cov, data.kappa, data.nu
     T = X.T @ X if data.scatter is None else data.scatter
     B = nu * psi + data.n_meanings * kappa * np.outer(m0, m0) + T
     c = np.ascontiguousarray
-    return compiled(_converge, _solve)(
-        c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
-        c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu), c(log_z, dtype=float),
-        c(weights, dtype=float), c(score, dtype=float), float(tol), int(max_iter))
+    return (c(X, dtype=float), c(T, dtype=float), c(np.linalg.inv(B)), float(np.linalg.slogdet(B)[1]),
+            c(m0, dtype=float), c(psi, dtype=float), float(kappa), float(nu))
+
+
+def groups(data, n_meanings: int, tol: float, max_iter: int, prepared: tuple | None = None) -> np.ndarray:
+    """(M, n) the signals' own groups, blind to every task: the largest group bisected along its
+    principal direction until there are M, then tied EM with every meaning equally likely.
+    A class's EM may start from them besides z (:func:`mapped`): from z it can stop where the
+    mistakes the task implies are heard as right answers (docs/results/reliability)."""
+    X = data.X
+    members = [np.arange(len(X))]
+    while len(members) < n_meanings:
+        largest = members.pop(int(np.argmax([len(m) for m in members])))
+        Xg = X[largest]
+        mean = Xg.mean(axis=0)   # the principal direction: the scatter's top eigenvector
+        direction = np.linalg.eigh(Xg.T @ Xg - len(Xg) * np.outer(mean, mean))[1][:, -1]
+        side = (Xg - mean) @ direction > 0
+        members += [largest[side], largest[~side]]
+    W = np.zeros((1, n_meanings, len(X)))
+    for j, m in enumerate(members):
+        W[0, j, m] = 1.0
+    flat = np.full(W.shape, -np.log(n_meanings))
+    return converge(data, flat, W, np.array([np.inf]), tol, max_iter, prepared)[0][0]
+
+
+def mapped(groups: np.ndarray, log_z: np.ndarray) -> np.ndarray:
+    """(c, M, n) per class, the groups (M, n) given to the meanings in the order its z favours
+    most (the permutation that maximises sum_ij W_ji log z_ji; an impossible meaning costs
+    IMPOSSIBLE)."""
+    M = len(groups)
+    orders = np.array(list(itertools.permutations(range(M))))              # (P, M)
+    fit = np.einsum("gi,cji->cgj", groups, np.maximum(log_z, IMPOSSIBLE))   # group g as meaning j
+    best = fit[:, orders, np.arange(M)].sum(axis=2).argmax(axis=1)          # (c,)
+    return groups[orders[best]]
 
 
 _compiled: dict = {}
@@ -57,10 +106,11 @@ def warm_up() -> None:
              np.array([np.inf]), 1e-6, 2)
 
 
-def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, tol, max_iter):
+def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, tol, max_iter,
+              until, reached_at):
     c, M, n = log_z.shape
     d = X.shape[1]
-    out = weights.copy()
+    out, reached = weights.copy(), score.copy()
     for k in range(c):
         W, last = weights[k].copy(), score[k]
         for _ in range(max_iter):   # the M-step on W (M, n), the E-step, the score
@@ -95,11 +145,20 @@ def _converge(X, T, inv, logdet_b, m0, psi, kappa, nu, log_z, weights, score, to
             new = (evidence - 0.5 * ((precision * T).sum() + n * (logdet + d * np.log(2 * np.pi)))
                    - 0.5 * kappa * ((r @ precision) * r).sum()
                    - 0.5 * nu * (logdet + (precision * psi).sum()))
+            reached[k] = new
+            if len(until):
+                gap = 0.0
+                for j in range(M):
+                    for i in range(n):
+                        gap = max(gap, abs(W[j, i] - until[k, j, i]))
+                if gap < reached_at:
+                    reached[k] = -np.inf
+                    break
             if abs(new - last) < tol:
                 break
             last = new
         out[k] = W
-    return out
+    return out, reached
 
 
 def _solve(K, V):

@@ -23,6 +23,10 @@ from parlance.learner.models import gaussian_prior, make_model
 from parlance.learner.posterior.refresh import FocusedEM
 from parlance.learner.posterior.statistics import RunningStatistics
 
+RESTART_CLASSES = 1           # the report's classes also restarted from the signals' groups,
+GROUPS_TOL, GROUPS_ITER = 1e-3, 0     # and the groups' EM (:meth:`PluginEM.converged_meanings`)
+RESTART_AGREEING = False      # also the classes whose fit assigns every signal as the groups do
+
 
 @dataclass
 class EMScores:
@@ -178,28 +182,59 @@ class PluginEM:
 
     def converged_meanings(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray,
                            max_iter: int = 100, tol: float = 1e-6,
-                           resume: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                           resume: tuple[np.ndarray, np.ndarray] | None = None,
+                           restart: np.ndarray | None = None) -> np.ndarray:
         """p(meaning | signal) (c, M, n) after full Gaussian EM run to convergence for the
         classes of ``log_z``: what the robot reports of the teacher is read from it
         (:mod:`.reliability`). ``resume``: (the meanings, the scores) where this step's EM from
         ``start`` stopped (the score's), to go on from there rather than start again (the same
-        iterations: :mod:`.gaussian_few` for a tied covariance). Touches no cache: the score
-        is unchanged."""
-        start, starts = (self.start, None) if resume is None else ("z", (resume[0], None))
+        iterations: :mod:`.gaussian_few` for a tied covariance). ``restart``: the classes'
+        masses; the RESTART_CLASSES most likely run EM from the signals' own groups too
+        (:func:`.gaussian_few.groups`, mapped to the meanings each class's z favours), each
+        keeping the fit of higher evidence: from its start EM can stop where the task's
+        mistakes are heard as right answers (20 % mistakes, fresh takes: 79 nats below, 20 of
+        30 counted; docs/results/reliability). Touches no cache: the score is unchanged."""
         key, data = self._data_kept
         if not (key[0] == len(X) and np.array_equal(key[1], X[-1]) and np.array_equal(key[2], origin)):
             data = self._data(X, origin, len(X))   # not the signals :meth:`scores` last had
-        if resume is not None:   # the score's EM ran max_iter of the iterations (the slow classes')
-            if self.tied and self.fixed is None:
-                meanings = gaussian_few.converge(data, log_z, *resume, tol, max_iter - self.max_iter)
-                if np.isfinite(meanings).all():
-                    return meanings
-            max_iter -= self.max_iter + 1   # the engine refits the first from the meanings
-        _, meanings, _, _ = gaussian.em_scores(data, log_z,
-                                               np.empty(log_z.shape), tied=self.tied,
-                                               start=start, tol=tol, max_iter=max_iter,
-                                               starts=starts)
+        shared = gaussian_few.prepare(data) if self.tied and self.fixed is None else None
+        if resume is None:
+            meanings, evidence = self._converged(data, log_z, self.start, None, tol, max_iter)
+        else:   # the score's EM ran max_iter of the iterations (the slow classes')
+            meanings, evidence = self._converged(data, log_z, "z", resume, tol,
+                                                 max_iter - self.max_iter, shared)
+        if restart is not None and self.fixed is None and len(X) >= self.n_meanings:
+            some = np.sort(np.argsort(-restart, kind="stable")[:RESTART_CLASSES])
+            groups = gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER, shared)
+            start = gaussian_few.mapped(groups, log_z[some])
+            if not RESTART_AGREEING:   # EM from where the groups agree with the fit ends there
+                parts = (start.argmax(axis=1) != meanings[some].argmax(axis=1)).any(axis=1)
+                some, start = some[parts], start[parts]
+            if len(some):
+                other, other_evidence = self._converged(
+                    data, log_z[some], "z", (start, np.full(len(some), np.inf)), tol, max_iter, shared,
+                    until=meanings[some])
+                better = other_evidence > evidence[some]
+                meanings[some[better]] = other[better]
         return meanings
+
+    def _converged(self, data, log_z: np.ndarray, start: str, resume, tol: float,
+                   max_iter: int, shared: tuple | None = None,
+                   until: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(meanings, penalised evidence) of EM to convergence, going on from ``resume`` (the
+        weights, their fit's evidence) for ``max_iter`` more iterations, or from ``start``;
+        ``shared``: :func:`.gaussian_few.prepare` of ``data``; ``until``: as
+        :func:`.gaussian_few.converge`'s (the engine's EM, where it runs, goes on)."""
+        if resume is not None and self.tied and self.fixed is None:
+            meanings, evidence = gaussian_few.converge(data, log_z, *resume, tol, max_iter, shared, until)
+            if np.isfinite(meanings).all():
+                return meanings, evidence
+        if resume is not None:
+            max_iter -= 1   # the engine refits the first from the meanings
+        evidence, meanings, _, _ = gaussian.em_scores(
+            data, log_z, np.empty(log_z.shape), tied=self.tied, start=start, tol=tol,
+            max_iter=max_iter, starts=None if resume is None else (resume[0], None))
+        return meanings, evidence
 
     def scores(self, X: np.ndarray, origin: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
                log_other: np.ndarray, stats: RunningStatistics | None) -> EMScores:

@@ -314,7 +314,8 @@ class TaskPosterior:
             mass = self._class_masses()
             rows, joint, believed = report_masses(*mass)
             counts = self._counts.counts(self._classes, self._answers, rows)
-            return Report(rows, counts, self._report_meanings(rows, mass[0]), joint, believed)
+            given = mass[0] / mass[0].sum() if mass[0].sum() > 0 else mass[0]   # as ``believed``
+            return Report(rows, counts, self._report_meanings(rows, given), joint, believed)
         return self._kept("report", compute)
 
     def _class_masses(self) -> tuple[np.ndarray, np.ndarray]:
@@ -322,11 +323,12 @@ class TaskPosterior:
         by_class = lambda q: np.bincount(self.class_of, weights=q, minlength=self.n_classes)
         return by_class(meaningful), by_class(meaningless)
 
-    def _report_meanings(self, rows: np.ndarray, mass: np.ndarray) -> np.ndarray | None:
-        """The score's EM meanings of the classes ``rows``; the most likely's (:func:`.report_classes`)
-        from Gaussian EM resumed to convergence: EM capped at a few iterations undercounts the
-        mistakes (150 synthetic answers, 20 % mistakes: 20.2 of 30 after 5, 30.0 converged)."""
-        em, top = self._scores()[3], report_classes(mass)
+    def _report_meanings(self, rows: np.ndarray, given: np.ndarray) -> np.ndarray | None:
+        """The score's EM meanings of the classes ``rows``; the most likely given that the signals
+        mean something (``given``, :func:`.report_classes`) from Gaussian EM run to convergence from
+        where the score's stopped and from the signals' own groups, the better kept: capped EM and EM
+        stuck where mistakes sound right undercount the mistakes (docs/results/reliability)."""
+        em, top = self._scores()[3], report_classes(given)
         if em is None:
             return None
         meanings, fresh = em.meanings_of(rows)
@@ -334,7 +336,7 @@ class TaskPosterior:
             at = np.searchsorted(rows, top)  # resumed where this step's EM from its start stopped
             resume = (meanings[at], em.scores[top]) if fresh[at].all() and not self._warm else None
             meanings[at] = self._plugin.converged_meanings(
-                self.signals, self._origin, self._classes.log_z.view[top], resume=resume)
+                self.signals, self._origin, self._classes.log_z.view[top], resume=resume, restart=given[top])
         return meanings
 
     def _word_rates(self) -> WordRates:

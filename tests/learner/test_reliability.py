@@ -12,12 +12,12 @@ from parlance.learner.simulation import RunConfig, run
 from parlance.learner.teacher import SimulatedTeacher, SyntheticSource, assign_words
 
 
-def _teach(config, mistakes, steps, buttons=0.0, seed=0, choose=False):
+def _teach(config, mistakes, steps, buttons=0.0, seed=0, choose=False, separation=6.0):
     """A session of random moves (or the learner's, ``choose``) answered by a simulated teacher;
     the learner is asked nothing else."""
     rng = np.random.default_rng(seed)
     learner = Learner(config)
-    source = SyntheticSource(separation=6.0, seed=seed)
+    source = SyntheticSource(separation=separation, seed=seed)
     goal, state = int(rng.integers(624)), int(rng.integers(624))
     teacher = SimulatedTeacher(learner.frame, learner.optimal[goal], assign_words(
         learner.frame, source.words, 1, rng), source, mistakes=mistakes, buttons=buttons)
@@ -167,3 +167,58 @@ def test_the_report_s_compiled_alpha_iterations_give_the_score_s_expected_counts
         active[0] = True
         expected, _ = variational_words(p, n, (1.0, 9.0), 0.1, active)
         assert np.abs(believed_words(p, n, (1.0, 9.0), 0.1, active) - expected).max() < 1e-9
+
+
+def _asked_afresh(learner) -> float:
+    """The believed error, the queries kept for this step count dropped first."""
+    for name in ("report", "reliability", "mistakes"):
+        learner.posterior_._teacher.pop(name, None)
+    return 1 - learner.reliability().agreement
+
+
+def test_a_teacher_not_understood_yet_is_read_under_the_tasks_from_the_best_fit(monkeypatch):
+    """Words close together (separation 3), 20 % mistakes: after 150 answers the robot cannot
+    tell yet whether they mean anything, and the rates are read given that they do. The classes
+    read with converged EM are the most likely given that (c028f2f took them by their joint
+    mass: none here), the most likely also from the signals' own groups (EM from z stops where
+    mistakes sound right): each alone undercounts the mistakes by more than 0.05."""
+    from parlance.learner.posterior import batch, task_posterior
+
+    learner, _, truth = _teach(LearnerConfig(), 0.2, 150, seed=4, choose=True, separation=3.0)
+    assert learner.unknown_probability() > 0.99
+    assert abs(_asked_afresh(learner) - truth.mean()) < 0.05
+    with monkeypatch.context() as m:
+        m.setattr(batch, "RESTART_CLASSES", 0)
+        assert _asked_afresh(learner) < truth.mean() - 0.05
+    total = learner.posterior_._class_masses()[0].sum()
+    choose = task_posterior.report_classes
+    monkeypatch.setattr(task_posterior, "report_classes", lambda given: choose(given * total))
+    assert _asked_afresh(learner) < truth.mean() - 0.05
+
+
+@pytest.mark.parametrize("n_meanings", [2, 4])
+def test_the_signals_own_groups_are_found_blind_to_the_task_and_mapped_as_z_favours(n_meanings):
+    from parlance.learner.engines import gaussian_few
+    from parlance.learner.engines.gaussian import GaussianData
+    from parlance.learner.models.gaussian import gaussian_prior
+
+    rng = np.random.default_rng(5)
+    sizes = [60, 40, 30, 50][:n_meanings]
+    truth = np.repeat(np.arange(n_meanings), sizes)
+    X = rng.normal(size=(len(truth), 6)) + 6.0 * np.eye(6)[truth]
+    centre, cov = gaussian_prior(X)
+    data = GaussianData(X, None, centre, cov, 0.01, 8.0, n_meanings)
+    groups = gaussian_few.groups(data, n_meanings, 1e-3, 10)
+    found = groups.argmax(axis=0)
+    assert all(len(set(found[truth == j])) == 1 for j in range(n_meanings))   # each word one group
+    assert len(set(found)) == n_meanings
+    # z of one class naming word j's signals meaning j + 1, and another meaning for a fifth
+    named = (truth + 1) % n_meanings
+    meant = named.copy()
+    flipped = rng.random(len(truth)) < 0.2
+    meant[flipped] = (meant[flipped] + 1) % n_meanings
+    z = np.full((1, n_meanings, len(truth)), 0.2 / (n_meanings - 1))
+    z[0, meant, np.arange(len(truth))] = 0.8
+    start = gaussian_few.mapped(groups, np.log(z))
+    assert start.shape == (1, n_meanings, len(truth))
+    assert (start[0].argmax(axis=0) == named).all()
