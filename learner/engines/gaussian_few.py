@@ -66,6 +66,8 @@ def groups(data, n_meanings: int, tol: float, max_iter: int, prepared: tuple | N
     W = np.zeros((1, n_meanings, len(X)))
     for j, m in enumerate(members):
         W[0, j, m] = 1.0
+    if not max_iter:   # the bisection alone (the report's: batch.GROUPS_ITER)
+        return W[0]
     flat = np.full(W.shape, -np.log(n_meanings))
     return converge(data, flat, W, np.array([np.inf]), tol, max_iter, prepared)[0][0]
 
