@@ -4,7 +4,7 @@
 fresh.py, the default learner) and stores per run every step (state, action, next state,
 signal, button), the true mistakes and the goal, and the query's answers after answer 150
 (``reliability()``, ``mistake_probabilities()``) as the learner gave them in the loop; one
-.npz a run in DIR (kept out of git: 1.8 MB per 100 runs; a run already there is skipped).
+.npz a run in DIR (kept out of git: ~2.8 MB per 100 runs; a run already there is skipped).
 ``rebuild`` gives the learner of a stored run after its last step (``Learner.replay``, as the
 server rebuilds a session) so that every estimator reads the same histories:
 estimators.py.
