@@ -16,6 +16,9 @@ def register(sub, bench) -> None:
                    help="how the simulated teacher teaches, if not in the learner's frame: feedback, "
                         "guidance, or a switch such as feedback:40,guidance (40 answers, then guidance)")
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
+    p.add_argument("--discriminative-focus", action="store_true",
+                   help="SVM/logreg: after 50 signals, full EM only for the hypotheses near the best, "
+                        "the others keep the models of the last refresh (learner.posterior.refresh)")
     p.add_argument("--em", choices=["full", "none"], default=None,
                    help="full EM or the paper's one step (default: full; with --frame auto none)")
     p.add_argument("--score", choices=["batch", "prequential", "units"], default=None,
@@ -105,7 +108,8 @@ def _simulate(args) -> int:
                                   action_selection=args.action_selection,
                                   stall_guard=not args.no_stall_guard,
                                   learn_reliability=args.learn_reliability, evidence=args.evidence,
-                                  frame_switch=args.frame_switch, null_prior=args.null_prior),
+                                  frame_switch=args.frame_switch, null_prior=args.null_prior,
+                                  discriminative_focus=args.discriminative_focus),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

@@ -11,6 +11,8 @@ meaning: p(n | z) = p(n)) scores 0 per signal.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from scipy.special import logsumexp
 
@@ -40,11 +42,12 @@ def logsumexp_last(a: np.ndarray, keepdims: bool = False) -> np.ndarray:
 
 def em_scores(model, X: np.ndarray, fixed: tuple[np.ndarray, np.ndarray] | None,
               log_z: np.ndarray, weights: np.ndarray, *, em: str, tol: float,
-              max_iter: int) -> tuple[np.ndarray, np.ndarray, int]:
+              max_iter: int, keep: bool = False) -> tuple[np.ndarray, np.ndarray, int, Kept | None]:
     """Algorithm 1 per class, as :func:`learner.em.fit_em` does class by class, sharing the fits.
     ``log_z`` and ``weights`` (c, M, n) as in :func:`learner.engines.gaussian.em_scores`.
-    Returns the scores, p(meaning | signal) under the final models (c, M, n) and the number of
-    distinct scikit-learn fits."""
+    Returns the scores, p(meaning | signal) under the final models (c, M, n), the number of
+    distinct scikit-learn fits and, with ``keep``, the classes' final models (:class:`Kept`,
+    refitted once: what focused EM scores the later signals with), else None."""
     M = log_z.shape[1]
     X_all = X if fixed is None else np.vstack([fixed[0], X])
     fixed_y = fixed[1].argmax(axis=1) if fixed is not None else np.zeros(0, np.int64)
@@ -104,4 +107,34 @@ def em_scores(model, X: np.ndarray, fixed: tuple[np.ndarray, np.ndarray] | None,
     a = ll + lz
     with np.errstate(invalid="ignore"):
         meanings = np.nan_to_num(np.exp(a - normaliser[:, :, None]), nan=1.0 / M)
-    return score, meanings.transpose(0, 2, 1), len(fits)
+    kept = None
+    if keep:   # each class's final model is the fit of its final labels
+        labels, index = np.unique(w.argmax(axis=2), axis=0, return_inverse=True)
+        full = np.hstack([np.broadcast_to(fixed_y, (len(labels), len(fixed_y))), labels])
+        kept = Kept(model, model.fit_many(X_all, full, M, train), index.reshape(-1), X_all)
+    return score, meanings.transpose(0, 2, 1), len(fits), kept
+
+
+class Kept:
+    """The classes' models at focused EM's refresh: ``fits`` the distinct ones, ``index`` each
+    class's, fitted on ``X_fit``."""
+
+    def __init__(self, model, fits, index: np.ndarray, X_fit: np.ndarray):
+        self.model, self.fits, self.index, self.X_fit = model, fits, index, X_fit
+
+    def take(self, parent: np.ndarray) -> "Kept":
+        return Kept(self.model, self.fits, self.index[parent], self.X_fit)
+
+    def window_scores(self, X: np.ndarray, log_z: np.ndarray) -> tuple[np.ndarray, Callable]:
+        """Eq. 2 of the signals ``X`` (n, D) per class under its kept model, ``log_z`` (C, M, n)
+        their z, and a function giving their p(meaning | signal) (C, M, n) under it."""
+        ll = self.fits.log_likelihood(X, self.model.features(X, self.X_fit))[self.index]
+        a = ll + log_z.transpose(0, 2, 1)
+        per_signal = logsumexp_last(a)
+
+        def meanings() -> np.ndarray:
+            with np.errstate(invalid="ignore"):
+                out = np.nan_to_num(np.exp(a - per_signal[:, :, None]), nan=1.0 / a.shape[2])
+            return out.transpose(0, 2, 1)
+
+        return per_signal.sum(axis=1), meanings

@@ -42,7 +42,8 @@ def _key(text: str) -> int:
     return zlib.crc32(text.encode())
 
 
-LATE_OPTIONS = ("learn_reliability", "reliability_strength", "evidence", "frame_switch", "known_selection")
+LATE_OPTIONS = ("learn_reliability", "reliability_strength", "evidence", "frame_switch", "known_selection",
+                "discriminative_focus")
 """Learner options added after the results in docs/results were made: in a run's key only when
 they differ from their defaults, so that adding an option leaves the moves and takes of every
 configuration that does not use it as they were (each new field used to change them all)."""

@@ -65,12 +65,14 @@ class _Discriminative:
                             n_meanings: int, features_fit=None, features=None) -> np.ndarray:
         """``fit(X_fit, one-hot labels[u]).log_likelihood(X)`` for every row u of ``labels``
         (U, n_fit) at once, shape (U, n, M): one model per task hypothesis of a step."""
+        return self.fit_many(X_fit, labels, n_meanings, features_fit).log_likelihood(X, features)
+
+    def fit_many(self, X_fit: np.ndarray, labels: np.ndarray, n_meanings: int, features_fit=None):
+        """The models of :meth:`log_likelihood_many`, kept to score other signals later (focused
+        EM's refresh: :class:`learner.posterior.refresh.FocusedFits`)."""
         eye = np.eye(n_meanings)
-        out = np.empty((len(labels), len(X), n_meanings))
-        for u, y in enumerate(labels):
-            model = copy.copy(self).fit(X_fit, eye[y], features=features_fit)
-            out[u] = model.log_likelihood(X, features=features)
-        return out
+        return _Fits([copy.copy(self).fit(X_fit, eye[y], features=features_fit) for y in labels],
+                     n_meanings)
 
     def log_likelihood(self, X: np.ndarray, features: np.ndarray | None = None) -> np.ndarray:
         X = np.asarray(X, float)
@@ -81,4 +83,17 @@ class _Discriminative:
             proba = self.estimator_.predict_proba(self.features(X, self.X_fit_) if features is None else features)
         cols = self.estimator_.classes_
         out[:, cols] = np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR) - np.log(self.prior_[cols])
+        return out
+
+
+class _Fits:
+    """Fitted models, one per label vector: their log likelihoods of signals (U, n, M)."""
+
+    def __init__(self, models: list, n_meanings: int):
+        self.models, self.n_meanings = models, n_meanings
+
+    def log_likelihood(self, X: np.ndarray, features: np.ndarray | None = None) -> np.ndarray:
+        out = np.empty((len(self.models), len(X), self.n_meanings))
+        for u, model in enumerate(self.models):
+            out[u] = model.log_likelihood(X, features=features)
         return out

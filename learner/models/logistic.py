@@ -99,15 +99,34 @@ class LogisticModel(_Discriminative):
                             n_meanings: int, features_fit=None, features=None) -> np.ndarray:
         if n_meanings != 2 or self.exact_sklearn:
             return super().log_likelihood_many(X_fit, labels, X, n_meanings, features_fit, features)
-        X_fit, X = np.asarray(X_fit, float), np.asarray(X, float)
-        out = np.zeros((len(labels), len(X), 2))
-        ones = labels.sum(axis=1)
-        both = np.flatnonzero((ones > 0) & (ones < labels.shape[1]))  # one meaning: no information
+        return self.fit_many(X_fit, labels, n_meanings).log_likelihood(X, None)
+
+    def fit_many(self, X_fit: np.ndarray, labels: np.ndarray, n_meanings: int, features_fit=None):
+        if n_meanings != 2 or self.exact_sklearn:
+            return super().fit_many(X_fit, labels, n_meanings, features_fit)
+        return _NewtonFits(np.asarray(X_fit, float), labels, self.C)
+
+
+class _NewtonFits:
+    """Binary logistic regressions, one per row of ``labels``, fitted at once, that score any
+    signals later (:meth:`log_likelihood`, (U, n, 2))."""
+
+    def __init__(self, X_fit: np.ndarray, labels: np.ndarray, C: float):
+        self.n_fits, self.n_fit = labels.shape
+        self.ones = labels.sum(axis=1)
+        self.both = np.flatnonzero((self.ones > 0) & (self.ones < self.n_fit))  # one meaning: no information
+        if len(self.both):
+            self.theta = _newton_logistic(X_fit, labels[self.both].astype(float), C)
+
+    def log_likelihood(self, X: np.ndarray, features=None) -> np.ndarray:
+        X = np.asarray(X, float)
+        out = np.zeros((self.n_fits, len(X), 2))
+        both, ones = self.both, self.ones
         if len(both):
-            theta = _newton_logistic(X_fit, labels[both].astype(float), self.C)
+            theta = self.theta
             p = 1.0 / (1.0 + np.exp(-(theta[:, :-1] @ X.T + theta[:, -1:])))
             proba = np.stack([1.0 - p, p], axis=2)
-            prior = np.stack([1.0 - ones[both] / labels.shape[1], ones[both] / labels.shape[1]], axis=1)
+            prior = np.stack([1.0 - ones[both] / self.n_fit, ones[both] / self.n_fit], axis=1)
             out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
                          - np.log(prior)[:, None, :])
         return out

@@ -102,6 +102,34 @@ class _PlattSVC:
         return libsvm.predict_proba(self._fitted, K)
 
 
+class _PlattFits:
+    """Binary Platt SVMs, one per row of ``labels`` on one kernel ``K``, that score any signals
+    later (:meth:`log_likelihood`: ``fit(...).log_likelihood`` of each, as (U, n, 2))."""
+
+    def __init__(self, K: np.ndarray, labels: np.ndarray, C: float, random_state: int):
+        self.n_fits, self.n_fit = labels.shape
+        self.ones = labels.sum(axis=1)
+        self.both = np.flatnonzero((self.ones > 0) & (self.ones < self.n_fit))  # one meaning: no information
+        if len(self.both):
+            self.fits = [libsvm.fit(K, labels[u], C, False, random_state) for u in self.both]
+            self.F = np.stack([_decision(f, K) for f in self.fits])
+            self.A, self.B = platt_sigmoid(self.F, labels[self.both] == 1)
+
+    def log_likelihood(self, X: np.ndarray, Kx: np.ndarray, on_fit: bool = False) -> np.ndarray:
+        """``Kx`` the kernel between the signals and the fitted ones; ``on_fit``: they are the
+        fitted signals (their decision values are the fit's)."""
+        out = np.zeros((self.n_fits, len(Kx), 2))
+        both, ones = self.both, self.ones
+        if len(both):
+            Fx = self.F if on_fit else np.stack([_decision(f, Kx) for f in self.fits])
+            p = 1.0 / (1.0 + np.exp(self.A[:, None] * Fx + self.B[:, None]))
+            proba = np.stack([1.0 - p, p], axis=2)
+            prior = np.stack([1.0 - ones[both] / self.n_fit, ones[both] / self.n_fit], axis=1)
+            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
+                         - np.log(prior)[:, None, :])
+        return out
+
+
 class SVMModel(_Discriminative):
     """An RBF support vector machine with Platt-scaled probabilities (scikit-learn's libsvm).
 
@@ -142,20 +170,13 @@ class SVMModel(_Discriminative):
             return super().log_likelihood_many(X_fit, labels, X, n_meanings, features_fit, features)
         K = self.features(X_fit, X_fit) if features_fit is None else features_fit
         Kx = self.features(X, X_fit) if features is None else features
-        out = np.zeros((len(labels), len(Kx), 2))
-        ones = labels.sum(axis=1)
-        both = np.flatnonzero((ones > 0) & (ones < labels.shape[1]))  # one meaning: no information
-        if len(both):
-            fits = [libsvm.fit(K, labels[u], self.C, False, self.random_state) for u in both]
-            F = np.stack([_decision(f, K) for f in fits])
-            A, B = platt_sigmoid(F, labels[both] == 1)
-            Fx = F if Kx is K else np.stack([_decision(f, Kx) for f in fits])  # scored on the fitted signals
-            p = 1.0 / (1.0 + np.exp(A[:, None] * Fx + B[:, None]))
-            proba = np.stack([1.0 - p, p], axis=2)
-            prior = np.stack([1.0 - ones[both] / labels.shape[1], ones[both] / labels.shape[1]], axis=1)
-            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
-                         - np.log(prior)[:, None, :])
-        return out
+        return self.fit_many(X_fit, labels, n_meanings, K).log_likelihood(X, Kx, on_fit=Kx is K)
+
+    def fit_many(self, X_fit: np.ndarray, labels: np.ndarray, n_meanings: int, features_fit=None):
+        if n_meanings != 2 or self.exact_sklearn:
+            return super().fit_many(X_fit, labels, n_meanings, features_fit)
+        K = self.features(X_fit, X_fit) if features_fit is None else features_fit
+        return _PlattFits(K, labels, self.C, self.random_state)
 
     def _make(self):
         if not self.exact_sklearn:

@@ -20,7 +20,7 @@ import numpy as np
 
 from parlance.learner.engines import discriminative, gaussian, gaussian_few
 from parlance.learner.models import gaussian_prior, make_model
-from parlance.learner.posterior.refresh import FocusedEM
+from parlance.learner.posterior.refresh import FocusedEM, FocusedFits
 from parlance.learner.posterior.statistics import RunningStatistics
 
 
@@ -133,11 +133,14 @@ class PluginEM:
 
     def __init__(self, classifier: str, em: str, model_params: dict, fixed, *, tol: float,
                  max_iter: int, start: str, warm: bool, null: bool, focus: float | None,
-                 tied: bool, kappa: float, nu: float, n_meanings: int):
+                 tied: bool, kappa: float, nu: float, n_meanings: int,
+                 discriminative_focus: bool = False):
         self.classifier, self.em, self.model_params, self.fixed = classifier, em, model_params, fixed
         self.tol, self.max_iter, self.start, self.warm, self.null = tol, max_iter, start, warm, null
         self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
         self.focused = None if focus is None else FocusedEM(focus, tied)
+        self.focused_fits = (FocusedFits() if discriminative_focus and focus is not None
+                             and classifier != "gaussian" and em == "full" else None)
         self.starts = Starts(start == "unambiguous")
         self.shared: SharedSignals | None = None   # set by a FramePosterior for its frames
         self._data_kept = ((0, None, None), None)   # (signal count, last signal, origin), data
@@ -146,6 +149,8 @@ class PluginEM:
         self.starts.take(parent)
         if self.focused is not None:
             self.focused.take(parent)
+        if self.focused_fits is not None:
+            self.focused_fits.take(parent)
 
     def new_model(self):
         return make_model(self.classifier, **self.model_params)
@@ -212,10 +217,7 @@ class PluginEM:
         if not focused:
             weights = weights.copy()
         if self.classifier != "gaussian":
-            scores, meanings, fits = discriminative.em_scores(
-                self.new_model(), X, self.fixed, log_z, weights, em=self.em, tol=self.tol,
-                max_iter=self.max_iter)
-            return EMScores(scores, 0.0, meanings, weights, [], fits)  # p(n | z) / p(n) = 1 without meaning
+            return self._discriminative(X, log_z, weights, log_other)
         n = len(X)
         data_at = lambda r: self._data(X, origin, r)
 
@@ -241,3 +243,22 @@ class PluginEM:
         if self.focused is not None:
             self.focused.store(n, params, scores, meanings)
         return EMScores(scores, null, meanings, weights, iterations)
+
+    def _discriminative(self, X, log_z, weights, log_other) -> EMScores:
+        """SVM or logistic regression (p(n | z) / p(n) = 1 without meaning: the null scores 0),
+        with ``discriminative_focus`` focused after FOCUS_FROM signals (:class:`.FocusedFits`)."""
+        model = self.new_model()
+
+        def em(X_, log_z_, weights_, keep):
+            return discriminative.em_scores(model, X_, self.fixed, log_z_, weights_, em=self.em,
+                                            tol=self.tol, max_iter=self.max_iter, keep=keep)
+
+        focused = self.focused_fits
+        if focused is not None and focused.due(len(X)):
+            scores, deferred, fits = focused.scores(em, X, log_z, weights, log_other)
+            return EMScores(scores, 0.0, None, None, [], fits, deferred=deferred)
+        keep = focused is not None and focused.keeps(len(X))
+        scores, meanings, fits, kept = em(X, log_z, weights, keep)
+        if keep:
+            focused.store(len(X), scores, meanings, kept)
+        return EMScores(scores, 0.0, meanings, weights, [], fits)

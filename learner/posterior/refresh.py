@@ -7,6 +7,7 @@ EM at every step up to FOCUS_FROM learnt signals, and then only at *refreshes*
 and adds the later signals' evidence under them, a lower bound of its EM score, and only the
 classes near the best run full EM (:meth:`FocusedEM.scores`). The refreshes happen at fixed
 step counts, so the scores are a function of the steps alone: a replay gives the same belief.
+:class:`FocusedFits` is the same for a discriminative model (SVM, logistic regression), opt-in.
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from parlance.learner.engines import gaussian
+from parlance.learner.engines import discriminative, gaussian
 
 FOCUS_NATS = 30.0   # full EM only for the classes within this of the best (a mass ratio of 1e-13)
 FOCUS_FROM = 50     # learnt signals before which every class runs full EM at every step
+FIT_FOCUS_NATS = 20.0   # the same for a discriminative model's refits (FocusedFits: why 20)
 
 
 def refresh_point(n: int) -> int:
@@ -146,3 +148,63 @@ class Deferred:
         at = np.minimum(np.searchsorted(self.focus, rows), len(self.focus) - 1)
         focused = self.focus[at] == rows
         return (self.meanings_focus[at] if focused.all() else None), focused
+
+
+class FocusedFits:
+    """Focused EM for a discriminative model (SVM, logistic regression; ``discriminative_focus``):
+    :class:`FocusedEM`'s refresh schedule. A class's parameters at a refresh are the model
+    fitted on its final labels (:class:`.discriminative.Kept`); the later signals add their
+    evidence under it, p(n | z) / p(n) of the kept model, until the next refresh. The classes
+    within ``focus`` nats of the best, now by that estimate or at the refresh, refit every
+    distinct label vector as without focus.
+
+    Hard labels make EM no likelihood ascent, so the estimate bounds nothing, and a kept model
+    scores the later signals out of sample where a refit scores them in sample: full EM can
+    beat it by 20 nats after 25 signals, so :class:`FocusedEM`'s 30 nats and its wide rule
+    (twice that at the refresh) leave every SVM class focused (their scores are flat). With
+    FIT_FOCUS_NATS (20, also at the refresh) on fig4's SVM runs 0 and 1 (seed 0) three
+    quarters of the classes keep the estimate after answer 50; the nearest of them was 8 nats
+    below the best by full EM, and the belief over classes moved by at most 3e-4 (total
+    variation) at any step (docs/results/svmfocus)."""
+
+    def __init__(self, focus: float = FIT_FOCUS_NATS):
+        self.focus = focus
+        self._refreshed = None   # (n, scores, meanings, Kept) of the last full EM at a refresh
+
+    def take(self, parent: np.ndarray) -> None:
+        if self._refreshed is not None:
+            n, scores, meanings, kept = self._refreshed
+            self._refreshed = (n, scores[parent], meanings[parent], kept.take(parent))
+
+    def due(self, n: int) -> bool:
+        return refresh_point(n) < n
+
+    def keeps(self, n: int) -> bool:
+        """Whether full EM on ``n`` signals is a refresh, whose models are kept."""
+        return n >= FOCUS_FROM and refresh_point(n) == n
+
+    def store(self, n: int, scores: np.ndarray, meanings: np.ndarray, kept) -> None:
+        self._refreshed = (n, scores.copy(), meanings, kept)
+
+    def scores(self, em, X: np.ndarray, log_z: np.ndarray, weights: np.ndarray,
+               log_other: np.ndarray) -> tuple[np.ndarray, Callable, int]:
+        """The scores, a function giving every class's p(meaning | signal) and weights (as
+        :meth:`FocusedEM.scores`), and the distinct fits of this step. ``em(X, log_z, weights,
+        keep)`` is :func:`.discriminative.em_scores` on those signals."""
+        r = refresh_point(log_z.shape[2])
+        if self._refreshed is None or self._refreshed[0] != r:   # steps added without scoring
+            scores_r, meanings_r, _, kept = em(X[:r], log_z[:, :, :r], np.empty(log_z[:, :, :r].shape), True)
+            self.store(r, scores_r, meanings_r, kept)
+        _, scores_r, meanings_r, kept = self._refreshed
+        wide = near_best(log_other + scores_r, self.focus)
+        if wide.all():
+            scores, meanings, fits, _ = em(X, log_z, weights, False)
+            return scores, lambda: (meanings, weights), fits
+        added, meanings_w = kept.window_scores(X[r:], log_z[:, :, r:])
+        scores = scores_r + added
+        focused = near_best(log_other + scores, self.focus) | wide
+        focus, rest = np.flatnonzero(focused), np.flatnonzero(~focused)
+        w_focus = weights[focus]
+        scores[focus], meanings_focus, fits, _ = em(X, log_z[focus], w_focus, False)
+        return scores, Deferred(log_z.shape, focus, meanings_focus, w_focus, rest, meanings_r,
+                                meanings_w), fits
