@@ -165,7 +165,10 @@ class FocusedFits:
     FIT_FOCUS_NATS (20, also at the refresh) on fig4's SVM runs 0 and 1 (seed 0) three
     quarters of the classes keep the estimate after answer 50; the nearest of them was 8 nats
     below the best by full EM, and the belief over classes moved by at most 3e-4 (total
-    variation) at any step (docs/results/svmfocus)."""
+    variation) at any step (docs/results/svmfocus). The estimate errs low, so between refreshes
+    the best classes' q errs high: on Table I's SVM 3 words runs q(goal) was higher, never
+    lower, at some answers of 7 runs in 20 (by up to 0.31, answer 72 of run 16); each refresh
+    returns to full EM's belief."""
 
     def __init__(self, focus: float = FIT_FOCUS_NATS):
         self.focus = focus
