@@ -79,7 +79,7 @@ class LearnerConfig:
     evidence: str = "schwarz"          # "schwarz" (plug-in EM, BIC penalty) | "bayes" (parameters integrated out: learner.posterior.bayes)
     frame_switch: float | None = None  # frame auto: per answer, the prior chance the teacher changes frame; None: FRAME_SWITCH
     known_selection: str | None = KNOWN_SELECTION  # with "egreedy": the strategy until a word is heard; None: ε-greedy throughout
-    discriminative_focus: bool = False # SVM/logreg: focused EM after FOCUS_FROM signals, as the Gaussian's (.posterior.refresh)
+    discriminative_focus: bool = True  # SVM/logreg: focused EM after FOCUS_FROM signals, as the Gaussian's (.posterior.refresh)
 
     def __post_init__(self):  # score, em, null_prior left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         if self.score == "units" and self.em is None:  # word units: no per-hypothesis EM (.posterior.units)

@@ -16,9 +16,10 @@ def register(sub, bench) -> None:
                    help="how the simulated teacher teaches, if not in the learner's frame: feedback, "
                         "guidance, or a switch such as feedback:40,guidance (40 answers, then guidance)")
     p.add_argument("--classifier", choices=["gaussian", "svm", "logreg"], default="gaussian")
-    p.add_argument("--discriminative-focus", action="store_true",
-                   help="SVM/logreg: after 50 signals, full EM only for the hypotheses near the best, "
-                        "the others keep the models of the last refresh (learner.posterior.refresh)")
+    p.add_argument("--no-discriminative-focus", dest="discriminative_focus", action="store_false",
+                   help="SVM/logreg: full EM for every hypothesis at every step (default: after 50 "
+                        "signals only those near the best; the others keep the models of the last "
+                        "refresh, learner.posterior.refresh)")
     p.add_argument("--em", choices=["full", "none"], default=None,
                    help="full EM or the paper's one step (default: full; with --frame auto none)")
     p.add_argument("--score", choices=["batch", "prequential", "units"], default=None,
