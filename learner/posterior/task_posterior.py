@@ -43,9 +43,8 @@ class TaskPosterior:
                  button_error: float = 0.1, model_params: dict | None = None, known=None,
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
-                 null_prior: float = 0.5, focus: float | None = FOCUS_NATS,
-                 learn_reliability: bool = False, reliability_strength: float = 10.0, evidence: str = "schwarz",
-                 discriminative_focus: bool = False):
+                 null_prior: float = 0.5, focus: float | None = FOCUS_NATS, learn_reliability: bool = False,
+                 reliability_strength: float = 10.0, evidence: str = "schwarz", discriminative_focus=False):
         check_options(em=em, score=score, start=start, alpha=alpha, button_error=button_error,
                       classifier=classifier, known=known, fixed=fixed, max_iter=max_iter,
                       null_prior=null_prior, learn_reliability=learn_reliability)
@@ -326,10 +325,9 @@ class TaskPosterior:
         return by_class(meaningful), by_class(meaningless)
 
     def _report_meanings(self, rows: np.ndarray, given: np.ndarray) -> np.ndarray | None:
-        """The score's EM meanings of the classes ``rows``; the most likely given that the signals
-        mean something (``given``, :func:`.report_classes`) from Gaussian EM run to convergence from
-        where the score's stopped and from the signals' own groups, the better kept: capped EM and EM
-        stuck where mistakes sound right undercount the mistakes (docs/results/reliability)."""
+        """The score's EM meanings of the classes ``rows``; the most likely given that the signals mean
+        something (``given``, :func:`.report_classes`) run to convergence from where the score's EM
+        stopped and from the signals' own groups, the better kept: capped or stuck EM undercounts."""
         em, top = self._scores()[3], report_classes(given)
         if em is None:
             return None
