@@ -58,9 +58,11 @@ def groups(data, n_meanings: int, tol: float, max_iter: int, prepared: tuple | N
     members = [np.arange(len(X))]
     while len(members) < n_meanings:
         largest = members.pop(int(np.argmax([len(m) for m in members])))
-        Xg = X[largest]
+        whole = len(largest) == len(X) and prepared is not None   # the first split: T is known
+        Xg = X if whole else X[largest]
         mean = Xg.mean(axis=0)   # the principal direction: the scatter's top eigenvector
-        direction = np.linalg.eigh(Xg.T @ Xg - len(Xg) * np.outer(mean, mean))[1][:, -1]
+        scatter = prepared[1] if whole else Xg.T @ Xg
+        direction = np.linalg.eigh(scatter - len(Xg) * np.outer(mean, mean))[1][:, -1]
         side = (Xg - mean) @ direction > 0
         members += [largest[side], largest[~side]]
     W = np.zeros((1, n_meanings, len(X)))

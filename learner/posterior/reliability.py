@@ -224,6 +224,7 @@ class AnswerCounts:
         counted = ~np.all(exact == exact[:, :1], axis=1)               # codes where alpha matters
         self.disagree_table = ((exact == 0) & counted[:, None]).astype(float)
         self.counted_table = counted.astype(float)
+        self.counted_code = counted.astype(bool)   # counted by np.count_nonzero (exact, faster)
         n_good = (exact > 0).sum(axis=1, keepdims=True)
         M = exact.shape[1]
         with np.errstate(divide="ignore"):   # log of z's share within the agreeing or the other meanings
@@ -241,8 +242,9 @@ class AnswerCounts:
                rows: np.ndarray | None = None) -> Counts:
         """From ``classes`` (:class:`.classes.Classes`) and per step (a word?, the button); of
         the classes ``rows`` alone if given."""
-        M = classes.n_meanings
-        codes = classes.codes if rows is None else classes.codes[:, rows]     # (steps, C)
+        every = rows is None or (len(rows) == classes.codes.shape[1]   # rows: sorted, distinct
+                                 and (not len(rows) or rows[-1] == len(rows) - 1))
+        codes = classes.codes if every else classes.codes[:, rows]           # (steps, C)
         C = codes.shape[1]
         learnt = list(classes.learnt_steps)
         read, pressed = self._steps(classes, answers)
@@ -254,16 +256,15 @@ class AnswerCounts:
         p_learnt = np.take(flat, learnt_codes + n_codes * np.array(learnt, dtype=np.int64))
         p_read = np.take(flat, read_codes + n_codes * np.array(read, dtype=np.int64))
         # the words counted: sums of 0s and 1s, exact whatever their order
-        word_n = (np.take(self.counted_table, learnt_codes).sum(axis=1)
-                  + np.take(self.counted_table, read_codes).sum(axis=1))
+        word_n = (np.count_nonzero(np.take(self.counted_code, learnt_codes), axis=1)
+                  + np.count_nonzero(np.take(self.counted_code, read_codes), axis=1)).astype(float)
         steps, buttons = [t for t, _ in pressed], [b for _, b in pressed]
         button_codes = codes[steps]                                      # (presses, C)
         button_log = (log_total[np.array(steps)[:, None], button_codes].sum(axis=0) if steps
                       else np.zeros(C))
         press = np.array(buttons, dtype=np.int64)[:, None]
-        disagree = np.empty((C, M, len(learnt)))                         # (C, M, n)
-        for j in range(M):
-            disagree[:, j, :] = np.take(self.disagree_table[:, j], learnt_codes)
+        disagree = np.ascontiguousarray(                                 # (C, M, n)
+            np.take(self.disagree_table, learnt_codes, axis=0).transpose(0, 2, 1))
         return Counts(disagree, p_learnt, p_read, word_n,
                       self.disagree_table[button_codes, press].sum(axis=0) if steps else np.zeros(C),
                       self.counted_table[button_codes].sum(axis=0) if steps else np.zeros(C),
