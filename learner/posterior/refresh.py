@@ -7,7 +7,8 @@ EM at every step up to FOCUS_FROM learnt signals, and then only at *refreshes*
 and adds the later signals' evidence under them, a lower bound of its EM score, and only the
 classes near the best run full EM (:meth:`FocusedEM.scores`). The refreshes happen at fixed
 step counts, so the scores are a function of the steps alone: a replay gives the same belief.
-:class:`FocusedFits` is the same for a discriminative model (SVM, logistic regression), opt-in.
+:class:`FocusedFits` is the same for a discriminative model (SVM, logistic regression): the learner's
+default (``LearnerConfig.discriminative_focus``) since stop 30.
 """
 
 from __future__ import annotations
