@@ -77,3 +77,17 @@ def test_focused_fits_belief_is_a_function_of_the_steps_alone(optimal, history):
     replay = _posterior(optimal, "svm", True, history)
     np.testing.assert_array_equal(replay.log_likelihood(), live.log_likelihood())
     np.testing.assert_array_equal(replay.posterior(), live.posterior())
+
+
+@pytest.mark.xfail(strict=True, reason="focused fits' known cost (docs/design.md, 'Discriminative models'): "
+                   "a kept model scores the later signals out of sample, so between refreshes the belief "
+                   "can stray from full EM's: the bench's feedback history, seed 1, SVM, 99 steps (refresh at 75): "
+                   "the task full EM gives q = 0.13 (its best) holds 1e-20: a competitor risen since is hidden")
+def test_between_refreshes_focused_fits_keep_full_em_s_belief_within_a_hundredth(optimal):
+    from parlance.learner.bench import teaching_history
+
+    steps = teaching_history(99, seed=1)[0]
+    assert refresh_point(99) == 75
+    focused = _posterior(optimal, "svm", True, steps)
+    plain = _posterior(optimal, "svm", False, steps)
+    assert np.abs(focused.posterior() - plain.posterior()).max() <= 0.01
