@@ -315,7 +315,7 @@ class TaskPosterior:
             mass = self._class_masses()
             rows, joint, believed = report_masses(*mass)
             counts = self._counts.counts(self._classes, self._answers, rows)
-            given = mass[0] / mass[0].sum() if mass[0].sum() > 0 else mass[0]   # as ``believed``
+            given = mass[0] / mass[0].sum() if mass[0].sum() > 0 else mass[0]   # q(class | they mean something)
             return Report(rows, counts, self._report_meanings(rows, given), joint, believed)
         return self._kept("report", compute)
 
