@@ -4,6 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
+_compiled: dict = {}
+
+
+def compiled(function, *helpers):
+    """``function`` compiled by numba (``cache=True``: once per install, on disk), the module
+    functions it calls (``helpers``) compiled first; numba's import is paid at the first call."""
+    if function not in _compiled:
+        from numba import njit
+
+        for helper in helpers:   # the compiled function calls them by their global names
+            function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
+        _compiled[function] = njit(cache=True, nogil=True)(function)
+    return _compiled[function]
+
 
 def logsumexp_meanings(values: np.ndarray) -> np.ndarray:
     """logsumexp over axis 1 (meanings) of a (classes, meanings, signals) array; -inf where every
@@ -76,20 +90,65 @@ def _shared(log_joint: np.ndarray):
 def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
     """Two meanings: the better one's exp(0) is exactly 1, so only the other's exp is taken
     (the totals 1 + e, their logs and the weights 1 / total and e / total are the shared
-    function's, bit for bit); the sums, not each signal's evidence, tell whether it is finite."""
-    top, e, total = _totals_2(log_joint)
-    if exact:
-        log_evidence = np.log(total)
-        log_evidence += top
-        sums = log_evidence.sum(axis=1)
+    function's, bit for bit); the sums, not each signal's evidence, tell whether it is finite.
+    Each signal's numbers come from two compiled loops (:func:`_two_totals`, :func:`_two_weights`):
+    the same operations on the same values (numba and NumPy take exp and log from the same libm,
+    tests/learner/test_engine_speed.py), one pass each instead of a dozen array operations; the
+    sums stay NumPy's (its pairwise order)."""
+    if log_joint.dtype != np.float64 or not log_joint.flags.c_contiguous:
+        top, e, total = _totals_2(log_joint)
+        log_evidence = np.log(total) if exact else None
+        if exact:
+            log_evidence += top
     else:
-        sums = top.sum(axis=1)
+        top, e, total, log_evidence = compiled(_two_totals)(log_joint, exact)
+    sums = log_evidence.sum(axis=1) if exact else top.sum(axis=1)
     if not np.isfinite(sums).all():
         return _shared(log_joint)
-    weights = _weights_2(log_joint, e, total, total if exact else None)
+    if log_joint.dtype != np.float64 or not log_joint.flags.c_contiguous:
+        weights = _weights_2(log_joint, e, total, total if exact else None)
+    else:
+        weights = compiled(_two_weights)(log_joint, e, total)
     if exact:
         return sums, weights, None
-    return None, weights, (sums, np.abs(top, out=e).sum(axis=1), top, total)
+    return None, weights, (sums, np.abs(top).sum(axis=1), top, total)
+
+
+def _two_totals(log_joint, exact):
+    """:func:`_totals_2` (and with ``exact`` log total + top) per signal, in one loop: the better
+    meaning's log joint (NaN if either is, as np.maximum), the other's exp relative to it, 1 + that."""
+    c, _, n = log_joint.shape
+    top, e, total = np.empty((c, n)), np.empty((c, n)), np.empty((c, n))
+    log_evidence = np.empty((c, n) if exact else (0, 0))
+    for k in range(c):
+        for i in range(n):
+            a0, a1 = log_joint[k, 0, i], log_joint[k, 1, i]
+            if a0 != a0 or a1 != a1:
+                hi = lo = np.nan
+            elif a0 >= a1:
+                hi, lo = a0, a1
+            else:
+                hi, lo = a1, a0
+            other = np.exp(lo - hi)
+            top[k, i], e[k, i] = hi, other
+            total[k, i] = other + 1.0
+            if exact:
+                log_evidence[k, i] = np.log(other + 1.0) + hi
+    return top, e, total, log_evidence
+
+
+def _two_weights(log_joint, e, total):
+    """:func:`_weights_2` in one loop, into ``log_joint``: 1 / total for the better meaning,
+    e / total for the other (ties go to the first, as there)."""
+    c, _, n = log_joint.shape
+    for k in range(c):
+        for i in range(n):
+            other, best = e[k, i] / total[k, i], 1.0 / total[k, i]
+            if log_joint[k, 0, i] >= log_joint[k, 1, i]:
+                log_joint[k, 0, i], log_joint[k, 1, i] = best, other
+            else:
+                log_joint[k, 0, i], log_joint[k, 1, i] = other, best
+    return log_joint
 
 
 def _totals_2(log_joint: np.ndarray):

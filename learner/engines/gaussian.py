@@ -18,7 +18,7 @@ import numpy as np
 
 from parlance.learner import linalg
 from parlance.learner.engines import gaussian_em
-from parlance.learner.engines.common import (evidence_and_weights, in_place_evidence,
+from parlance.learner.engines.common import (compiled, evidence_and_weights, in_place_evidence,
                                              in_place_evidence_and_weights, logsumexp_meanings,
                                              unambiguous)
 from parlance.learner.models.gaussian import gaussian_log_prior, gaussian_params
@@ -53,6 +53,41 @@ def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if K.shape[1] != 2 or V.shape[2] < 2 or len(K) < 48:
         # LAPACK takes another path for one right-hand side; below ~48 classes its calls cost less
         return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
+    if K.dtype != np.float64 or V.dtype != np.float64:
+        return _solve_2_arrays(K, V)
+    x, logdet, regular = compiled(_solve_2)(np.ascontiguousarray(K), np.ascontiguousarray(V))
+    if not regular:
+        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
+    return x, logdet
+
+
+def _solve_2(K, V):
+    """:func:`_solve_2_arrays`'s operations class by class in one compiled loop (the same
+    numbers: tests/learner/test_engine_speed.py), and whether every pivot is non-zero."""
+    c, _, r = V.shape
+    x, logdet = np.empty((c, 2, r)), np.empty(c)
+    for k in range(c):
+        k11, k12, k21, k22 = K[k, 0, 0], K[k, 0, 1], K[k, 1, 0], K[k, 1, 1]
+        swap = np.abs(k21) > np.abs(k11)
+        u11, u12 = (k21, k22) if swap else (k11, k12)
+        if u11 == 0:   # singular: the caller asks LAPACK (numba raises on a division by 0)
+            return x, logdet, False
+        l21 = (k11 if swap else k21) * (1.0 / u11)
+        u22 = (k12 if swap else k22) - l21 * u12
+        if u22 == 0:
+            return x, logdet, False
+        r1, r2 = (1, 0) if swap else (0, 1)
+        inv11, inv22 = 1.0 / u11, 1.0 / u22
+        for j in range(r):
+            v1, v2 = V[k, r1, j], V[k, r2, j]
+            x1 = (v2 - l21 * v1) * inv22
+            x[k, 1, j] = x1
+            x[k, 0, j] = (v1 - u12 * x1) * inv11
+        logdet[k] = np.log(np.abs(u11)) + np.log(np.abs(u22))
+    return x, logdet, True
+
+
+def _solve_2_arrays(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     k11, k12, k21, k22 = K[:, 0, 0], K[:, 0, 1], K[:, 1, 0], K[:, 1, 1]
     swap = np.abs(k21) > np.abs(k11)
     u11, u12 = np.where(swap, k21, k11), np.where(swap, k22, k12)
@@ -334,6 +369,15 @@ def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: 
     ll, log_prior = evaluate(*from_cov(mu, cov))
     log_evidence, meanings = evidence_and_weights(ll + log_z)
     return log_evidence.sum(axis=1) + log_prior, meanings
+
+
+def warm_up() -> None:
+    """Load (or compile) the engine's compiled loops (the two-meaning E-step, the 2 x 2 solve)
+    now, not at the first answer (:func:`.reliability.warm_up`): a stack large enough for them."""
+    X = np.vstack([np.eye(3), -np.eye(3)])
+    log_z = np.log(np.full((DEFER_FROM, 2, 6), 0.5))
+    em_scores(GaussianData(X, None, np.zeros(3), np.eye(3), 0.01, 1.0, 2), log_z,
+              np.empty(log_z.shape), tied=True, max_iter=2)
 
 
 def null_score(data: GaussianData) -> float:

@@ -16,6 +16,8 @@ import itertools
 
 import numpy as np
 
+from parlance.learner.engines.common import compiled   # noqa: F401 (also the report's)
+
 IMPOSSIBLE = -1e3   # log z of an impossible meaning, for :func:`mapped`
 REACHED = 0.05      # weights this close to a fit found (:func:`converge`'s ``until``) end there
 
@@ -83,21 +85,6 @@ def mapped(groups: np.ndarray, log_z: np.ndarray) -> np.ndarray:
     fit = np.einsum("gi,cji->cgj", groups, np.maximum(log_z, IMPOSSIBLE))   # group g as meaning j
     best = fit[:, orders, np.arange(M)].sum(axis=2).argmax(axis=1)          # (c,)
     return groups[orders[best]]
-
-
-_compiled: dict = {}
-
-
-def compiled(function, *helpers):
-    """``function`` compiled by numba (``cache=True``: once per install, on disk), the module
-    functions it calls (``helpers``) compiled first; numba's import is paid at the first call."""
-    if function not in _compiled:
-        from numba import njit
-
-        for helper in helpers:   # the compiled function calls them by their global names
-            function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
-        _compiled[function] = njit(cache=True, nogil=True)(function)
-    return _compiled[function]
 
 
 def warm_up() -> None:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from parlance.learner import linalg
-from parlance.learner.engines import gaussian, gaussian_em
+from parlance.learner.engines import common, gaussian, gaussian_em
 from parlance.learner.engines.common import (evidence_and_weights, in_place_evidence,
                                              in_place_evidence_and_weights)
 from parlance.learner.bench import teaching_history
@@ -72,6 +72,38 @@ def test_evidence_and_weights_in_place_are_the_shared_function_s(meanings):
             top, total = parts[2], parts[3]
             exact = (np.log(total) + top).reshape(len(lj), -1).sum(axis=1)
             assert same_bits(exact, evidence.sum(axis=1))
+
+
+def _two_meanings_by_arrays(log_joint, exact):
+    """The two-meaning E-step by the array operations it was written in before its loops were compiled."""
+    top, e, total = common._totals_2(log_joint)
+    if exact:
+        log_evidence = np.log(total)
+        log_evidence += top
+    sums = log_evidence.sum(axis=1) if exact else top.sum(axis=1)
+    if not np.isfinite(sums).all():
+        return common._shared(log_joint)
+    weights = common._weights_2(log_joint, e, total, total if exact else None)
+    return (sums, weights, None) if exact else (None, weights, (sums, np.abs(top).sum(axis=1), top, total))
+
+
+def test_the_compiled_two_meaning_e_step_is_the_array_operations():
+    """numba's exp and log must be NumPy's (the same libm) and the loops the same operations:
+    wide ranges, ties, impossible meanings and signals, NaN and +inf (which NumPy's path redoes)."""
+    rng = np.random.default_rng(7)
+    for trial in range(64):
+        c, n = int(rng.integers(1, 260)), int(rng.integers(1, 160))
+        lj = rng.normal(size=(c, 2, n)) * np.exp(rng.normal(size=(c, 1, n)) * 3) * 10.0 ** (trial % 4)
+        lj[:, 0, : n // 4] = lj[:, 1, : n // 4]
+        lj[rng.random(lj.shape) < 0.05 * (trial % 3)] = -np.inf
+        if trial % 8 == 5:
+            lj[rng.integers(c), :, rng.integers(n)] = -np.inf
+        if trial % 8 == 6:
+            lj[rng.integers(c), rng.integers(2), rng.integers(n)] = [np.nan, np.inf][trial % 16 // 8]
+        for exact in (True, False):
+            got, expected = in_place_evidence_and_weights(lj.copy(), exact), _two_meanings_by_arrays(lj.copy(), exact)
+            for a, b in zip(got[:2] + (got[2] or ()), expected[:2] + (expected[2] or ())):
+                assert (a is None and b is None) or same_bits(a, b)
 
 
 def test_one_matrix_s_precision_is_the_stack_s():
