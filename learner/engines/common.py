@@ -7,16 +7,31 @@ import numpy as np
 _compiled: dict = {}
 
 
-def compiled(function, *helpers):
+def compiled(function, *helpers, fma: bool = False):
     """``function`` compiled by numba (``cache=True``: once per install, on disk), the module
-    functions it calls (``helpers``) compiled first; numba's import is paid at the first call."""
+    functions it calls (``helpers``) compiled first; numba's import is paid at the first call.
+    ``fma``: the function calls ``_fma(a, b, c)``, a * b + c rounded once (LLVM's llvm.fma)."""
     if function not in _compiled:
         from numba import njit
 
+        if fma:
+            function.__globals__["_fma"] = _fma_intrinsic()
         for helper in helpers:   # the compiled function calls them by their global names
             function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
         _compiled[function] = njit(cache=True, nogil=True)(function)
     return _compiled[function]
+
+
+def _fma_intrinsic():
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def fma(typingctx, a, b, c):
+        return (types.float64(types.float64, types.float64, types.float64),
+                lambda context, builder, signature, args: builder.fma(*args))
+
+    return fma
 
 
 def logsumexp_meanings(values: np.ndarray) -> np.ndarray:

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from parlance.learner import linalg
-from parlance.learner.engines import gaussian_em
-from parlance.learner.engines.common import (compiled, evidence_and_weights, in_place_evidence,
+from parlance.learner.engines import gaussian_em, tied_loops
+from parlance.learner.engines.tied_loops import solve_and_logdet
+from parlance.learner.engines.common import (evidence_and_weights, in_place_evidence,
                                              in_place_evidence_and_weights, logsumexp_meanings,
                                              unambiguous)
 from parlance.learner.models.gaussian import gaussian_log_prior, gaussian_params
@@ -42,65 +43,6 @@ class GaussianData:
     nu: float
     n_meanings: int
     scatter: np.ndarray | None = None
-
-
-def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``np.linalg.solve(K, V)`` and ``np.linalg.slogdet(K)[1]`` for a stack of M x M matrices
-    K (c, M, M) and V (c, M, r). For M = 2 (feedback) by the arithmetic LAPACK's LU does on
-    this build (row swap when |k21| > |k11|, reciprocal pivots: the same numbers bit for bit,
-    tests/learner/test_engine_speed.py), without a LAPACK call per class; a singular K goes
-    to LAPACK, which refuses it as before."""
-    if K.shape[1] != 2 or V.shape[2] < 2 or len(K) < 48:
-        # LAPACK takes another path for one right-hand side; below ~48 classes its calls cost less
-        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
-    if K.dtype != np.float64 or V.dtype != np.float64:
-        return _solve_2_arrays(K, V)
-    x, logdet, regular = compiled(_solve_2)(np.ascontiguousarray(K), np.ascontiguousarray(V))
-    if not regular:
-        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
-    return x, logdet
-
-
-def _solve_2(K, V):
-    """:func:`_solve_2_arrays`'s operations class by class in one compiled loop (the same
-    numbers: tests/learner/test_engine_speed.py), and whether every pivot is non-zero."""
-    c, _, r = V.shape
-    x, logdet = np.empty((c, 2, r)), np.empty(c)
-    for k in range(c):
-        k11, k12, k21, k22 = K[k, 0, 0], K[k, 0, 1], K[k, 1, 0], K[k, 1, 1]
-        swap = np.abs(k21) > np.abs(k11)
-        u11, u12 = (k21, k22) if swap else (k11, k12)
-        if u11 == 0:   # singular: the caller asks LAPACK (numba raises on a division by 0)
-            return x, logdet, False
-        l21 = (k11 if swap else k21) * (1.0 / u11)
-        u22 = (k12 if swap else k22) - l21 * u12
-        if u22 == 0:
-            return x, logdet, False
-        r1, r2 = (1, 0) if swap else (0, 1)
-        inv11, inv22 = 1.0 / u11, 1.0 / u22
-        for j in range(r):
-            v1, v2 = V[k, r1, j], V[k, r2, j]
-            x1 = (v2 - l21 * v1) * inv22
-            x[k, 1, j] = x1
-            x[k, 0, j] = (v1 - u12 * x1) * inv11
-        logdet[k] = np.log(np.abs(u11)) + np.log(np.abs(u22))
-    return x, logdet, True
-
-
-def _solve_2_arrays(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    k11, k12, k21, k22 = K[:, 0, 0], K[:, 0, 1], K[:, 1, 0], K[:, 1, 1]
-    swap = np.abs(k21) > np.abs(k11)
-    u11, u12 = np.where(swap, k21, k11), np.where(swap, k22, k12)
-    l21 = np.where(swap, k11, k21) * (1.0 / u11)
-    u22 = np.where(swap, k12, k22) - l21 * u12
-    if not (np.all(u11 != 0) and np.all(u22 != 0)):
-        return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
-    v1 = np.where(swap[:, None], V[:, 1], V[:, 0])
-    v2 = np.where(swap[:, None], V[:, 0], V[:, 1])
-    x = np.empty_like(V, dtype=float)
-    x[:, 1] = (v2 - l21[:, None] * v1) * (1.0 / u22)[:, None]
-    x[:, 0] = (v1 - u12[:, None] * x[:, 1]) * (1.0 / u11)[:, None]
-    return x, np.log(np.abs(u11)) + np.log(np.abs(u22))
 
 
 def full_engine(data: GaussianData):
@@ -133,8 +75,17 @@ def full_engine(data: GaussianData):
 def mean_terms(mu: np.ndarray, precision: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Λ mu_j (c, M, D) and mu_j^T Λ mu_j / 2 (c, M, 1): what the tied engine's evaluation needs
     of the parameters alone (kept by a caller that evaluates fixed parameters at every step)."""
-    b = mu @ precision
+    if _loops(mu) and precision.dtype == np.float64 and precision.flags.c_contiguous:
+        b = tied_loops.means(mu, precision)
+    else:
+        b = mu @ precision
     return b, 0.5 * (b * mu).sum(axis=2)[:, :, None]
+
+
+def _loops(mu: np.ndarray) -> bool:
+    """Whether :mod:`.tied_loops` does the small products for these means (c, M, D)."""
+    return (mu.dtype == np.float64 and mu.flags.c_contiguous and len(mu) >= 48
+            and tied_loops.products_are_numpys(mu.shape[1], mu.shape[2]))
 
 
 def tied_engine(data: GaussianData):
@@ -227,9 +178,13 @@ def tied_engine(data: GaussianData):
             V = (mu.reshape(-1, d) @ inv).reshape(mu.shape)      # (c, M, D): B^-1 mu_j
         else:
             V = mu @ inv
+        s = nu + N.sum(axis=1)                                   # (c,)
+        if inv.ndim == 2 and _loops(mu):   # the rest in one loop (tied_loops: the same numbers)
+            done = tied_loops.woodbury(V, mu, w, inv, s)
+            if done is not None:
+                return mu, done[0], logdet_b + np.log(w).sum(axis=1) + done[1] - d * np.log(s)
         K = np.negative(V @ mu.transpose(0, 2, 1))               # diag(1/w) - mu B^-1 mu^T
         K.reshape(len(K), M * M)[:, :: M + 1] += 1.0 / w         # its diagonal
-        s = nu + N.sum(axis=1)                                   # (c,)
         solved, logdet_k = solve_and_logdet(K, V)
         precision = np.matmul(V.transpose(0, 2, 1), solved)
         precision += inv                                         # inv + (...): the same sums
@@ -372,11 +327,12 @@ def one_step_scores(data: GaussianData, log_z: np.ndarray, mu: np.ndarray, cov: 
 
 
 def warm_up() -> None:
-    """Load (or compile) the engine's compiled loops (the two-meaning E-step, the 2 x 2 solve)
+    """Load (or compile) the engine's compiled loops (the two-meaning E-step, :mod:`.tied_loops`)
     now, not at the first answer (:func:`.reliability.warm_up`): a stack large enough for them."""
-    X = np.vstack([np.eye(3), -np.eye(3)])
-    log_z = np.log(np.full((DEFER_FROM, 2, 6), 0.5))
-    em_scores(GaussianData(X, None, np.zeros(3), np.eye(3), 0.01, 1.0, 2), log_z,
+    d = 20   # the features' (speech.features.N_BASE): tied_loops checks its products once per D
+    X = np.vstack([np.eye(d), -np.eye(d)])
+    log_z = np.log(np.full((DEFER_FROM, 2, 2 * d), 0.5))
+    em_scores(GaussianData(X, None, np.zeros(d), np.eye(d), 0.01, 1.0, 2), log_z,
               np.empty(log_z.shape), tied=True, max_iter=2)
 
 

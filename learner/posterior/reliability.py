@@ -152,7 +152,7 @@ def warm_up() -> None:
     """Load (or compile) the report's loops now, not at the first report (numba's import and
     cache load take ~1 s, a compilation ~10 s): the server calls this at start-up."""
     gaussian_few.warm_up()
-    gaussian.warm_up()   # and the score's (the engine's two-meaning E-step and 2 x 2 solve)
+    gaussian.warm_up()   # and the score's (the engine's E-step and small products)
     believed_words(np.full((1, 2), 0.5), np.array([2.0]), (1.0, 9.0), 0.1, np.ones(1, bool))
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from parlance.learner import linalg
-from parlance.learner.engines import common, gaussian, gaussian_em
+from parlance.learner.engines import common, gaussian, gaussian_em, tied_loops
 from parlance.learner.engines.common import (evidence_and_weights, in_place_evidence,
                                              in_place_evidence_and_weights)
 from parlance.learner.bench import teaching_history
@@ -87,6 +87,7 @@ def _two_meanings_by_arrays(log_joint, exact):
     return (sums, weights, None) if exact else (None, weights, (sums, np.abs(top).sum(axis=1), top, total))
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the NaN and +inf stacks (NumPy's path)
 def test_the_compiled_two_meaning_e_step_is_the_array_operations():
     """numba's exp and log must be NumPy's (the same libm) and the loops the same operations:
     wide ranges, ties, impossible meanings and signals, NaN and +inf (which NumPy's path redoes)."""
@@ -162,6 +163,38 @@ def test_scores_that_wait_decide_what_exact_scores_decide(frame, start, tol, max
     assert got[2] == expected[2] and len(set(expected[2])) > 1   # some classes stopped early
     for a, b in zip((got[0], got[1], got[4], *got[3]), (expected[0], expected[1], expected[4], *expected[3])):
         assert same_bits(a, b)
+
+
+@pytest.mark.parametrize("start", ["z", "unambiguous"])
+def test_em_with_the_compiled_products_is_em_with_numpy_s(start, monkeypatch):
+    """The tied engine's products as loops (tied_loops) give full EM's every number."""
+    data, log_z, weights, starts = _em_inputs(FEEDBACK, 120, 2, start)
+    assert len(log_z) >= 48 and tied_loops.products_are_numpys(2, data.X.shape[1])
+    run = lambda: gaussian.em_scores(data, log_z, w := weights.copy(), tied=True, start=start,
+                                     starts=starts) + (w,)
+    got = run()
+    monkeypatch.setattr(gaussian, "_loops", lambda mu: False)
+    expected = run()
+    assert got[2] == expected[2]
+    for a, b in zip((got[0], got[1], got[4], *got[3]), (expected[0], expected[1], expected[4], *expected[3])):
+        assert same_bits(a, b)
+
+
+def test_the_compiled_products_are_numpy_s_on_random_stacks():
+    """Where the check passes (this machine's OpenBLAS), the loops are NumPy's on other stacks too:
+    sizes, scales, and a singular K (refused: LAPACK's path)."""
+    if not tied_loops.products_are_numpys(2, 20):
+        pytest.skip("this BLAS does not accumulate as the loops: the engine keeps NumPy's products")
+    rng = np.random.default_rng(11)
+    for c in [48, 49, 100, 211, 640]:
+        V, mu = rng.normal(size=(c, 2, 20)) * 1e-2, rng.normal(size=(c, 2, 20)) * np.exp(rng.normal() * 3)
+        w, s = rng.uniform(0.5, 200, (c, 2)), rng.uniform(1, 200, c)
+        inv, P = rng.normal(size=(20, 20)), rng.normal(size=(c, 20, 20))
+        assert tied_loops.same(tied_loops.woodbury(V, mu, w, inv, s), tied_loops._woodbury_arrays(V, mu, w, inv, s))
+        assert same_bits(tied_loops.means(mu, P), mu @ P)
+    V[3] = 0.0
+    w[3] = np.inf   # K = 0
+    assert tied_loops.woodbury(V, mu, w, inv, s) is None
 
 
 def test_an_estimated_score_is_within_its_bound():
