@@ -17,21 +17,24 @@ def compiled(function, *helpers, fma: bool = False):
         if fma:
             function.__globals__["_fma"] = _fma_intrinsic()
         for helper in helpers:   # the compiled function calls them by their global names
-            function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
+            if not hasattr(helper, "py_func"):   # not compiled for another function already
+                function.__globals__[helper.__name__] = njit(cache=True, nogil=True)(helper)
         _compiled[function] = njit(cache=True, nogil=True)(function)
     return _compiled[function]
 
 
 def _fma_intrinsic():
-    from numba import types
-    from numba.extending import intrinsic
+    if "fma" not in _compiled:
+        from numba import types
+        from numba.extending import intrinsic
 
-    @intrinsic
-    def fma(typingctx, a, b, c):
-        return (types.float64(types.float64, types.float64, types.float64),
-                lambda context, builder, signature, args: builder.fma(*args))
+        @intrinsic
+        def fma(typingctx, a, b, c):
+            return (types.float64(types.float64, types.float64, types.float64),
+                    lambda context, builder, signature, args: builder.fma(*args))
 
-    return fma
+        _compiled["fma"] = fma
+    return _compiled["fma"]
 
 
 def logsumexp_meanings(values: np.ndarray) -> np.ndarray:

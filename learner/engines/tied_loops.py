@@ -50,7 +50,7 @@ def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if K.shape[1] != 2 or V.shape[2] < 2 or len(K) < 48 or K.dtype != float or V.dtype != float:
         # LAPACK takes another path for one right-hand side; below ~48 classes its calls cost less
         return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
-    x, logdet, regular = compiled(_solve_2)(np.ascontiguousarray(K), np.ascontiguousarray(V))
+    x, logdet, regular = compiled(_solve_2, _solve_one)(np.ascontiguousarray(K), np.ascontiguousarray(V))
     if not regular:
         return np.linalg.solve(K, V), np.linalg.slogdet(K)[1]
     return x, logdet
@@ -59,7 +59,7 @@ def solve_and_logdet(K: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarr
 def woodbury(V: np.ndarray, mu: np.ndarray, w: np.ndarray, inv: np.ndarray, s: np.ndarray):
     """(the precisions (c, D, D), log|K| (c,)) of :func:`_woodbury_arrays`, or None where a
     class's K is singular (the caller then takes NumPy's path)."""
-    out = compiled(_woodbury, fma=True)(V, mu, w, inv, s)
+    out = compiled(_woodbury, _solve_one, fma=True)(V, mu, w, inv, s)
     return out[:2] if out[2] else None
 
 
@@ -80,7 +80,7 @@ def _woodbury_arrays(V, mu, w, inv, s):
 
 
 def _woodbury(V, mu, w, inv, s):
-    """Per class: K = diag(1/w) - V mu^T, the solve K^-1 V as :func:`_solve_2`, and
+    """Per class: K = diag(1/w) - V mu^T, the solve K^-1 V (:func:`_solve_one`), and
     (V^T K^-1 V + inv) s; False where K is singular."""
     c, _, d = V.shape
     precision, logdet = np.empty((c, d, d)), np.empty(c)
@@ -95,23 +95,9 @@ def _woodbury(V, mu, w, inv, s):
                 K[i, j] = -acc
         K[0, 0] += 1.0 / w[k, 0]
         K[1, 1] += 1.0 / w[k, 1]
-        k11, k12, k21, k22 = K[0, 0], K[0, 1], K[1, 0], K[1, 1]
-        swap = np.abs(k21) > np.abs(k11)
-        u11, u12 = (k21, k22) if swap else (k11, k12)
-        if u11 == 0:
+        logdet[k], regular = _solve_one(K, V[k], x)
+        if not regular:
             return precision, logdet, False
-        l21 = (k11 if swap else k21) * (1.0 / u11)
-        u22 = (k12 if swap else k22) - l21 * u12
-        if u22 == 0:
-            return precision, logdet, False
-        r1, r2 = (1, 0) if swap else (0, 1)
-        inv11, inv22 = 1.0 / u11, 1.0 / u22
-        for j in range(d):
-            v1, v2 = V[k, r1, j], V[k, r2, j]
-            x1 = (v2 - l21 * v1) * inv22
-            x[1, j] = x1
-            x[0, j] = (v1 - u12 * x1) * inv11
-        logdet[k] = np.log(np.abs(u11)) + np.log(np.abs(u22))
         sk = s[k]
         for a in range(d):
             va0, va1 = V[k, 0, a], V[k, 1, a]
@@ -134,25 +120,34 @@ def _means(mu, precision):
 
 
 def _solve_2(K, V):
-    """LAPACK's LU of a 2 x 2 K and its solve, class by class; False where a pivot is 0."""
+    """:func:`_solve_one` class by class; False where a K is singular."""
     c, _, r = V.shape
     x, logdet = np.empty((c, 2, r)), np.empty(c)
     for k in range(c):
-        k11, k12, k21, k22 = K[k, 0, 0], K[k, 0, 1], K[k, 1, 0], K[k, 1, 1]
-        swap = np.abs(k21) > np.abs(k11)
-        u11, u12 = (k21, k22) if swap else (k11, k12)
-        if u11 == 0:   # singular: the caller asks LAPACK (numba raises on a division by 0)
+        logdet[k], regular = _solve_one(K[k], V[k], x[k])
+        if not regular:
             return x, logdet, False
-        l21 = (k11 if swap else k21) * (1.0 / u11)
-        u22 = (k12 if swap else k22) - l21 * u12
-        if u22 == 0:
-            return x, logdet, False
-        r1, r2 = (1, 0) if swap else (0, 1)
-        inv11, inv22 = 1.0 / u11, 1.0 / u22
-        for j in range(r):
-            v1, v2 = V[k, r1, j], V[k, r2, j]
-            x1 = (v2 - l21 * v1) * inv22
-            x[k, 1, j] = x1
-            x[k, 0, j] = (v1 - u12 * x1) * inv11
-        logdet[k] = np.log(np.abs(u11)) + np.log(np.abs(u22))
     return x, logdet, True
+
+
+def _solve_one(K, V, x):
+    """LAPACK's LU of one 2 x 2 K (a row swap when |k21| > |k11|, reciprocal pivots) and
+    K^-1 V into ``x`` (2, r): (log|K|, True), or (0, False) where a pivot is 0 (the caller
+    asks LAPACK: numba raises on a division by 0)."""
+    k11, k12, k21, k22 = K[0, 0], K[0, 1], K[1, 0], K[1, 1]
+    swap = np.abs(k21) > np.abs(k11)
+    u11, u12 = (k21, k22) if swap else (k11, k12)
+    if u11 == 0:
+        return 0.0, False
+    l21 = (k11 if swap else k21) * (1.0 / u11)
+    u22 = (k12 if swap else k22) - l21 * u12
+    if u22 == 0:
+        return 0.0, False
+    r1, r2 = (1, 0) if swap else (0, 1)
+    inv11, inv22 = 1.0 / u11, 1.0 / u22
+    for j in range(V.shape[1]):
+        v1, v2 = V[r1, j], V[r2, j]
+        x1 = (v2 - l21 * v1) * inv22
+        x[1, j] = x1
+        x[0, j] = (v1 - u12 * x1) * inv11
+    return np.log(np.abs(u11)) + np.log(np.abs(u22)), True
