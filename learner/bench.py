@@ -23,7 +23,9 @@ VARIANTS = {
     "gaussian-em": dict(em="full", score="batch"),
     "gaussian-prequential": dict(em="none", score="prequential"),
     "units": dict(em="none", score="units"),  # learner.posterior.units: no reference loop
+    "gaussian-em-restart": dict(em="full", score="batch", em_restart=True),  # .posterior.batch: no reference loop
 }
+NO_REFERENCE = ("units", "gaussian-em-restart")
 
 
 def teaching_history(n_steps: int, seed: int = 0, frame: Frame = FEEDBACK) -> tuple[list[tuple], int]:
@@ -89,7 +91,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                         queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
                 ref_ms = (_reference_ms(optimal, frame, options, steps, done, fast)
-                          if reference and name != "units" else None)
+                          if reference and name not in NO_REFERENCE else None)
                 fast_ms = float(np.median(times))
                 row = {"variant": name, "m": m, "fast_ms": round(fast_ms, 3),
                        "mean_ms": round(float(np.mean(times)), 3), "max_ms": round(float(np.max(times)), 3),

@@ -26,6 +26,10 @@ from parlance.learner.posterior.statistics import RunningStatistics
 RESTART_CLASSES = 1           # the report's classes also restarted from the signals' groups,
 GROUPS_TOL, GROUPS_ITER = 1e-3, 0     # and the groups' EM (:meth:`PluginEM.converged_meanings`)
 RESTART_AGREEING = False      # also the classes whose fit assigns every signal as the groups do
+SCORE_RESTART_NATS = 30.0     # em_restart: the score's classes within this of the best (refresh.FOCUS_NATS),
+SCORE_RESTART_TOP = 8         # at most this many, go on with EM and also run it from the signals' groups,
+SCORE_RESTART_ITER = 50       # for up to this many iterations (:meth:`PluginEM._restarted`)
+SCORE_RESUME, SCORE_GROUPS = True, True
 
 
 @dataclass
@@ -66,6 +70,27 @@ class EMScores:
         if self.deferred is not None:
             (self._meanings, self._weights), self.deferred = self.deferred(), None
         return self._meanings, self._weights
+
+
+class Restarted:
+    """An update's meanings and weights with the classes ``rows`` (sorted) replaced by the
+    better fit EM reached going on or from the signals' groups (:meth:`PluginEM._restarted`),
+    built when asked."""
+
+    def __init__(self, em: EMScores, rows: np.ndarray, meanings: np.ndarray):
+        self.em, self.restarted, self.meanings = em, rows, meanings
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        meanings, weights = self.em._built()   # this update's own arrays: written in place
+        meanings[self.restarted], weights[self.restarted] = self.meanings, self.meanings
+        return meanings, weights
+
+    def rows(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        meanings, fresh = self.em.meanings_of(rows)
+        at = np.searchsorted(self.restarted, rows)
+        hit = (at < len(self.restarted)) & (self.restarted[np.minimum(at, len(self.restarted) - 1)] == rows)
+        meanings[hit] = self.meanings[at[hit]]
+        return meanings, fresh
 
 
 class Starts:
@@ -138,7 +163,7 @@ class PluginEM:
     def __init__(self, classifier: str, em: str, model_params: dict, fixed, *, tol: float,
                  max_iter: int, start: str, warm: bool, null: bool, focus: float | None,
                  tied: bool, kappa: float, nu: float, n_meanings: int,
-                 discriminative_focus: bool = False):
+                 discriminative_focus: bool = False, restart: bool = False):
         self.classifier, self.em, self.model_params, self.fixed = classifier, em, model_params, fixed
         self.tol, self.max_iter, self.start, self.warm, self.null = tol, max_iter, start, warm, null
         self.tied, self.kappa, self.nu, self.n_meanings = tied, kappa, nu, n_meanings
@@ -146,6 +171,7 @@ class PluginEM:
         self.focused_fits = (FocusedFits() if discriminative_focus and focus is not None
                              and classifier != "gaussian" and em == "full" else None)
         self.starts = Starts(start == "unambiguous")
+        self.restart = restart and classifier == "gaussian" and em == "full" and fixed is None and not warm
         self.shared: SharedSignals | None = None   # set by a FramePosterior for its frames
         self._data_kept = ((0, None, None), None)   # (signal count, last signal, origin), data
 
@@ -273,11 +299,56 @@ class PluginEM:
         if focused:
             scores, deferred, iterations = self.focused.scores(data, data_at, log_z, weights,
                                                                log_other, em, starts)
-            return EMScores(scores, null, None, None, iterations, deferred=deferred)
+            return self._restarted(EMScores(scores, null, None, None, iterations, deferred=deferred),
+                                   data, log_z, log_other)
         scores, meanings, iterations, params = em(data, log_z, weights, starts)
         if self.focused is not None:
             self.focused.store(n, params, scores, meanings)
-        return EMScores(scores, null, meanings, weights, iterations)
+        return self._restarted(EMScores(scores, null, meanings, weights, iterations), data, log_z, log_other)
+
+    def _restarted(self, em: EMScores, data: gaussian.GaussianData, log_z: np.ndarray,
+                   log_other: np.ndarray) -> EMScores:
+        """With ``restart`` (``LearnerConfig.em_restart``): the classes within SCORE_RESTART_NATS
+        of the best (at most SCORE_RESTART_TOP) go on with EM from where this step's capped EM
+        stopped (SCORE_RESUME) and run it from the signals' own groups too (SCORE_GROUPS:
+        :func:`.gaussian_few.groups`, each group given the meaning the class's z favours), each
+        for up to SCORE_RESTART_ITER iterations, and keep the fit of highest evidence. Capped at
+        ``max_iter`` from its start, the taught task's EM can stop tens of nats short, and from
+        that start it can settle where the task's mistakes are heard as right answers (20 %
+        mistakes: 79 nats below, docs/results/reliability); a task that calls them right then
+        holds the belief (docs/results/calibration/restart). A function of the steps: the groups
+        are of the signals, the classes chosen by this step's scores; the refresh
+        (:mod:`.refresh`) keeps EM's capped fits."""
+        C = len(em.scores)
+        if not self.restart or log_z.shape[2] < self.n_meanings or not C:
+            return em
+        total = log_other + em.scores
+        order = np.argsort(-total, kind="stable")[:SCORE_RESTART_TOP]
+        some = np.sort(order[total[order] >= total[order[0]] - SCORE_RESTART_NATS])
+        shared = gaussian_few.prepare(data) if self.tied else None
+        meanings, _ = em.meanings_of(some)
+        best, evidence = meanings, em.scores[some].copy()
+        if SCORE_RESUME:   # EM goes on from where it stopped
+            best, evidence = self._converged(data, log_z[some], "z", (meanings, evidence), self.tol,
+                                             SCORE_RESTART_ITER, shared)
+            evidence = np.maximum(evidence, em.scores[some])   # EM only climbs (but for rounding)
+        if SCORE_GROUPS:
+            start = gaussian_few.mapped(gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER,
+                                                            shared), log_z[some])
+            parts = np.flatnonzero((start.argmax(axis=1) != best.argmax(axis=1)).any(axis=1))  # else EM ends there
+            if len(parts):
+                other, other_evidence = self._converged(
+                    data, log_z[some[parts]], "z", (start[parts], np.full(len(parts), np.inf)), self.tol,
+                    SCORE_RESTART_ITER, shared, until=best[parts])
+                won = other_evidence > evidence[parts]
+                best[parts[won]], evidence[parts[won]] = other[won], other_evidence[won]
+        better = evidence > em.scores[some]
+        if not better.any():
+            return em
+        scores = em.scores.copy()
+        scores[some[better]] = evidence[better]
+        return EMScores(scores, em.null, None, None, em.em_iterations, em.fits,
+                        deferred=Restarted(em, some[better], best[better]))
 
     def _discriminative(self, X, log_z, weights, log_other) -> EMScores:
         """SVM or logistic regression (p(n | z) / p(n) = 1 without meaning: the null scores 0),

@@ -44,7 +44,7 @@ class TaskPosterior:
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
                  null_prior: float = 0.5, focus: float | None = FOCUS_NATS, learn_reliability: bool = False,
-                 reliability_strength: float = 10.0, evidence: str = "schwarz", discriminative_focus=False):
+                 reliability_strength: float = 10.0, evidence="schwarz", discriminative_focus=False, em_restart=False):
         check_options(em=em, score=score, start=start, alpha=alpha, button_error=button_error,
                       classifier=classifier, known=known, fixed=fixed, max_iter=max_iter,
                       null_prior=null_prior, learn_reliability=learn_reliability)
@@ -80,7 +80,7 @@ class TaskPosterior:
         self._plugin = PluginEM(classifier, em, self.model_params, fixed, tol=tol, max_iter=max_iter,
                                 start=start, warm=self._warm, null=null, focus=focus,
                                 tied=self._tied, kappa=kappa, nu=nu, n_meanings=self.n_meanings,
-                                discriminative_focus=discriminative_focus)
+                                discriminative_focus=discriminative_focus, restart=em_restart)
         self._classes.on_split(self._plugin.take)
         self.learn_reliability = bool(learn_reliability)
         self._counts = AnswerCounts(frame, alpha, button_error, reliability_strength)
