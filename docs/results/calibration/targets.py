@@ -41,6 +41,9 @@ FIGURES = {"feedback": "Fig. 4 Gaussian / Fig. 5 ε-greedy (feedback, truthful)"
            "buttons": "buttons only (feedback, truthful, the default selection)"}
 FIGURES.update({f"units-{case}": f"{FIGURES[case]}, --score units" for case in ("feedback", "guidance", "words3", "words6")})
 FIGURES.update({f"units-same-{f}": f"identical words, frame inferred, {f} teacher, --score units" for f in ("feedback", "guidance")})
+RESTARTED = ("feedback", "guidance", "words3", "words6", "mistakes10", "mistakes20")
+FIGURES.update({f"restart-{case}": f"{FIGURES[case]}, --em-restart" for case in RESTARTED})
+FIGURES.update({f"restart-same-{f}": f"identical words, {f} frame known, --em-restart" for f in ("feedback", "guidance")})
 
 # (case, measure, comparison, target, what)
 TARGETS = [
@@ -59,13 +62,15 @@ TARGETS = [
     ("feedback", "median", "<=", 34, "median answers to q(ξ*) > 0.9"),
     ("buttons", "median", "<=", 26, "median answers to q(ξ*) > 0.9"),
 ]
-TARGETS += [(f"units-{case}", *rest) for case, *rest in TARGETS if f"units-{case}" in FIGURES]
+TARGETS += [(f"{score}-{case}", *rest) for case, *rest in list(TARGETS) for score in ("units", "restart")
+            if f"{score}-{case}" in FIGURES]
 # reported beside the targets, not targets themselves
 REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("mistakes20", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("words3", "flips", "flips over 300 answers"), ("words6", "flips", "flips over 300 answers"),
             ("buttons", "precision", "precision at 0.9"), ("buttons", "flips", "flips")]
-REPORTED += [(f"units-{case}", *rest) for case, *rest in REPORTED if f"units-{case}" in FIGURES]
+REPORTED += [(f"{score}-{case}", *rest) for case, *rest in list(REPORTED) for score in ("units", "restart")
+             if f"{score}-{case}" in FIGURES]
 RUN_FIELDS = ["run", "start", "goal", "answers", "mistakes", "to_0.9", "q_true_100", "q_true_end",
               "confident_steps", "confident_right", "confident_wrong_steps", "confidently_wrong",
               "first_wrong", "last_wrong",
@@ -233,7 +238,7 @@ def report() -> str:
              "\"met\": the figure meets the target; \"interval\": whether the whole interval does too.", "",
              "| target | case (figure) | runs | figure | 5-95 % | target | met | interval |", "|---|---|---|---|---|---|---|---|"]
     for case, measure, op, target, what in TARGETS:
-        if case not in runs and (OUT != HERE / "targets" or case.startswith("units-")):  # --out: its own
+        if case not in runs and (OUT != HERE / "targets" or case.startswith(("units-", "restart-"))):  # --out: its own
             continue
         if case not in runs:
             lines.append(f"| {what} | {case}: {FIGURES[case]} | 0 | not run | | {op} {target:g} | – | – |")

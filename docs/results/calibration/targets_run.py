@@ -38,6 +38,16 @@ CASES = {
     # identical words (separation 0), the frame inferred: no task and no frame may pass 0.9
     "units-same-feedback": "--frame auto --teacher-frame feedback --score units --synthetic 0 --iterations 200",
     "units-same-guidance": "--frame auto --teacher-frame guidance --score units --synthetic 0 --iterations 200",
+    # the score's EM also restarted from the signals' own groups (docs/results/calibration/restart), the same runs
+    "restart-mistakes20": "--mistakes 0.2 --em-restart --iterations 300",
+    "restart-mistakes10": "--mistakes 0.1 --em-restart --iterations 300",
+    "restart-feedback": "--em-restart --iterations 300",
+    "restart-guidance": "--frame guidance --em-restart --iterations 300",
+    "restart-words3": "--words-per-meaning 3 --em-restart --iterations 300",
+    "restart-words6": "--words-per-meaning 6 --em-restart --iterations 300",
+    # identical words (separation 0), known frames (full EM: the restart's score)
+    "restart-same-feedback": "--em-restart --synthetic 0 --iterations 200",
+    "restart-same-guidance": "--frame guidance --em-restart --synthetic 0 --iterations 200",
 }
 
 
@@ -69,7 +79,7 @@ def config_of(options: str):
         learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em, score=args.score,
                               alpha=args.alpha, action_selection=args.action_selection,
                               stall_guard=not args.no_stall_guard, learn_reliability=args.learn_reliability,
-                              evidence=args.evidence),
+                              evidence=args.evidence, em_restart=args.em_restart),
         iterations=args.iterations, words_per_meaning=args.words_per_meaning, mistakes=args.mistakes,
         buttons=args.buttons, teacher_frame=args.teacher_frame, goal_distance=args.goal_distance)
 
