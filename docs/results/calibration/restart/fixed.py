@@ -151,6 +151,15 @@ def summary(args) -> None:
                 v = np.array([int(by[variant][i]["first_above"]) for i in common])
                 both = (d > 0) & (v > 0)
                 diff = v[both] - d[both]
+                flip = lambda name: np.array([int(by[name][i]["flip"]) for i in common])
+                count = lambda name, key: np.array([int(by[name][i][key]) for i in common])
+                boots = rng.integers(len(common), size=(2000, len(common)))
+                df = flip(variant)[boots].sum(axis=1) - flip("default")[boots].sum(axis=1)
+                prec = lambda name: count(name, "right")[boots].sum(axis=1) / np.maximum(count(name, "confident")[boots].sum(axis=1), 1)
+                dp = prec(variant) - prec("default")
+                print(f"  {variant} - default: flips {int(flip(variant).sum() - flip('default').sum()):+d} "
+                      f"[{np.quantile(df, 0.05):+g}, {np.quantile(df, 0.95):+g}], precision "
+                      f"[{np.quantile(dp, 0.05):+.4f}, {np.quantile(dp, 0.95):+.4f}] (bootstrap 5-95 %, runs in pairs)")
                 print(f"  {variant} - default, answers to 0.9 (both reach): mean {diff.mean():+.2f}, "
                       f"earlier {int((diff < 0).sum())}, later {int((diff > 0).sum())}, same {int((diff == 0).sum())}; "
                       f"reach only default {int(((d > 0) & (v < 0)).sum())}, only {variant} {int(((d < 0) & (v > 0)).sum())}")
