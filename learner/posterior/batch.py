@@ -30,6 +30,7 @@ SCORE_RESTART_NATS = 30.0     # em_restart: the score's classes within this of t
 SCORE_RESTART_TOP = 8         # at most this many, go on with EM and also run it from the signals' groups,
 SCORE_RESTART_ITER = 50       # for up to this many iterations (:meth:`PluginEM._restarted`)
 SCORE_RESUME, SCORE_GROUPS = True, True
+SCORE_GROUPS_GATE = None      # a share: the groups start only when the best class's fit hears as many mistakes
 
 
 @dataclass
@@ -70,6 +71,12 @@ class EMScores:
         if self.deferred is not None:
             (self._meanings, self._weights), self.deferred = self.deferred(), None
         return self._meanings, self._weights
+
+
+def heard_mistakes(weights: np.ndarray, log_z: np.ndarray) -> float:
+    """The share of the signals a class's fit (weights (M, n)) hears as meanings its z does not
+    favour: its teacher's mistakes, as that fit believes."""
+    return float((weights * (log_z < log_z.max(axis=0) - 1e-9)).sum() / max(weights.shape[1], 1))
 
 
 class Restarted:
@@ -332,7 +339,8 @@ class PluginEM:
             best, evidence = self._converged(data, log_z[some], "z", (meanings, evidence), self.tol,
                                              SCORE_RESTART_ITER, shared)
             evidence = np.maximum(evidence, em.scores[some])   # EM only climbs (but for rounding)
-        if SCORE_GROUPS:
+        if SCORE_GROUPS and (SCORE_GROUPS_GATE is None or heard_mistakes(
+                best[np.searchsorted(some, order[0])], log_z[order[0]]) >= SCORE_GROUPS_GATE):
             start = gaussian_few.mapped(gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER,
                                                             shared), log_z[some])
             parts = np.flatnonzero((start.argmax(axis=1) != best.argmax(axis=1)).any(axis=1))  # else EM ends there

@@ -112,3 +112,36 @@ def test_simulate_takes_em_restart(tmp_path):
                                   "--jobs", "1", "--json", str(out), *extra])
         assert args.func(args) == 0
         assert json.loads(out.read_text())["config"]["learner"]["em_restart"] is expected
+
+
+def test_heard_mistakes_is_the_share_of_signals_heard_against_z():
+    """Two meanings, z favouring meaning 0 at every signal but the last; the fit hears three of
+    the first nine as meaning 1 (mistakes) and the last as meaning 1 (z's own)."""
+    log_z = np.log(np.array([[0.9] * 9 + [0.1], [0.1] * 9 + [0.9]]))
+    weights = np.zeros((2, 10))
+    weights[0, :6] = weights[1, 6:] = 1.0
+    assert batch.heard_mistakes(weights, log_z) == pytest.approx(0.3)
+    assert batch.heard_mistakes(np.vstack([weights[1], weights[0]]), log_z) == pytest.approx(0.7)
+
+
+@pytest.mark.parametrize("gate, knobs", [(1.1, {"SCORE_GROUPS": False}), (0.0, {})])
+def test_the_groups_gate_shut_is_going_on_alone_and_open_is_both(monkeypatch, gate, knobs):
+    """SCORE_GROUPS_GATE: a share no fit can hear is the restart without the groups start; a
+    gate of 0 is the restart as it is without one (the same beliefs, bit for bit)."""
+    steps = _steps(0.2, 70, seed=3)
+
+    def believed(**set_):
+        for k, v in set_.items():
+            monkeypatch.setattr(batch, k, v)
+        learner = Learner(LearnerConfig(em_restart=True))
+        out = []
+        for step in steps:
+            learner.observe(*step)
+            out.append(learner.posterior().copy())
+        return np.array(out)
+
+    gated = believed(SCORE_GROUPS_GATE=gate)
+    reference = believed(SCORE_GROUPS_GATE=None, **knobs)
+    np.testing.assert_array_equal(gated, reference)
+    if gate > 1:   # and the groups start does change something on these steps
+        assert not np.array_equal(believed(SCORE_GROUPS_GATE=None, SCORE_GROUPS=True), reference)

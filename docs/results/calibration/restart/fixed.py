@@ -32,7 +32,9 @@ VARIANTS = {"default": (False, {}), "both": (True, {}),
             "groups5": (True, {"SCORE_RESUME": False, "SCORE_RESTART_ITER": 5}),   # the first try
             "resume": (True, {"SCORE_GROUPS": False}), "groups": (True, {"SCORE_RESUME": False}),
             "both60": (True, {"SCORE_RESTART_NATS": 60.0}),
-            "both60top16": (True, {"SCORE_RESTART_NATS": 60.0, "SCORE_RESTART_TOP": 16})}
+            "both60top16": (True, {"SCORE_RESTART_NATS": 60.0, "SCORE_RESTART_TOP": 16}),
+            # stop 31: the groups start only where the best class's fit hears this share as mistakes
+            "gate04": (True, {"SCORE_GROUPS_GATE": 0.04}), "gate07": (True, {"SCORE_GROUPS_GATE": 0.07})}
 AFTER, LEVEL = 10, 0.9
 FIELDS = ["seed", "rate", "run", "goal", "variant", "first_above", "wrong_steps", "flip",
           "confident", "right", "q50", "q100", "q150", "loop_q", "cpu"]
