@@ -243,18 +243,29 @@ class PluginEM:
                                                  max_iter - self.max_iter, shared)
         if restart is not None and self.fixed is None and len(X) >= self.n_meanings:
             some = np.sort(np.argsort(-restart, kind="stable")[:RESTART_CLASSES])
-            groups = gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER, shared)
-            start = gaussian_few.mapped(groups, log_z[some])
-            if not RESTART_AGREEING:   # EM from where the groups agree with the fit ends there
-                parts = (start.argmax(axis=1) != meanings[some].argmax(axis=1)).any(axis=1)
-                some, start = some[parts], start[parts]
-            if len(some):
-                other, other_evidence = self._converged(
-                    data, log_z[some], "z", (start, np.full(len(some), np.inf)), tol, max_iter, shared,
-                    until=meanings[some])
-                better = other_evidence > evidence[some]
-                meanings[some[better]] = other[better]
+            meanings[some], _ = self._from_groups(data, log_z[some], meanings[some], evidence[some], tol,
+                                                  max_iter, shared, agreeing=RESTART_AGREEING)
         return meanings
+
+    def _from_groups(self, data, log_z: np.ndarray, fits: np.ndarray, evidence: np.ndarray, tol: float,
+                     max_iter: int, shared: tuple | None,
+                     agreeing: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(fits, evidence) of the classes of ``log_z``, each replaced (in place) by the fit EM
+        reaches from the signals' own groups (:func:`.gaussian_few.groups`, mapped to the
+        meanings the class's z favours) where that fit's evidence is higher; without
+        ``agreeing``, the classes whose fit labels every signal as the groups do are skipped
+        (EM from there ends there)."""
+        start = gaussian_few.mapped(gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER, shared),
+                                    log_z)
+        parts = (np.arange(len(start)) if agreeing
+                 else np.flatnonzero((start.argmax(axis=1) != fits.argmax(axis=1)).any(axis=1)))
+        if len(parts):
+            other, other_evidence = self._converged(
+                data, log_z[parts], "z", (start[parts], np.full(len(parts), np.inf)), tol, max_iter, shared,
+                until=fits[parts])
+            won = other_evidence > evidence[parts]
+            fits[parts[won]], evidence[parts[won]] = other[won], other_evidence[won]
+        return fits, evidence
 
     def _converged(self, data, log_z: np.ndarray, start: str, resume, tol: float,
                    max_iter: int, shared: tuple | None = None,
@@ -341,15 +352,8 @@ class PluginEM:
             evidence = np.maximum(evidence, em.scores[some])   # EM only climbs (but for rounding)
         if SCORE_GROUPS and (SCORE_GROUPS_GATE is None or heard_mistakes(
                 best[np.searchsorted(some, order[0])], log_z[order[0]]) >= SCORE_GROUPS_GATE):
-            start = gaussian_few.mapped(gaussian_few.groups(data, self.n_meanings, GROUPS_TOL, GROUPS_ITER,
-                                                            shared), log_z[some])
-            parts = np.flatnonzero((start.argmax(axis=1) != best.argmax(axis=1)).any(axis=1))  # else EM ends there
-            if len(parts):
-                other, other_evidence = self._converged(
-                    data, log_z[some[parts]], "z", (start[parts], np.full(len(parts), np.inf)), self.tol,
-                    SCORE_RESTART_ITER, shared, until=best[parts])
-                won = other_evidence > evidence[parts]
-                best[parts[won]], evidence[parts[won]] = other[won], other_evidence[won]
+            best, evidence = self._from_groups(data, log_z[some], best, evidence, self.tol, SCORE_RESTART_ITER,
+                                               shared)
         better = evidence > em.scores[some]
         if not better.any():
             return em
