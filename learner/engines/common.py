@@ -113,7 +113,8 @@ def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
     the same operations on the same values (numba and NumPy take exp and log from the same libm,
     tests/learner/test_engine_speed.py), one pass each instead of a dozen array operations; the
     sums stay NumPy's (its pairwise order)."""
-    if log_joint.dtype != np.float64 or not log_joint.flags.c_contiguous:
+    arrays = log_joint.dtype != np.float64 or not log_joint.flags.c_contiguous   # the loops take neither
+    if arrays:
         top, e, total = _totals_2(log_joint)
         log_evidence = np.log(total) if exact else None
         if exact:
@@ -123,7 +124,7 @@ def _evidence_and_weights_2(log_joint: np.ndarray, exact: bool):
     sums = log_evidence.sum(axis=1) if exact else top.sum(axis=1)
     if not np.isfinite(sums).all():
         return _shared(log_joint)
-    if log_joint.dtype != np.float64 or not log_joint.flags.c_contiguous:
+    if arrays:
         weights = _weights_2(log_joint, e, total, total if exact else None)
     else:
         weights = compiled(_two_weights)(log_joint, e, total)
