@@ -97,3 +97,26 @@ class _Fits:
         for u, model in enumerate(self.models):
             out[u] = model.log_likelihood(X, features=features)
         return out
+
+
+class BinaryFits:
+    """Two-meaning models fitted at once, one per row of ``labels`` (U, n_fit): what they share.
+    A row with one meaning only carries no information and scores 0; the others' p(meaning 1 |
+    signal) becomes :meth:`_log_likelihood`, floored and divided by the row's prior."""
+
+    def __init__(self, labels: np.ndarray):
+        self.n_fits, self.n_fit = labels.shape
+        self.ones = labels.sum(axis=1)
+        self.both = np.flatnonzero((self.ones > 0) & (self.ones < self.n_fit))
+
+    def _log_likelihood(self, p, n: int) -> np.ndarray:
+        """(U, n, 2) from ``p()``, p(meaning 1) (len(both), n), asked only if some row has both."""
+        out = np.zeros((self.n_fits, n, 2))
+        both, ones = self.both, self.ones
+        if len(both):
+            p = p()
+            proba = np.stack([1.0 - p, p], axis=2)
+            prior = np.stack([1.0 - ones[both] / self.n_fit, ones[both] / self.n_fit], axis=1)
+            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
+                         - np.log(prior)[:, None, :])
+        return out

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parlance.learner.models.discriminative import LOG_FLOOR, _Discriminative
+from parlance.learner.models.discriminative import BinaryFits, _Discriminative
 
 
 def _newton_logistic(X: np.ndarray, Y: np.ndarray, C: float, tol: float = 1e-10,
@@ -107,26 +107,16 @@ class LogisticModel(_Discriminative):
         return _NewtonFits(np.asarray(X_fit, float), labels, self.C)
 
 
-class _NewtonFits:
+class _NewtonFits(BinaryFits):
     """Binary logistic regressions, one per row of ``labels``, fitted at once, that score any
     signals later (:meth:`log_likelihood`, (U, n, 2))."""
 
     def __init__(self, X_fit: np.ndarray, labels: np.ndarray, C: float):
-        self.n_fits, self.n_fit = labels.shape
-        self.ones = labels.sum(axis=1)
-        self.both = np.flatnonzero((self.ones > 0) & (self.ones < self.n_fit))  # one meaning: no information
+        super().__init__(labels)
         if len(self.both):
             self.theta = _newton_logistic(X_fit, labels[self.both].astype(float), C)
 
     def log_likelihood(self, X: np.ndarray, features=None) -> np.ndarray:
         X = np.asarray(X, float)
-        out = np.zeros((self.n_fits, len(X), 2))
-        both, ones = self.both, self.ones
-        if len(both):
-            theta = self.theta
-            p = 1.0 / (1.0 + np.exp(-(theta[:, :-1] @ X.T + theta[:, -1:])))
-            proba = np.stack([1.0 - p, p], axis=2)
-            prior = np.stack([1.0 - ones[both] / self.n_fit, ones[both] / self.n_fit], axis=1)
-            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
-                         - np.log(prior)[:, None, :])
-        return out
+        return self._log_likelihood(
+            lambda: 1.0 / (1.0 + np.exp(-(self.theta[:, :-1] @ X.T + self.theta[:, -1:]))), len(X))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from parlance.learner.models import libsvm
-from parlance.learner.models.discriminative import LOG_FLOOR, _Discriminative
+from parlance.learner.models.discriminative import BinaryFits, _Discriminative
 
 
 def platt_sigmoid(F: np.ndarray, positive: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, np.ndarray]:
@@ -102,14 +102,12 @@ class _PlattSVC:
         return libsvm.predict_proba(self._fitted, K)
 
 
-class _PlattFits:
+class _PlattFits(BinaryFits):
     """Binary Platt SVMs, one per row of ``labels`` on one kernel ``K``, that score any signals
     later (:meth:`log_likelihood`: ``fit(...).log_likelihood`` of each, as (U, n, 2))."""
 
     def __init__(self, K: np.ndarray, labels: np.ndarray, C: float, random_state: int):
-        self.n_fits, self.n_fit = labels.shape
-        self.ones = labels.sum(axis=1)
-        self.both = np.flatnonzero((self.ones > 0) & (self.ones < self.n_fit))  # one meaning: no information
+        super().__init__(labels)
         if len(self.both):
             self.fits = [libsvm.fit(K, labels[u], C, False, random_state) for u in self.both]
             self.F = np.stack([_decision(f, K) for f in self.fits])
@@ -118,16 +116,11 @@ class _PlattFits:
     def log_likelihood(self, X: np.ndarray, Kx: np.ndarray, on_fit: bool = False) -> np.ndarray:
         """``Kx`` the kernel between the signals and the fitted ones; ``on_fit``: they are the
         fitted signals (their decision values are the fit's)."""
-        out = np.zeros((self.n_fits, len(Kx), 2))
-        both, ones = self.both, self.ones
-        if len(both):
+        def p():
             Fx = self.F if on_fit else np.stack([_decision(f, Kx) for f in self.fits])
-            p = 1.0 / (1.0 + np.exp(self.A[:, None] * Fx + self.B[:, None]))
-            proba = np.stack([1.0 - p, p], axis=2)
-            prior = np.stack([1.0 - ones[both] / self.n_fit, ones[both] / self.n_fit], axis=1)
-            out[both] = (np.maximum(np.log(np.maximum(proba, 1e-12)), LOG_FLOOR)
-                         - np.log(prior)[:, None, :])
-        return out
+            return 1.0 / (1.0 + np.exp(self.A[:, None] * Fx + self.B[:, None]))
+
+        return self._log_likelihood(p, len(Kx))
 
 
 class SVMModel(_Discriminative):
