@@ -169,7 +169,14 @@ def test_a_too_short_recording_is_refused_with_a_message_and_the_step_does_not_a
     page, log = open_page(browser_with_mic, scene=False)
     start_session(page, modality="both", scene=False)
     microphone.play(words["yes"])
-    hold_speak(page, 0.05)
+    # A tap: pressed and released in one task, so the release lands while the microphone is still
+    # opening and the take is ~0 s whatever the machine's load (a held 0.05 s could pass the page's
+    # 0.3 s under load, when the release event came late).
+    page.evaluate("""() => {
+        const key = (type) => new KeyboardEvent(type, {code: "Space", key: " ", bubbles: true});
+        document.body.dispatchEvent(key("keydown"));
+        document.body.dispatchEvent(key("keyup"));
+    }""")
     error = page.get_by_role("alert")
     error.wait_for(state="visible")
     assert "too short" in error.inner_text()
