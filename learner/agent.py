@@ -81,6 +81,7 @@ class LearnerConfig:
     known_selection: str | None = KNOWN_SELECTION  # with "egreedy": the strategy until a word is heard; None: ε-greedy throughout
     discriminative_focus: bool = True  # SVM/logreg: focused EM after FOCUS_FROM signals, as the Gaussian's (.posterior.refresh)
     em_restart: bool = False           # Gaussian full EM: the classes near the best also from the signals' own groups (.posterior.batch)
+    units_gate: float | None = None    # known frame: the word units' score once the signals fall in more units a meaning (.posterior.units)
 
     def __post_init__(self):  # score, em, null_prior left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         if self.score == "units" and self.em is None:  # word units: no per-hypothesis EM (.posterior.units)
@@ -132,7 +133,8 @@ class Learner:
             start=config.em_start, max_iter=config.em_max_iter, tol=config.em_tol,
             warm_start=config.em_warm_start, learn_reliability=config.learn_reliability,
             reliability_strength=config.reliability_strength, evidence=config.evidence,
-            discriminative_focus=config.discriminative_focus, em_restart=config.em_restart)
+            discriminative_focus=config.discriminative_focus, em_restart=config.em_restart,
+            units_gate=None if config.frame == AUTO else config.units_gate)
         self.frames: FramePosterior | None = None  # with the frame inferred: every frame's belief
         if config.frame == AUTO:
             self.frames = FramePosterior(self.optimal, FRAMES, switch_rate=config.frame_switch, **options)

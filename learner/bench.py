@@ -24,8 +24,9 @@ VARIANTS = {
     "gaussian-prequential": dict(em="none", score="prequential"),
     "units": dict(em="none", score="units"),  # learner.posterior.units: no reference loop
     "gaussian-em-restart": dict(em="full", score="batch", em_restart=True),  # .posterior.batch: no reference loop
+    "gaussian-em-gate": dict(em="full", score="batch", units_gate=2.0),  # .posterior.units' gate: no reference loop
 }
-NO_REFERENCE = ("units", "gaussian-em-restart")
+NO_REFERENCE = ("units", "gaussian-em-restart", "gaussian-em-gate")
 
 
 def teaching_history(n_steps: int, seed: int = 0, frame: Frame = FEEDBACK) -> tuple[list[tuple], int]:
@@ -87,7 +88,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                 times, queries = [], []
                 for _ in range(timed[m]):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
-                    if name == "gaussian-em":  # what the server asks after each answer (pure)
+                    if name in ("gaussian-em", "gaussian-em-gate"):  # what the server asks after each answer (pure)
                         queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
                 ref_ms = (_reference_ms(optimal, frame, options, steps, done, fast)
@@ -106,7 +107,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                           f"{row['max_ms']:7.2f} over {len(times)} steps){against}  "
                           f"({row['classes']} classes)", file=out, flush=True)
                 if queries:
-                    rows.append(_reliability_row(queries, fast_ms, m, out))
+                    rows.append(_reliability_row(queries, fast_ms, m, out, name))
                 if name == "gaussian-em":
                     for selection in SELECTIONS:
                         rows.append(_selection_row(fast, steps[done - 1][2], m, fast_ms, repeats, out, selection))
@@ -135,14 +136,15 @@ def _reference_ms(optimal, frame: Frame, options: dict, steps, done: int, fast: 
     return _timed(update)
 
 
-def _reliability_row(queries: list[float], update_ms: float, m: int, out) -> dict:
+def _reliability_row(queries: list[float], update_ms: float, m: int, out, of: str = "gaussian-em") -> dict:
     """The teacher's reliability and the answers' mistake probabilities, asked after each timed
-    update of ``gaussian-em`` (the first ask at a step count does the work)."""
+    update of ``of`` (the first ask at a step count does the work)."""
     query_ms = float(np.median(queries))
-    row = {"variant": "reliability-query", "m": m, "fast_ms": round(query_ms, 3),
+    label = "reliability-query" + of.removeprefix("gaussian-em")
+    row = {"variant": label, "m": m, "fast_ms": round(query_ms, 3),
            "max_ms": round(float(np.max(queries)), 3), "step_ms": round(update_ms + query_ms, 3)}
     if out is not None:
-        print(f"{'reliability-query':22s} m={m:4d}  query {query_ms:6.2f} ms (max {row['max_ms']:7.2f})  "
+        print(f"{label:22s} m={m:4d}  query {query_ms:6.2f} ms (max {row['max_ms']:7.2f})  "
               f"update + query {row['step_ms']:7.2f} ms", file=out, flush=True)
     return row
 

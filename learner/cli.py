@@ -45,6 +45,9 @@ def register(sub, bench) -> None:
     p.add_argument("--em-restart", action="store_true",
                    help="Gaussian full EM: the hypotheses near the best also run EM from the signals' "
                         "own groups, the better evidence kept (learner.posterior.batch)")
+    p.add_argument("--units-gate", type=float, default=None, metavar="UNITS",
+                   help="known frame, Gaussian: the word units' score (learner.posterior.units) once "
+                        "the signals fall in more than UNITS units a meaning (several words a meaning)")
     p.add_argument("--frame-switch", type=float, default=None, metavar="RATE",
                    help="with --frame auto: the prior chance per answer that the teacher changes how "
                         "they teach (fixed share over frames; needs the prequential score; default "
@@ -114,7 +117,7 @@ def _simulate(args) -> int:
                                   learn_reliability=args.learn_reliability, evidence=args.evidence,
                                   frame_switch=args.frame_switch, null_prior=args.null_prior,
                                   discriminative_focus=args.discriminative_focus,
-                                  em_restart=args.em_restart),
+                                  em_restart=args.em_restart, units_gate=args.units_gate),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

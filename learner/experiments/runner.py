@@ -43,7 +43,7 @@ def _key(text: str) -> int:
 
 
 LATE_OPTIONS = ("learn_reliability", "reliability_strength", "evidence", "frame_switch", "known_selection",
-                "discriminative_focus", "em_restart")
+                "discriminative_focus", "em_restart", "units_gate")
 """Learner options added after the results in docs/results were made: in a run's key only when
 they differ from their defaults, so that adding an option leaves the moves and takes of every
 configuration that does not use it as they were (each new field used to change them all)."""

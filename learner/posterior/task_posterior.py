@@ -44,7 +44,8 @@ class TaskPosterior:
                  fixed: tuple[np.ndarray, np.ndarray] | None = None, tol: float = 1e-3,
                  max_iter: int = 5, warm_start: bool = False, start: str = "z", null: bool = True,
                  null_prior: float = 0.5, focus: float | None = FOCUS_NATS, learn_reliability: bool = False,
-                 reliability_strength: float = 10.0, evidence="schwarz", discriminative_focus=False, em_restart=False):
+                 reliability_strength: float = 10.0, evidence="schwarz", discriminative_focus=False, em_restart=False,
+                 units_gate: float | None = None):
         check_options(em=em, score=score, start=start, alpha=alpha, button_error=button_error,
                       classifier=classifier, known=known, fixed=fixed, max_iter=max_iter,
                       null_prior=null_prior, learn_reliability=learn_reliability)
@@ -73,10 +74,13 @@ class TaskPosterior:
         if classifier == "gaussian" and em == "none" and score != "units":
             self._stats = RunningStatistics(self.n_meanings, fixed, kappa, nu, self._tied)
             self._classes.on_split(self._stats.take)
-        self._prequential = None
-        if score in ("prequential", "units"):  # units: a meaning a mixture of word units (.units)
+        self._prequential = self._units = None   # units: a meaning a mixture of word units (.units)
+        if score in ("prequential", "units"):
             self._prequential = (units.UnitsScore if score == "units" else PrequentialScore)(null)
             self._classes.on_split(self._prequential.take)
+        elif units_gate is not None and classifier == "gaussian" and fixed is None and not learn_reliability:
+            self._units = units.UnitsScore(null, gate=units_gate * self.n_meanings)   # several words a meaning
+            self._classes.on_split(self._units.take)
         self._plugin = PluginEM(classifier, em, self.model_params, fixed, tol=tol, max_iter=max_iter,
                                 start=start, warm=self._warm, null=null, focus=focus,
                                 tied=self._tied, kappa=kappa, nu=nu, n_meanings=self.n_meanings,
@@ -116,10 +120,6 @@ class TaskPosterior:
         """The learnt signals, (n, D)."""
         return self._X[: self.n_learnt]
 
-    @property
-    def _log_z(self) -> Columns:  # docs/results/variants/variants.py reads it
-        return self._classes.log_z
-
     def add_step(self, state: int, action: int, next_state: int, signal: np.ndarray | None = None,
                  button: int | None = None) -> None:
         """One answered step: ``signal`` a feature vector or None, ``button`` a meaning index or None.
@@ -153,8 +153,9 @@ class TaskPosterior:
         if not learn:
             self._classes.keep(z)
         else:
-            if self._prequential is not None:
-                self._prequential.add(signal, z, self._stats, self._earlier_signals())
+            for kept in (self._prequential, self._units):
+                if kept is not None:
+                    kept.add(signal, z, self._stats, self._earlier_signals())
             if self._origin is None:
                 self._origin = (self.fixed[0][0] if self.fixed is not None else signal).copy()
             if self._X.shape[1] == 0:
@@ -181,8 +182,7 @@ class TaskPosterior:
     # -- queries: functions of the steps, computed once per step count --------------------------
 
     def log_likelihood(self) -> np.ndarray:
-        """log L(xi_k, the signals mean something) for every task (up to a constant shared by
-        all scores), with the BIC penalty when the null is on."""
+        """log L(xi_k, the signals mean something) for every task (up to a shared constant)."""
         return self._scores()[1]
 
     def null_log_likelihood(self) -> np.ndarray:
@@ -203,19 +203,16 @@ class TaskPosterior:
     @property
     def em_iterations_(self) -> list[int]:
         """Active classes per EM iteration of the last update (empty without full Gaussian EM)."""
-        em = self._scores()[3]
-        return [] if em is None else em.em_iterations
+        return [] if (em := self._scores()[3]) is None else em.em_iterations
 
     @property
     def discriminative_fits_(self) -> int | None:
         """Distinct scikit-learn fits of the last update (SVM, logistic regression)."""
-        em = self._scores()[3]
-        return None if em is None else em.fits
+        return None if (em := self._scores()[3]) is None else em.fits
 
     def em_weights(self) -> np.ndarray:
         """(classes, M, learnt signals): the weights each class's model was last fitted on."""
-        em = self._scores()[3]
-        return self._weights.view.copy() if em is None else em.weights
+        return self._weights.view.copy() if (em := self._scores()[3]) is None else em.weights
 
     def meaning_probabilities(self) -> np.ndarray:
         """p(meaning | step) as the robot believes it, (steps, meanings): the mixture over
@@ -394,6 +391,9 @@ class TaskPosterior:
         if self.evidence == "bayes":  # the parameters integrated out, not penalised (.bayes)
             cs, null = bayes.scores(self.signals, classes.log_z.view, em.meanings)
             return classes.log_other + cs, meaningless + null, em
+        if self._units is not None and self._units.open:   # the units' belief: several words a meaning
+            sums, null_sum = self._units.scores(self.signals, classes.log_z.view)
+            return classes.log_other + sums, meaningless + null_sum, em
         penalty = null_hypothesis.null_penalty(
             self.classifier, self.n_meanings, self.signals.shape[1], self.n_learnt, self._tied,
             self._n_fixed) if self.null else 0.0

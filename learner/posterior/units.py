@@ -22,6 +22,12 @@ The units move as signals arrive (warm-started EM; a split, a merge and now and 
 tried, kept if BIC rises). A signal is scored when it comes, under the units as they are then;
 when they change (a unit more or less, or every REFRESH signals) the whole sum is scored again
 under the new ones. Either way it happens in ``add_step``: the score is a function of the steps.
+
+The gate (``LearnerConfig.units_gate``, with the plug-in EM score): one Gaussian a meaning is the
+sharper model while a meaning is one word, the units are the right one when it is several. The
+units are kept beside the plug-in EM (updated every few signals while the gate is closed), and
+the belief is the units' while the signals fall in more than ``units_gate`` units a meaning
+(docs/results/calibration/gate).
 """
 
 from __future__ import annotations
@@ -39,6 +45,8 @@ RESTART_EVERY = 5  # signals between fresh k-means++ starts
 MIN_COUNT = 2.0    # signals a unit needs (soft count)
 REFRESH = 10       # signals between rescoring every signal under the units as they are
 PENALTY = 1.0      # times BIC's 1/2 k log n (0.5 and 0.3 split noise and a single word into 13-27 units)
+GATE_EVERY, GATE_SHARE = 5, 40   # gated and closed: the units are brought up to date every
+                                 # max(GATE_EVERY, n // GATE_SHARE) signals (an update costs O(n))
 
 
 class WordUnits:
@@ -281,11 +289,17 @@ class UnitsScore:
     score is a function of the steps at O(C M U) a signal and O(n C M U) a refresh.
     :class:`learner.frame_posterior.FramePosterior` gives every frame one :class:`WordUnits`."""
 
-    def __init__(self, null: bool):
-        self.null = null
+    def __init__(self, null: bool, gate: float | None = None):
+        self.null, self.gate = null, gate   # gate: scores only while there are more units (units_gate)
         self.units = WordUnits()
         self._log_z = np.zeros((1, 1, 0))   # (C, M, n): every learnt signal's log z, per class
         self._state = self._null = None      # (counts, totals, sums) per class; the null's
+
+    @property
+    def open(self) -> bool:
+        """Whether the units score: ungated, or the signals fall in more units than ``gate``
+        (LearnerConfig.units_gate: several words a meaning, which one Gaussian a meaning misreads)."""
+        return self.gate is None or self.units.n_units > self.gate
 
     def take(self, parent: np.ndarray) -> None:
         self._log_z = self._log_z[parent]
@@ -293,14 +307,20 @@ class UnitsScore:
             self._state = tuple(s[parent] for s in self._state)
 
     def add(self, x, z, stats, earlier) -> None:
-        """Score the new learnt signal ``x`` (its z per class (C, M)); PrequentialScore's interface."""
-        self.units.update(x[None] if earlier is None else np.vstack([earlier, x[None]]))
+        """Score the new learnt signal ``x`` (its z per class (C, M)); PrequentialScore's interface.
+        Gated and closed, nothing is scored and the units are updated on a schedule; once open,
+        the whole sum is scored under the units as they are."""
+        n = 1 if earlier is None else len(earlier) + 1
+        if self.open or self.units.means is None or n % max(GATE_EVERY, n // GATE_SHARE) == 0:
+            self.units.update(x[None] if earlier is None else np.vstack([earlier, x[None]]))
         with np.errstate(divide="ignore"):
             column = np.log(z)[:, :, None]
         if self._log_z.shape[1] != column.shape[1]:
             self._log_z = np.zeros((len(z), column.shape[1], 0))
         self._log_z = np.concatenate([self._log_z, column], axis=2)
-        n = self.units.n
+        if not self.open:
+            self._state = self._null = None
+            return
         if self._state is None or self.units.changed_at == n:
             rows, self._state, self._null = slice(None), None, None
         else:

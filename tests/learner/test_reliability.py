@@ -149,7 +149,7 @@ def test_the_report_reads_converged_em_as_if_started_afresh_and_leaves_out_no_ma
     assert (mass + mass_null)[left_out].sum() < REPORT_TAIL and len(report.rows) < tp.n_classes
     top = report_classes(mass)
     assert len(top)
-    plugin, log_z = tp._plugin, tp._log_z.view[top]
+    plugin, log_z = tp._plugin, tp._classes.log_z.view[top]
     data = plugin._data(tp.signals, tp._origin, tp.n_learnt)
     _, afresh, _, _ = gaussian.em_scores(data, log_z, np.empty(log_z.shape), tied=True,
                                          start=plugin.start, tol=1e-6, max_iter=100)

@@ -224,7 +224,7 @@ def clusters(first: int, n: int, out: str) -> None:
             X = tp.signals
             for K in (8, 12, 16, 24):
                 cluster = KMeans(K, n_init=5, random_state=0).fit_predict((X - X.mean(0)) / X.std(0))
-                score = cluster_scores(tp._log_z.view, cluster, K)
+                score = cluster_scores(tp._classes.log_z.view, cluster, K)
                 margins[f"clusters K={K}"] = score[taught] - np.delete(score, taught).max()
                 per_task = score[cls]  # q(ξ*) under this model alone: uniform prior, no null
                 margins[f"q clusters K={K}"] = float(np.exp(per_task[goal] - np.logaddexp.reduce(per_task)))

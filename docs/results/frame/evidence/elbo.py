@@ -28,7 +28,7 @@ for kappa0 in [float(a) for a in sys.argv[1:]] or [1.0]:
             X = tp.signals
             prior = bayes.prior_of(X, kappa0)
             W = tp._scores()[3].meanings
-            log_z = tp._log_z.view
+            log_z = tp._classes.log_z.view
             with np.errstate(invalid="ignore", divide="ignore"):
                 elbo = (evidence.tied_log_marginal(X, W, prior)
                         + np.where(W > 0, W * log_z, 0).sum(axis=(1, 2))
