@@ -41,6 +41,13 @@ where they were, q(frame) >= 0.998 at the end (docs/results/frame/auto/share). L
 q(frame) lower (0.98 at 0.01), below the 0.99 at which the app settles the frame."""
 NULL_PRIOR = 0.5
 """A known frame's prior probability that the signals mean nothing (the paper has no null)."""
+UNITS_GATE = 2.0
+"""A known frame's belief is the word units' (learner.posterior.units) while the signals fall in
+more than this many units a meaning: one Gaussian a meaning misreads several words a meaning
+(a wrong labelling regroups them), the units do not, but they are slower to learn one word a
+meaning. 100 closed-loop runs each (docs/results/calibration/gate): 6 words a meaning, precision
+at 0.9 0.9806 -> 0.9996, q(ξ*) at 100 0.88 -> 0.98, flips 7 -> 0; 3 words, flips 13 -> 0; one
+word a meaning as before (one Gaussian a meaning, the same answers to 0.9)."""
 FRAME_NULL_PRIOR = 0.98
 """The frame inferred: the prior probability that the signals mean nothing (a known frame keeps
 NULL_PRIOR). With words that mean nothing each frame's Bayes factor against the null behaves as
@@ -80,8 +87,8 @@ class LearnerConfig:
     frame_switch: float | None = None  # frame auto: per answer, the prior chance the teacher changes frame; None: FRAME_SWITCH
     known_selection: str | None = KNOWN_SELECTION  # with "egreedy": the strategy until a word is heard; None: ε-greedy throughout
     discriminative_focus: bool = True  # SVM/logreg: focused EM after FOCUS_FROM signals, as the Gaussian's (.posterior.refresh)
-    em_restart: bool = False           # Gaussian full EM: the classes near the best also from the signals' own groups (.posterior.batch)
-    units_gate: float | None = None    # known frame: the word units' score once the signals fall in more units a meaning (.posterior.units)
+    em_restart: bool = True            # Gaussian full EM: the classes near the best go on and also start from the signals' own groups (.posterior.batch)
+    units_gate: float | None = UNITS_GATE  # known frame: the word units' belief once the signals fall in more units a meaning; None: never
 
     def __post_init__(self):  # score, em, null_prior left None: the frame's default (KNOWN_SCORE, AUTO_SCORE)
         if self.score == "units" and self.em is None:  # word units: no per-hypothesis EM (.posterior.units)

@@ -24,9 +24,10 @@ VARIANTS = {
     "gaussian-prequential": dict(em="none", score="prequential"),
     "units": dict(em="none", score="units"),  # learner.posterior.units: no reference loop
     "gaussian-em-restart": dict(em="full", score="batch", em_restart=True),  # .posterior.batch: no reference loop
-    "gaussian-em-gate": dict(em="full", score="batch", units_gate=2.0),  # .posterior.units' gate: no reference loop
+    "gaussian-em-default": dict(em="full", score="batch", em_restart=LearnerConfig.em_restart,
+                                units_gate=LearnerConfig.units_gate),  # the learner's default: no reference loop
 }
-NO_REFERENCE = ("units", "gaussian-em-restart", "gaussian-em-gate")
+NO_REFERENCE = ("units", "gaussian-em-restart", "gaussian-em-default")
 
 
 def teaching_history(n_steps: int, seed: int = 0, frame: Frame = FEEDBACK) -> tuple[list[tuple], int]:
@@ -88,7 +89,7 @@ def bench_learner(sizes: list[int], repeats: int = 5, out=None, variants: list[s
                 times, queries = [], []
                 for _ in range(timed[m]):
                     times.append(_timed(lambda: (fast.add_step(*steps[done]), fast.log_likelihood())))
-                    if name in ("gaussian-em", "gaussian-em-gate"):  # what the server asks after each answer (pure)
+                    if name in ("gaussian-em", "gaussian-em-default"):  # what the server asks after each answer (pure)
                         queries.append(_timed(lambda: (fast.reliability(), fast.mistake_probabilities())))
                     done += 1
                 ref_ms = (_reference_ms(optimal, frame, options, steps, done, fast)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from dataclasses import asdict
@@ -42,12 +43,18 @@ def register(sub, bench) -> None:
     p.add_argument("--evidence", choices=("schwarz", "bayes"), default="schwarz",
                    help="how a hypothesis's Gaussian pays for its parameters: the Schwarz penalty, or "
                         "integrated out (learner.posterior.bayes)")
-    p.add_argument("--em-restart", action="store_true",
-                   help="Gaussian full EM: the hypotheses near the best also run EM from the signals' "
-                        "own groups, the better evidence kept (learner.posterior.batch)")
-    p.add_argument("--units-gate", type=float, default=None, metavar="UNITS",
-                   help="known frame, Gaussian: the word units' score (learner.posterior.units) once "
-                        "the signals fall in more than UNITS units a meaning (several words a meaning)")
+    p.add_argument("--em-restart", action="store_const", const=True, default=argparse.SUPPRESS,
+                   help="Gaussian full EM: the hypotheses near the best go on with EM and also run it "
+                        "from the signals' own groups, the better evidence kept (learner.posterior.batch; "
+                        "the default)")
+    p.add_argument("--no-em-restart", dest="em_restart", action="store_const", const=False,
+                   default=argparse.SUPPRESS, help="the score's EM capped at --em-max-iter from its start only")
+    p.add_argument("--units-gate", type=float, default=argparse.SUPPRESS, metavar="UNITS",
+                   help="known frame, Gaussian: the word units' belief (learner.posterior.units) while "
+                        "the signals fall in more than UNITS units a meaning (default: "
+                        "learner.agent.UNITS_GATE, 2: several words a meaning)")
+    p.add_argument("--no-units-gate", dest="units_gate", action="store_const", const=None,
+                   default=argparse.SUPPRESS, help="one Gaussian a meaning whatever the signals (the paper's)")
     p.add_argument("--frame-switch", type=float, default=None, metavar="RATE",
                    help="with --frame auto: the prior chance per answer that the teacher changes how "
                         "they teach (fixed share over frames; needs the prequential score; default "
@@ -92,6 +99,14 @@ def register(sub, bench) -> None:
         experiments_cli.register(sub)
 
 
+def learner_default(args, name: str):
+    """An option given as --NAME / --no-NAME, or else LearnerConfig's default (imported only when
+    a command runs, not when the parser is built)."""
+    from parlance.learner.agent import LearnerConfig
+
+    return getattr(args, name, getattr(LearnerConfig, name))
+
+
 def _source(args):
     if args.synthetic is not None:
         from parlance.learner.teacher import SyntheticSource
@@ -117,7 +132,8 @@ def _simulate(args) -> int:
                                   learn_reliability=args.learn_reliability, evidence=args.evidence,
                                   frame_switch=args.frame_switch, null_prior=args.null_prior,
                                   discriminative_focus=args.discriminative_focus,
-                                  em_restart=args.em_restart, units_gate=args.units_gate),
+                                  em_restart=learner_default(args, "em_restart"),
+                                  units_gate=learner_default(args, "units_gate")),
             iterations=args.iterations, words_per_meaning=args.words_per_meaning,
             mistakes=args.mistakes, buttons=args.buttons, teacher_frame=args.teacher_frame,
             goal_distance=args.goal_distance)

@@ -34,7 +34,7 @@ def test_the_restart_only_raises_scores_and_keeps_its_fits_meanings():
     or, where EM from the groups reached higher, that fit's evidence; the meanings the report
     and the weights read are that fit's for those classes."""
     steps = _steps(0.2, 90, seed=4)
-    plain, restarted = Learner(), Learner(LearnerConfig(em_restart=True))
+    plain, restarted = Learner(LearnerConfig(em_restart=False)), Learner(LearnerConfig(em_restart=True))
     raised = 0
     for step in steps:
         plain.observe(*step)
@@ -72,11 +72,11 @@ def test_the_restarted_score_is_a_function_of_the_steps():
 
 
 def test_without_the_option_no_class_is_restarted(monkeypatch):
-    """The default never calls the restart's EM (its scores stay the default's, bit for bit)."""
+    """Off, the restart's EM is never called (the scores are the capped EM's, bit for bit)."""
     calls = []
     converged = batch.PluginEM._converged
     monkeypatch.setattr(batch.PluginEM, "_converged", lambda self, *a, **k: calls.append(1) or converged(self, *a, **k))
-    learner = Learner()
+    learner = Learner(LearnerConfig(em_restart=False))
     for step in _steps(0.2, 30, seed=2):
         learner.observe(*step)
     assert not calls
@@ -106,7 +106,7 @@ def test_simulate_takes_em_restart(tmp_path):
     parser = argparse.ArgumentParser(prog="parlance")
     sub = parser.add_subparsers(dest="command", required=True)
     cli.register(sub, sub.add_parser("bench").add_subparsers())
-    for extra, expected in (([], False), (["--em-restart"], True)):
+    for extra, expected in (([], True), (["--no-em-restart"], False), (["--em-restart"], True)):
         out = tmp_path / "run.json"
         args = parser.parse_args(["simulate", "--synthetic", "6", "--runs", "1", "--iterations", "3",
                                   "--jobs", "1", "--json", str(out), *extra])

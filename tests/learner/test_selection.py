@@ -98,8 +98,10 @@ def test_with_every_answer_a_button_uncertainty_makes_no_random_move():
 
 def test_the_plan_reads_the_belief_given_that_the_words_mean_something():
     """While "I can't tell yet" holds the mass, the full belief is near uniform; the answers can
-    only be read against the tasks' scores with meaningful words."""
-    learner, _ = _session(LearnerConfig(action_selection="uncertainty"), 6)
+    only be read against the tasks' scores with meaningful words. (The score's EM capped: with
+    the restart, the default, the classes near the best converge and at 6 answers its scores
+    here are flatter than the task prior, entropy 8.914 bits against 8.904.)"""
+    learner, _ = _session(LearnerConfig(action_selection="uncertainty", em_restart=False), 6)
     tp = learner.posterior_
     assert learner.unknown_probability() > 0.5
     readable = active.readable_belief(learner.posterior(), tp)
@@ -174,10 +176,12 @@ def _goal_at_the_start_steps(config, seed, steps):
     return learner, result.goal, step[2]
 
 
-@pytest.mark.parametrize("selection, seed", [("egreedy", 11), ("uncertainty", 5)])
+@pytest.mark.parametrize("selection, seed", [("egreedy", 11), ("uncertainty", 35)])
 def test_a_goal_at_the_start_is_learnt_without_a_stall(selection, seed):
     """Without the stall guard these runs sit for 70 answers and more with the goal's q flat
-    (ε-greedy: 0.64 from answer 78 on, against five rivals at 0.07; uncertainty: 0.75)."""
+    (ε-greedy: 0.64 from answer 78 on, against five rivals at 0.07; uncertainty: at most 0.56 in
+    150 answers, 0.975 guarded. Uncertainty's seed 5 stalled at 0.82 until the score's EM restart
+    became the default, with which it passes 0.9 unguarded)."""
     result = _goal_at_the_start(selection, seed)
     assert result.q_true.max() > 0.9
     unguarded = _goal_at_the_start(selection, seed, config=LearnerConfig(action_selection=selection,

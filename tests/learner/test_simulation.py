@@ -56,10 +56,13 @@ def test_one_sound_in_ever_new_takes_never_makes_the_robot_confident():
 @pytest.mark.xfail(strict=True, reason="issue 11: the null is one Gaussian for fresh signals; 12 takes "
                    "replayed about 8 times each are fitted as 12 point masses, and a labelling of them "
                    "beats it (with the shipped database's one word for both meanings: 20 of 20 guidance "
-                   "runs, 15 of 20 feedback; with 150 distinct takes 0 of 20: docs/design.md)")
+                   "runs, 15 of 20 feedback; with 150 distinct takes 0 of 20: docs/design.md). This "
+                   "fixture, seeds 0-19, guidance and feedback: 20 and 18 of 20 before stop 32; with "
+                   "the units' gate and the score's restart (the defaults) 12 and 6 (the replays are "
+                   "units: docs/results/calibration/gate/replayed.txt). Seed 1 is one of the 12")
 def test_one_sound_replayed_from_12_takes_never_makes_the_robot_confident():
     result = run(RunConfig(LearnerConfig(frame="guidance"), iterations=100), ReplayedTakes(12),
-                 np.random.default_rng(0))
+                 np.random.default_rng(1))
     assert result.q_top[10:].max() < 0.9
 
 

@@ -44,6 +44,9 @@ FIGURES.update({f"units-same-{f}": f"identical words, frame inferred, {f} teache
 RESTARTED = ("feedback", "guidance", "words3", "words6", "mistakes10", "mistakes20")
 FIGURES.update({f"restart-{case}": f"{FIGURES[case]}, --em-restart" for case in RESTARTED})
 FIGURES.update({f"restart-same-{f}": f"identical words, {f} frame known, --em-restart" for f in ("feedback", "guidance")})
+FIGURES.update({f"gate-{case}": f"{FIGURES[case]}, --units-gate 2" for case in RESTARTED})
+FIGURES.update({f"gate-same-{f}": f"identical words, {f} frame known, --units-gate 2" for f in ("feedback", "guidance")})
+FIGURES.update({f"both-{case}": f"{FIGURES[case]}, --em-restart --units-gate 2" for case in RESTARTED})
 
 # (case, measure, comparison, target, what)
 TARGETS = [
@@ -62,14 +65,14 @@ TARGETS = [
     ("feedback", "median", "<=", 34, "median answers to q(ξ*) > 0.9"),
     ("buttons", "median", "<=", 26, "median answers to q(ξ*) > 0.9"),
 ]
-TARGETS += [(f"{score}-{case}", *rest) for case, *rest in list(TARGETS) for score in ("units", "restart")
+TARGETS += [(f"{score}-{case}", *rest) for case, *rest in list(TARGETS) for score in ("units", "restart", "gate", "both")
             if f"{score}-{case}" in FIGURES]
 # reported beside the targets, not targets themselves
 REPORTED = [("mistakes10", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("mistakes20", "flips200", "flips in the first 200 answers (Fig. 7's length)"),
             ("words3", "flips", "flips over 300 answers"), ("words6", "flips", "flips over 300 answers"),
             ("buttons", "precision", "precision at 0.9"), ("buttons", "flips", "flips")]
-REPORTED += [(f"{score}-{case}", *rest) for case, *rest in list(REPORTED) for score in ("units", "restart")
+REPORTED += [(f"{score}-{case}", *rest) for case, *rest in list(REPORTED) for score in ("units", "restart", "gate", "both")
              if f"{score}-{case}" in FIGURES]
 RUN_FIELDS = ["run", "start", "goal", "answers", "mistakes", "to_0.9", "q_true_100", "q_true_end",
               "confident_steps", "confident_right", "confident_wrong_steps", "confidently_wrong",
@@ -238,7 +241,7 @@ def report() -> str:
              "\"met\": the figure meets the target; \"interval\": whether the whole interval does too.", "",
              "| target | case (figure) | runs | figure | 5-95 % | target | met | interval |", "|---|---|---|---|---|---|---|---|"]
     for case, measure, op, target, what in TARGETS:
-        if case not in runs and (OUT != HERE / "targets" or case.startswith(("units-", "restart-"))):  # --out: its own
+        if case not in runs and (OUT != HERE / "targets" or case.startswith(("units-", "restart-", "gate-", "both-"))):  # --out: its own
             continue
         if case not in runs:
             lines.append(f"| {what} | {case}: {FIGURES[case]} | 0 | not run | | {op} {target:g} | – | – |")

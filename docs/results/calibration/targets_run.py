@@ -48,6 +48,24 @@ CASES = {
     # identical words (separation 0), known frames (full EM: the restart's score)
     "restart-same-feedback": "--em-restart --synthetic 0 --iterations 200",
     "restart-same-guidance": "--frame guidance --em-restart --synthetic 0 --iterations 200",
+    # word units once the signals fall in more than 2 units a meaning (--units-gate 2, docs/results/calibration/gate)
+    "gate-words6": "--words-per-meaning 6 --units-gate 2 --iterations 300",
+    "gate-words3": "--words-per-meaning 3 --units-gate 2 --iterations 300",
+    "gate-feedback": "--units-gate 2 --iterations 300",
+    "gate-guidance": "--frame guidance --units-gate 2 --iterations 300",
+    "gate-mistakes10": "--mistakes 0.1 --units-gate 2 --iterations 300",
+    "gate-mistakes20": "--mistakes 0.2 --units-gate 2 --iterations 300",
+    "gate-same-feedback": "--units-gate 2 --synthetic 0 --iterations 200",
+    "gate-same-guidance": "--frame guidance --units-gate 2 --synthetic 0 --iterations 200",
+    # both: the score's EM restarted (one word a meaning) and the units' gate (several)
+    "both-mistakes20": "--mistakes 0.2 --em-restart --units-gate 2 --iterations 300",
+    "both-mistakes10": "--mistakes 0.1 --em-restart --units-gate 2 --iterations 300",
+    "both-words3": "--words-per-meaning 3 --em-restart --units-gate 2 --iterations 300",
+    "both-words6": "--words-per-meaning 6 --em-restart --units-gate 2 --iterations 300",
+    "both-feedback": "--em-restart --units-gate 2 --iterations 300",
+    "both-guidance": "--frame guidance --em-restart --units-gate 2 --iterations 300",
+    "both-same-feedback": "--em-restart --units-gate 2 --synthetic 0 --iterations 200",
+    "both-same-guidance": "--frame guidance --em-restart --units-gate 2 --synthetic 0 --iterations 200",
 }
 
 
@@ -71,6 +89,7 @@ def source_of(options: str):
 
 def config_of(options: str):
     """The RunConfig `parlance simulate OPTIONS` runs (its own parser and defaults)."""
+    from parlance.learner import cli
     from parlance.learner.agent import LearnerConfig
     from parlance.learner.simulation import RunConfig
 
@@ -79,7 +98,8 @@ def config_of(options: str):
         learner=LearnerConfig(frame=args.frame, classifier=args.classifier, em=args.em, score=args.score,
                               alpha=args.alpha, action_selection=args.action_selection,
                               stall_guard=not args.no_stall_guard, learn_reliability=args.learn_reliability,
-                              evidence=args.evidence, em_restart=args.em_restart),
+                              evidence=args.evidence, em_restart=cli.learner_default(args, "em_restart"),
+                              units_gate=cli.learner_default(args, "units_gate")),
         iterations=args.iterations, words_per_meaning=args.words_per_meaning, mistakes=args.mistakes,
         buttons=args.buttons, teacher_frame=args.teacher_frame, goal_distance=args.goal_distance)
 

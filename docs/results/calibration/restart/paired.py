@@ -1,8 +1,9 @@
-"""The closed loop, run by run: each case with ``--em-restart`` against the committed default's
+"""The closed loop, run by run: each case with ``--em-restart`` (or VARIANT's option) against the committed default's
 same runs (docs/results/calibration/targets/CASE-runs.csv: run i has the same start, goal and
 words; the moves differ once the beliefs do).
 
     python docs/results/calibration/restart/paired.py [CASE ...] > docs/results/calibration/restart/paired.md
+    VARIANT=gate RESTART_DIR=docs/results/calibration/gate/targets python docs/results/calibration/restart/paired.py
 
 Per case, over the runs in both: median answers to q(ξ*) > 0.9 (never: after every answer) and
 the paired difference of medians, precision at 0.9 (pooled), flips, runs confidently wrong, mean
@@ -22,6 +23,8 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 DEFAULT = HERE.parent / "targets"
 RESTART = pathlib.Path(os.environ.get("RESTART_DIR", HERE / "targets"))   # RESTART_DIR: CSVs not committed yet
+VARIANT = os.environ.get("VARIANT", "restart")   # the cases' prefix: restart (--em-restart), gate (--units-gate 2)
+OPTION = {"restart": "--em-restart", "gate": "--units-gate 2"}.get(VARIANT, VARIANT)
 CASES = ("mistakes20", "mistakes10", "feedback", "guidance", "words3", "words6")
 RESAMPLES = 2000
 
@@ -50,7 +53,7 @@ STATS = {"median to 0.9": lambda c, i: np.median(c["to"][i]),
 
 
 def compare(case: str) -> list[str]:
-    old_path, new_path = DEFAULT / f"{case}-runs.csv", RESTART / f"restart-{case}-runs.csv"
+    old_path, new_path = DEFAULT / f"{case}-runs.csv", RESTART / f"{VARIANT}-{case}-runs.csv"
     if not (old_path.exists() and new_path.exists()):
         return []
     old, new = runs(old_path), runs(new_path)
@@ -59,8 +62,8 @@ def compare(case: str) -> list[str]:
     a, b = columns([old[i] for i in common]), columns([new[i] for i in common])
     rng = np.random.default_rng(1218)
     boots = rng.integers(len(common), size=(RESAMPLES, len(common)))
-    lines = [f"## {case}: {len(common)} runs (runs {common[0]}-{common[-1]}), default vs --em-restart", "",
-             "| measure | default | 5-95 % | --em-restart | 5-95 % | restart - default | 5-95 % |", "|---|---|---|---|---|---|---|"]
+    lines = [f"## {case}: {len(common)} runs (runs {common[0]}-{common[-1]}), default vs {OPTION}", "",
+             f"| measure | default | 5-95 % | {OPTION} | 5-95 % | {VARIANT} - default | 5-95 % |", "|---|---|---|---|---|---|---|"]
     everyone = np.arange(len(common))
     for name, f in STATS.items():
         va, vb = f(a, everyone), f(b, everyone)
@@ -76,14 +79,14 @@ def compare(case: str) -> list[str]:
     both = [common[i] for i in np.flatnonzero((a["flip"] > 0) & (b["flip"] > 0))]
     diff = b["to"] - a["to"]
     lines += ["", f"Answers to 0.9, run by run: earlier {int((diff < 0).sum())}, later {int((diff > 0).sum())}, "
-              f"same {int((diff == 0).sum())}; never reached: default {int(a['never'].sum())}, restart {int(b['never'].sum())}.",
-              f"Flips in the default only: runs {only_old or 'none'}; with the restart only: {only_new or 'none'}; "
+              f"same {int((diff == 0).sum())}; never reached: default {int(a['never'].sum())}, {VARIANT} {int(b['never'].sum())}.",
+              f"Flips in the default only: runs {only_old or 'none'}; with {OPTION} only: {only_new or 'none'}; "
               f"in both: {both or 'none'}.", ""]
     return lines
 
 
 def main(argv: list[str]) -> int:
-    out = ["# The score's EM restarted (`--em-restart`) against the default, the same closed-loop runs", "",
+    out = [f"# `{OPTION}` against the default, the same closed-loop runs", "",
            "Made by `python docs/results/calibration/restart/paired.py` from the committed per-run CSVs.", ""]
     for case in argv or CASES:
         out += compare(case)
