@@ -47,6 +47,7 @@ FIGURES.update({f"restart-same-{f}": f"identical words, {f} frame known, --em-re
 FIGURES.update({f"gate-{case}": f"{FIGURES[case]}, --units-gate 2" for case in RESTARTED})
 FIGURES.update({f"gate-same-{f}": f"identical words, {f} frame known, --units-gate 2" for f in ("feedback", "guidance")})
 FIGURES.update({f"both-{case}": f"{FIGURES[case]}, --em-restart --units-gate 2" for case in RESTARTED})
+FIGURES.update({f"both-same-{f}": f"identical words, {f} frame known, --em-restart --units-gate 2" for f in ("feedback", "guidance")})
 
 # (case, measure, comparison, target, what)
 TARGETS = [

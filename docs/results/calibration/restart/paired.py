@@ -23,8 +23,8 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 DEFAULT = HERE.parent / "targets"
 RESTART = pathlib.Path(os.environ.get("RESTART_DIR", HERE / "targets"))   # RESTART_DIR: CSVs not committed yet
-VARIANT = os.environ.get("VARIANT", "restart")   # the cases' prefix: restart (--em-restart), gate (--units-gate 2)
-OPTION = {"restart": "--em-restart", "gate": "--units-gate 2"}.get(VARIANT, VARIANT)
+VARIANT = os.environ.get("VARIANT", "restart")   # the cases' prefix: restart, gate or both (their options below)
+OPTION = {"restart": "--em-restart", "gate": "--units-gate 2", "both": "--em-restart --units-gate 2"}.get(VARIANT, VARIANT)
 CASES = ("mistakes20", "mistakes10", "feedback", "guidance", "words3", "words6")
 RESAMPLES = 2000
 
