@@ -45,9 +45,10 @@ UNITS_GATE = 2.0
 """A known frame's belief is the word units' (learner.posterior.units) while the signals fall in
 more than this many units a meaning: one Gaussian a meaning misreads several words a meaning
 (a wrong labelling regroups them), the units do not, but they are slower to learn one word a
-meaning. 100 closed-loop runs each (docs/results/calibration/gate): 6 words a meaning, precision
-at 0.9 0.9806 -> 0.9996, q(ξ*) at 100 0.88 -> 0.98, flips 7 -> 0; 3 words, flips 13 -> 0; one
-word a meaning as before (one Gaussian a meaning, the same answers to 0.9)."""
+meaning. The gate alone, 100 closed-loop runs a case (docs/results/calibration/gate): 6 words a
+meaning, precision at 0.9 0.9806 -> 0.9996, q(ξ*) at 100 0.88 -> 0.98, flips 7 -> 0; 3 words,
+flips 13 -> 0; one word a meaning mostly as before (the gate opens for a few answers in some
+runs: feedback 85 of 100 runs reach 0.9 at the same answer, median 32 -> 33; guidance 99)."""
 FRAME_NULL_PRIOR = 0.98
 """The frame inferred: the prior probability that the signals mean nothing (a known frame keeps
 NULL_PRIOR). With words that mean nothing each frame's Bayes factor against the null behaves as

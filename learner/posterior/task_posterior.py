@@ -78,7 +78,8 @@ class TaskPosterior:
         if score in ("prequential", "units"):
             self._prequential = (units.UnitsScore if score == "units" else PrequentialScore)(null)
             self._classes.on_split(self._prequential.take)
-        elif units_gate is not None and classifier == "gaussian" and fixed is None and not learn_reliability:
+        elif (units_gate is not None and classifier == "gaussian" and fixed is None and not learn_reliability
+              and evidence == "schwarz"):
             self._units = units.UnitsScore(null, gate=units_gate * self.n_meanings)   # several words a meaning
             self._classes.on_split(self._units.take)
         self._plugin = PluginEM(classifier, em, self.model_params, fixed, tol=tol, max_iter=max_iter,
@@ -153,9 +154,8 @@ class TaskPosterior:
         if not learn:
             self._classes.keep(z)
         else:
-            for kept in (self._prequential, self._units):
-                if kept is not None:
-                    kept.add(signal, z, self._stats, self._earlier_signals())
+            for kept in filter(None, (self._prequential, self._units)):   # the scores kept per signal
+                kept.add(signal, z, self._stats, self._earlier_signals())
             if self._origin is None:
                 self._origin = (self.fixed[0][0] if self.fixed is not None else signal).copy()
             if self._X.shape[1] == 0:

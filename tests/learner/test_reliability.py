@@ -181,10 +181,12 @@ def test_a_teacher_not_understood_yet_is_read_under_the_tasks_from_the_best_fit(
     tell yet whether they mean anything, and the rates are read given that they do. The classes
     read with converged EM are the most likely given that (c028f2f took them by their joint
     mass: none here), the most likely also from the signals' own groups (EM from z stops where
-    mistakes sound right): each alone undercounts the mistakes by more than 0.05."""
+    mistakes sound right): each alone undercounts the mistakes by more than 0.05. With the score's
+    EM capped (em_restart off): with the restart, the default since stop 32, the score's own fits
+    are converged here and the query without its restart reads 0.217 against 0.233."""
     from parlance.learner.posterior import batch, task_posterior
 
-    learner, _, truth = _teach(LearnerConfig(), 0.2, 150, seed=4, choose=True, separation=3.0)
+    learner, _, truth = _teach(LearnerConfig(em_restart=False), 0.2, 150, seed=4, choose=True, separation=3.0)
     assert learner.unknown_probability() > 0.99
     assert abs(_asked_afresh(learner) - truth.mean()) < 0.05
     with monkeypatch.context() as m:
