@@ -4,8 +4,8 @@
         python docs/results/calibration/gate/histories.py CASE --runs 100 --answers 150 --out DIR
 
 The histories are runs 0..N-1 of `parlance simulate OPTIONS --seed 1218` (targets_run.py's CASES),
-taught in closed loop by the default learner. Each history's steps are then replayed by the
-default (one Gaussian a meaning) and the units learner (``--score units``); after every answer
+taught in closed loop by the default learner before stop 32 (``plain``). Each history's steps are
+then replayed by it (one Gaussian a meaning) and the units learner (``--score units``); after every answer
 both learners' log evidence of every task with meaningful signals and without is kept
 (DIR/CASE-RUN.npz: ``plain``, ``plain_null``, ``units``, ``units_null``, (answers, 624), the units learner's
 ``n_units`` after each answer, and ``goal``).
@@ -24,7 +24,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from targets_run import CASES, config_of  # noqa: E402
 
-LEARNERS = {"plain": "", "units": "--score units"}
+LEARNERS = {"plain": "--no-units-gate --no-em-restart", "units": "--score units"}   # plain: the default before stop 32
 
 
 def scores(config, steps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

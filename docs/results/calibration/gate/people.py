@@ -8,7 +8,8 @@ take said again is a unit of its own). Fresh takes: ``python scripts/make_dev_se
 --takes 150 --speakers es-co`` and ``--root DIR``.
 
 Per speaker of `python scripts/make_dev_set.py`'s set and frame: `parlance simulate --speech-dir
-SPEAKER [--frame F] --iterations 120 --seed 1218` with and without `--units-gate 2`, run i with
+SPEAKER [--frame F] --iterations 120 --seed 1218` (the score's EM capped: `--no-em-restart`, as when it was measured) with and without
+`--units-gate 2`, run i with
 the same start, goal and words in both; the answers to q(ξ*) > 0.9 (121: never), and in how many
 runs and steps the gate was open.
 """
@@ -46,7 +47,8 @@ def main() -> int:
         for frame in args.frames.split(","):
             to, open_runs, open_steps, last = {}, 0, 0, {}
             for gate in (None, 2.0):
-                config = RunConfig(LearnerConfig(frame=frame, units_gate=gate), iterations=args.iterations)
+                config = RunConfig(LearnerConfig(frame=frame, units_gate=gate, em_restart=False),   # as measured
+                                   iterations=args.iterations)
                 seeds = np.random.SeedSequence(1218).spawn(args.runs)
                 q, opened = [], []
                 for seed in seeds:
