@@ -25,7 +25,7 @@ VARIANTS = {
     "units": dict(em="none", score="units"),  # learner.posterior.units: no reference loop
     "gaussian-em-restart": dict(em="full", score="batch", em_restart=True),  # .posterior.batch: no reference loop
     "gaussian-em-default": dict(em="full", score="batch", em_restart=LearnerConfig.em_restart,
-                                units_gate=LearnerConfig.units_gate),  # the learner's default: no reference loop
+                                units_gate=LearnerConfig.units_gate),  # gaussian-em with LearnerConfig's restart and gate: no reference loop
 }
 NO_REFERENCE = ("units", "gaussian-em-restart", "gaussian-em-default")
 
